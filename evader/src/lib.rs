@@ -1,0 +1,6 @@
+//! An evader: `random` (uniform among legal moves, the paper's setup), `flee` (away from the
+//! nearest pursuers) and `static`, each drawing only from its own seeded generator.
+
+pub mod machine;
+
+pub use machine::EvaderMachine;

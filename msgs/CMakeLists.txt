@@ -1,0 +1,27 @@
+cmake_minimum_required(VERSION 3.8)
+project(pursuit_msgs)
+
+find_package(ament_cmake REQUIRED)
+find_package(rosidl_default_generators REQUIRED)
+
+# Keep this list equal to msg/*.msg: the Rust drift test checks it.
+rosidl_generate_interfaces(${PROJECT_NAME}
+  "msg/AgentPose.msg"
+  "msg/Coalition.msg"
+  "msg/CoalitionAssignment.msg"
+  "msg/CoalitionInquiry.msg"
+  "msg/CoalitionOutcome.msg"
+  "msg/EpisodeResult.msg"
+  "msg/EvaderSighting.msg"
+  "msg/EvaderStatus.msg"
+  "msg/GridCell.msg"
+  "msg/Hello.msg"
+  "msg/InquiryResponse.msg"
+  "msg/Move.msg"
+  "msg/PayoffMap.msg"
+  "msg/PursuerOutcome.msg"
+  "msg/WorldState.msg"
+)
+
+ament_export_dependencies(rosidl_default_runtime)
+ament_package()

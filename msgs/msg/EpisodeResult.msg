@@ -1,0 +1,10 @@
+# Published by the world when the episode ends; the same fields as the result JSON.
+string case_name
+uint64 seed
+uint64 iterations
+bool captured_all
+uint32 evaders_captured
+uint32 flexibility
+string trajectory_hash
+# Agent moves that did not arrive before the per-tick deadline (the agent stayed in place).
+uint32 missed_moves

@@ -1,0 +1,10 @@
+# A group's immediate payoff map (eq. 4) on a window of the grid: values[row * width + col] is
+# the payoff of cell (origin_x + col, origin_y + row); cells outside the window pay 0.
+uint32 round
+uint32 group_id
+uint32[] pursuer_ids
+int32 origin_x
+int32 origin_y
+uint32 width
+uint32 height
+float32[] values

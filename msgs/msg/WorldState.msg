@@ -1,0 +1,10 @@
+# The world's state at the start of tick `tick` (lockstep: every live agent answers with a Move
+# for this tick). Re-published unchanged when moves are missing; receivers treat a repeat as a
+# request to re-send their answer.
+uint64 tick
+uint32 width
+uint32 height
+AgentPose[] pursuers
+EvaderStatus[] evaders
+# True on the final state of the episode (all captured or the iteration cap reached).
+bool finished

@@ -1,0 +1,136 @@
+//! Every topic of the system, its message type and its QoS, in one place. The node binaries
+//! build their DDS readers and writers from this table and the docs' topic table is this table.
+//!
+//! QoS is plain data here (the interface crate does not depend on a DDS stack); `ros_node`
+//! turns it into ros2-client QoS policies.
+
+/// Reliability of a topic's writers and readers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Reliability {
+    Reliable,
+    BestEffort,
+}
+
+/// Durability: volatile topics rely on the protocol's re-sends; transient-local ones hand the
+/// last samples to late joiners (the result, so a late `ros2 topic echo` still sees it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Durability {
+    Volatile,
+    TransientLocal,
+}
+
+/// A topic's QoS: reliability, durability and keep-last history depth.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Qos {
+    pub reliability: Reliability,
+    pub durability: Durability,
+    pub depth: i32,
+}
+
+/// One topic: its name (relative, so a node namespace applies), type, QoS, publishers and
+/// subscribers (for documentation and the graph checks).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Topic {
+    pub name: &'static str,
+    pub type_name: &'static str,
+    pub qos: Qos,
+    pub publishers: &'static str,
+    pub subscribers: &'static str,
+}
+
+/// Keyless topics share one history across all writers, so readers of many-writer topics need
+/// a depth of at least the number of writers (45 in the paper's setup) plus re-sends.
+const MANY_WRITERS_DEPTH: i32 = 256;
+
+const STATE_QOS: Qos = Qos {
+    reliability: Reliability::Reliable,
+    durability: Durability::Volatile,
+    depth: 8,
+};
+const MANY_QOS: Qos = Qos {
+    reliability: Reliability::Reliable,
+    durability: Durability::Volatile,
+    depth: MANY_WRITERS_DEPTH,
+};
+const LATCHED_QOS: Qos = Qos {
+    reliability: Reliability::Reliable,
+    durability: Durability::TransientLocal,
+    depth: 4,
+};
+
+pub const HELLO: Topic = Topic {
+    name: "pursuit/hello",
+    type_name: "Hello",
+    qos: MANY_QOS,
+    publishers: "organizer, pursuers, evaders",
+    subscribers: "world",
+};
+pub const WORLD_STATE: Topic = Topic {
+    name: "pursuit/world_state",
+    type_name: "WorldState",
+    qos: STATE_QOS,
+    publishers: "world",
+    subscribers: "organizer, pursuers, evaders",
+};
+pub const MOVES: Topic = Topic {
+    name: "pursuit/moves",
+    type_name: "Move",
+    qos: MANY_QOS,
+    publishers: "pursuers, evaders",
+    subscribers: "world",
+};
+pub const INQUIRY: Topic = Topic {
+    name: "coalition/inquiry",
+    type_name: "CoalitionInquiry",
+    qos: STATE_QOS,
+    publishers: "organizer",
+    subscribers: "pursuers",
+};
+pub const RESPONSE: Topic = Topic {
+    name: "coalition/response",
+    type_name: "InquiryResponse",
+    qos: MANY_QOS,
+    publishers: "pursuers",
+    subscribers: "organizer",
+};
+pub const ASSIGNMENT: Topic = Topic {
+    name: "coalition/assignment",
+    type_name: "CoalitionAssignment",
+    qos: STATE_QOS,
+    publishers: "organizer",
+    subscribers: "pursuers, world",
+};
+pub const PAYOFF_MAP: Topic = Topic {
+    name: "coalition/payoff_map",
+    type_name: "PayoffMap",
+    qos: MANY_QOS,
+    publishers: "organizer",
+    subscribers: "pursuers",
+};
+pub const OUTCOME: Topic = Topic {
+    name: "coalition/outcome",
+    type_name: "CoalitionOutcome",
+    qos: STATE_QOS,
+    publishers: "organizer",
+    subscribers: "pursuers",
+};
+pub const RESULT: Topic = Topic {
+    name: "pursuit/result",
+    type_name: "EpisodeResult",
+    qos: LATCHED_QOS,
+    publishers: "world",
+    subscribers: "organizer, pursuers, evaders",
+};
+
+/// All topics, in the order the docs list them.
+pub const ALL: &[Topic] = &[
+    HELLO,
+    WORLD_STATE,
+    MOVES,
+    INQUIRY,
+    RESPONSE,
+    ASSIGNMENT,
+    PAYOFF_MAP,
+    OUTCOME,
+    RESULT,
+];

@@ -1,0 +1,7 @@
+//! A pursuer (Sections 3.1, 4.1–4.3): confidence and credit bookkeeping, path planning by
+//! Q-learning on its group's immediate payoff map, and the collision-aware choice of the next
+//! move, including the joint capture step near an evader. Pure and deterministic.
+
+pub mod machine;
+
+pub use machine::{PursuerMachine, PursuerOutput, PursuerRejection};

@@ -1,0 +1,20 @@
+//! The grid world of the pursuit: geometry, the rules of one iteration (simultaneous moves,
+//! capture by eq. 2), the world's state machine, per-agent seeding, the trajectory hash and
+//! the scenario files every node and the runner share. Pure: no I/O besides reading a
+//! scenario file on request, no clocks.
+
+pub mod grid;
+pub mod machine;
+pub mod moves;
+pub mod rules;
+pub mod scenario;
+pub mod seeding;
+pub mod trajectory;
+pub mod view;
+
+pub use grid::{Action, Cell, Grid};
+pub use machine::{Outcome, StepReport, WorldMachine};
+pub use moves::{MoveBook, MoveRejection};
+pub use rules::{CaptureRule, Side, Surroundings};
+pub use scenario::{Case, EvaderPolicy, Scenario, ScenarioError};
+pub use view::{EvaderView, StateMismatch, StateView};

@@ -1,0 +1,111 @@
+use super::error::{check, ScenarioError};
+use super::world::WorldConfig;
+use serde::{Deserialize, Serialize};
+
+/// `[agents]`: how many of each, their difficulties, and optionally fixed start cells.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AgentsConfig {
+    pub pursuers: u32,
+    pub evaders: u32,
+    /// Each evader's difficulty is drawn uniformly from `difficulty_min..=difficulty_max`
+    /// (paper: 2..=4) unless `evader_difficulties` fixes them.
+    pub difficulty_min: u8,
+    pub difficulty_max: u8,
+    pub evader_difficulties: Option<Vec<u8>>,
+    /// Fixed start cells (`[x, y]`); otherwise distinct free cells drawn by the world.
+    pub pursuer_cells: Option<Vec<[i32; 2]>>,
+    pub evader_cells: Option<Vec<[i32; 2]>>,
+}
+
+impl Default for AgentsConfig {
+    fn default() -> Self {
+        Self {
+            pursuers: 33,
+            evaders: 9,
+            difficulty_min: 2,
+            difficulty_max: 4,
+            evader_difficulties: None,
+            pursuer_cells: None,
+            evader_cells: None,
+        }
+    }
+}
+
+/// Largest agent count accepted (ids are u32 on the wire; this bounds memory and time).
+pub const MAX_AGENTS: u32 = 10_000;
+
+impl AgentsConfig {
+    pub(crate) fn validate(&self, world: &WorldConfig) -> Result<(), ScenarioError> {
+        check(
+            (1..=MAX_AGENTS).contains(&self.pursuers),
+            "agents.pursuers",
+            || format!("must be in 1..={MAX_AGENTS} (got {})", self.pursuers),
+        )?;
+        check(
+            (1..=MAX_AGENTS).contains(&self.evaders),
+            "agents.evaders",
+            || format!("must be in 1..={MAX_AGENTS} (got {})", self.evaders),
+        )?;
+        for (field, d) in [
+            ("agents.difficulty_min", self.difficulty_min),
+            ("agents.difficulty_max", self.difficulty_max),
+        ] {
+            check((1..=4).contains(&d), field, || {
+                format!("must be in 1..=4 (got {d})")
+            })?;
+        }
+        check(
+            self.difficulty_min <= self.difficulty_max,
+            "agents.difficulty_max",
+            || {
+                format!(
+                    "must be at least difficulty_min ({} > {})",
+                    self.difficulty_min, self.difficulty_max
+                )
+            },
+        )?;
+        if let Some(ds) = &self.evader_difficulties {
+            check(
+                ds.len() == self.evaders as usize,
+                "agents.evader_difficulties",
+                || format!("has {} entries for {} evaders", ds.len(), self.evaders),
+            )?;
+            for (i, d) in ds.iter().enumerate() {
+                check(
+                    (1..=4).contains(d),
+                    &format!("agents.evader_difficulties[{i}]"),
+                    || format!("must be in 1..=4 (got {d})"),
+                )?;
+            }
+        }
+        let free = u64::from(world.width) * u64::from(world.height) - world.obstacle_count() as u64;
+        let agents = u64::from(self.pursuers) + u64::from(self.evaders);
+        check(agents <= free, "agents.pursuers", || {
+            format!("{agents} agents do not fit in the {free} free cells of the grid")
+        })?;
+        let mut taken: Vec<[i32; 2]> = world.obstacles.clone();
+        for (field, cells, count) in [
+            ("agents.pursuer_cells", &self.pursuer_cells, self.pursuers),
+            ("agents.evader_cells", &self.evader_cells, self.evaders),
+        ] {
+            let Some(cells) = cells else { continue };
+            check(cells.len() == count as usize, field, || {
+                format!("has {} cells for {count} agents", cells.len())
+            })?;
+            for (i, [x, y]) in cells.iter().enumerate() {
+                let name = format!("{field}[{i}]");
+                check(
+                    *x >= 0 && *y >= 0 && (*x as u32) < world.width && (*y as u32) < world.height,
+                    &name,
+                    || format!("[{x}, {y}] is outside the grid"),
+                )?;
+                check(!taken.contains(&[*x, *y]), &name, || {
+                    format!("[{x}, {y}] is an obstacle or already taken by another agent")
+                })?;
+                taken.push([*x, *y]);
+            }
+        }
+        Ok(())
+    }
+}

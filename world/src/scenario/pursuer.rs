@@ -1,0 +1,87 @@
+use super::error::{check, ScenarioError};
+use serde::{Deserialize, Serialize};
+
+/// `[pursuer.qlearning]`: path planning on the group's payoff map (Section 4.3).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct QLearningConfig {
+    /// λ, the discount of V = Σ λ^i r_{t+i}.
+    pub discount: f64,
+    /// Learning rate of each update (1 is exact for the grid's deterministic moves).
+    pub alpha: f64,
+    /// Stop sweeping when no Q value changed by more than this (relative to the map's peak).
+    pub tolerance: f64,
+    /// Upper bound on sweeps over all (state, action) pairs.
+    pub max_sweeps: u32,
+}
+
+impl Default for QLearningConfig {
+    fn default() -> Self {
+        Self {
+            discount: 0.8,
+            alpha: 1.0,
+            tolerance: 1e-4,
+            max_sweeps: 500,
+        }
+    }
+}
+
+/// `[pursuer]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PursuerConfig {
+    /// r_n: evaders within this Euclidean distance count in P(e_i) of eq. 1.
+    pub pursuit_range: f64,
+    pub qlearning: QLearningConfig,
+    /// Within this Manhattan distance of a group evader a pursuer leaves the payoff map and
+    /// plans the capture jointly with its teammates (one-step look-ahead on eq. 2).
+    pub engage_radius: u32,
+    /// How many of the closest teammates the joint capture step plans for (cost grows 5^n).
+    pub planner_members: u32,
+}
+
+impl Default for PursuerConfig {
+    fn default() -> Self {
+        Self {
+            pursuit_range: 20.0,
+            qlearning: QLearningConfig::default(),
+            engage_radius: 3,
+            planner_members: 4,
+        }
+    }
+}
+
+impl PursuerConfig {
+    pub(crate) fn validate(&self) -> Result<(), ScenarioError> {
+        check(
+            self.pursuit_range.is_finite() && self.pursuit_range >= 0.0,
+            "pursuer.pursuit_range",
+            || format!("must be ≥ 0 (got {})", self.pursuit_range),
+        )?;
+        let q = &self.qlearning;
+        check(
+            q.discount > 0.0 && q.discount < 1.0,
+            "pursuer.qlearning.discount",
+            || format!("must be in (0, 1) (got {})", q.discount),
+        )?;
+        check(
+            q.alpha > 0.0 && q.alpha <= 1.0,
+            "pursuer.qlearning.alpha",
+            || format!("must be in (0, 1] (got {})", q.alpha),
+        )?;
+        check(
+            q.tolerance.is_finite() && q.tolerance > 0.0,
+            "pursuer.qlearning.tolerance",
+            || format!("must be > 0 (got {})", q.tolerance),
+        )?;
+        check(q.max_sweeps >= 1, "pursuer.qlearning.max_sweeps", || {
+            "must be at least 1".into()
+        })?;
+        check(
+            (1..=6).contains(&self.planner_members),
+            "pursuer.planner_members",
+            || format!("must be in 1..=6 (got {})", self.planner_members),
+        )?;
+        Ok(())
+    }
+}

@@ -1,0 +1,76 @@
+use super::*;
+
+fn err(text: &str) -> ScenarioError {
+    Scenario::from_toml(text).expect_err("must be rejected")
+}
+
+#[test]
+fn shipped_scenarios_are_valid() {
+    let p = Scenario::paper();
+    assert_eq!(
+        (
+            p.world.width,
+            p.world.height,
+            p.agents.pursuers,
+            p.agents.evaders
+        ),
+        (100, 100, 33, 9)
+    );
+    assert_eq!(p.organizer.case, Case::SofmAgrmf);
+    let s = Scenario::from_toml(SMALL_TOML).unwrap();
+    assert_eq!(
+        (s.world.width, s.agents.pursuers, s.agents.evaders),
+        (30, 6, 2)
+    );
+    assert_eq!(Scenario::from_toml(&p.to_toml()).unwrap(), p);
+}
+
+#[test]
+fn bad_values_name_their_field() {
+    assert_eq!(err("[world]\nwidth = 0").field, "world.width");
+    assert_eq!(
+        err("[agents]\ndifficulty_max = 5").field,
+        "agents.difficulty_max"
+    );
+    assert_eq!(
+        err("[agents]\ndifficulty_min = 0").field,
+        "agents.difficulty_min"
+    );
+    assert_eq!(
+        err("[world]\nwidth = 5\nheight = 5\n[agents]\npursuers = 20\nevaders = 9").field,
+        "agents.pursuers"
+    );
+    assert_eq!(err("[organizer]\ncase = \"FOO\"").field, "organizer.case");
+    assert_eq!(
+        err("[evader]\npolicy = \"teleport\"").field,
+        "evader.policy"
+    );
+    assert_eq!(err("[payoff]\nsigma = -1.0").field, "payoff.sigma");
+    assert_eq!(err("[world]\nwidht = 3").field, "world.widht");
+    assert_eq!(err("[world]\nwidth = -3").field, "world.width");
+    assert_eq!(
+        err("[world]\nobstacles = [[200, 1]]").field,
+        "world.obstacles[0]"
+    );
+    assert_eq!(
+        err("[pursuer.qlearning]\ndiscount = 1.0").field,
+        "pursuer.qlearning.discount"
+    );
+    assert_eq!(err("[organizer]\nlife = 0").field, "organizer.life");
+    let e = err("[world]\nwidth = 0");
+    assert!(
+        e.to_string().starts_with("invalid scenario: `world.width`"),
+        "{e}"
+    );
+    assert!(!e.to_string().contains('\n'));
+    assert_eq!(err("not toml at all = = =").field, "file");
+}
+
+#[test]
+fn names_parse() {
+    assert_eq!("sofm+agrmf".parse::<Case>().unwrap(), Case::SofmAgrmf);
+    assert_eq!("KMEAN+AGRMF".parse::<Case>().unwrap(), Case::KmeansAgrmf);
+    assert!("X".parse::<Case>().is_err());
+    assert_eq!("flee".parse::<EvaderPolicy>().unwrap(), EvaderPolicy::Flee);
+    assert!("fly".parse::<EvaderPolicy>().is_err());
+}

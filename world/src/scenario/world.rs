@@ -1,0 +1,93 @@
+use super::error::{check, ScenarioError};
+use serde::{Deserialize, Serialize};
+
+/// Who gets a cell that several agents try to enter in the same iteration.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ConflictRule {
+    /// A uniform draw from the world's generator among the contenders (the default: neutral).
+    Random,
+    /// Pursuers win against evaders; among pursuers, the draw decides.
+    PursuersFirst,
+    /// Evaders win against pursuers; among evaders, the draw decides.
+    EvadersFirst,
+}
+
+/// `[world]`: the grid and the movement and capture rules.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct WorldConfig {
+    pub width: u32,
+    pub height: u32,
+    /// Obstacle cells as `[x, y]` pairs.
+    pub obstacles: Vec<[i32; 2]>,
+    /// Iteration cap; an episode that reaches it is reported as not fully captured.
+    pub max_iterations: u64,
+    pub conflict: ConflictRule,
+    /// Whether cells outside the grid count as blocked in eq. 2 (the paper's "obstacles").
+    pub walls_block: bool,
+    /// Whether a capture needs at least one adjacent pursuer (otherwise a d=2 evader in a
+    /// corner would be "captured" by the walls alone).
+    pub capture_requires_pursuer: bool,
+    /// Whether agents may choose `stay` (off in the paper: A = {up, down, left, right}).
+    pub allow_stay: bool,
+}
+
+impl Default for WorldConfig {
+    fn default() -> Self {
+        Self {
+            width: 100,
+            height: 100,
+            obstacles: Vec::new(),
+            max_iterations: 1000,
+            conflict: ConflictRule::Random,
+            walls_block: true,
+            capture_requires_pursuer: true,
+            allow_stay: false,
+        }
+    }
+}
+
+/// Largest side accepted: the roadmap's 1000×1000 with room to spare, and small enough that
+/// a cell index always fits in i32 arithmetic.
+pub const MAX_SIDE: u32 = 4096;
+
+impl WorldConfig {
+    pub(crate) fn validate(&self) -> Result<(), ScenarioError> {
+        check((1..=MAX_SIDE).contains(&self.width), "world.width", || {
+            format!("must be in 1..={MAX_SIDE} (got {})", self.width)
+        })?;
+        check(
+            (1..=MAX_SIDE).contains(&self.height),
+            "world.height",
+            || format!("must be in 1..={MAX_SIDE} (got {})", self.height),
+        )?;
+        check(self.width * self.height >= 2, "world.width", || {
+            "the grid needs at least two cells".into()
+        })?;
+        for (i, [x, y]) in self.obstacles.iter().enumerate() {
+            check(
+                *x >= 0 && *y >= 0 && (*x as u32) < self.width && (*y as u32) < self.height,
+                &format!("world.obstacles[{i}]"),
+                || {
+                    format!(
+                        "[{x}, {y}] is outside the {}x{} grid",
+                        self.width, self.height
+                    )
+                },
+            )?;
+        }
+        check(self.max_iterations >= 1, "world.max_iterations", || {
+            "must be at least 1".into()
+        })?;
+        Ok(())
+    }
+
+    /// Obstacles without duplicates.
+    pub fn obstacle_count(&self) -> usize {
+        let mut cells = self.obstacles.clone();
+        cells.sort();
+        cells.dedup();
+        cells.len()
+    }
+}
