@@ -1,1 +1,12 @@
-//! placeholder
+//! The in-process experiment runner: the paper's five cases over many episodes, single
+//! episodes with traces, the reference bound and the benchmarks. Every agent is still its own
+//! state machine; only the transport is a function call instead of DDS.
+
+pub mod bench;
+pub mod bound;
+pub mod episode;
+pub mod paper;
+pub mod plots;
+pub mod stats;
+
+pub use episode::{run_episode, EpisodeError, EpisodeResult};

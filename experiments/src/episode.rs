@@ -1,0 +1,192 @@
+//! One episode in one process: the world, the organizer, every pursuer and every evader as
+//! their own state machines, exchanging the very messages the ROS 2 nodes exchange over DDS,
+//! through an in-memory bus. The bus delivers in one fixed order; the machines do not depend
+//! on arrival order (they buffer until a tick or round is complete), so a run over DDS, where
+//! order varies, reaches the same states — the system tests check exactly that.
+
+use evader::EvaderMachine;
+use organizer::{OrganizerMachine, OrganizerOutput};
+use pursuer::{PursuerMachine, PursuerOutput};
+use pursuit_msgs::Move;
+use serde::{Deserialize, Serialize};
+use std::collections::VecDeque;
+use std::io::Write;
+use world::{Scenario, Side, WorldMachine};
+
+/// The result of one episode; the JSON written by `run --result` and the multi-process world.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeResult {
+    pub case: String,
+    pub seed: u64,
+    pub iterations: u64,
+    pub captured_all: bool,
+    pub evaders_captured: u32,
+    pub flexibility: u32,
+    pub trajectory_hash: String,
+    pub missed_moves: u32,
+    /// The reference bound (see `bound`); `None` when no assignment exists.
+    pub lower_bound: Option<u64>,
+    /// Coalition rounds held.
+    pub rounds: u32,
+    /// Rewards handed out, summed over pursuers, at each round's end: (tick, cumulative).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub reward_curve: Vec<(u64, u64)>,
+}
+
+/// A failure of the in-process run: a machine rejected a message the others produced (a bug,
+/// never bad input), or no progress was possible.
+#[derive(Debug, thiserror::Error)]
+pub enum EpisodeError {
+    #[error("tick {tick}: {who} rejected a message: {why}")]
+    Rejected { tick: u64, who: String, why: String },
+    #[error("tick {tick}: no move from {missing:?} after all messages were delivered")]
+    Stalled {
+        tick: u64,
+        missing: Vec<(Side, u32)>,
+    },
+    #[error("writing the trace: {0}")]
+    Trace(#[from] std::io::Error),
+}
+
+enum Message {
+    Organizer(OrganizerOutput),
+    Pursuer(PursuerOutput),
+}
+
+/// Runs an episode to its end. `trace`, if given, receives the JSONL trace (docs/TRACE.md).
+pub fn run_episode(
+    scenario: &Scenario,
+    mut trace: Option<&mut dyn Write>,
+) -> Result<EpisodeResult, EpisodeError> {
+    let mut world = WorldMachine::new(scenario);
+    let lower_bound = crate::bound::lower_bound(&world);
+    let mut organizer = OrganizerMachine::new(scenario);
+    let mut pursuers: Vec<PursuerMachine> = (0..scenario.agents.pursuers)
+        .map(|id| PursuerMachine::new(scenario, id))
+        .collect();
+    let mut evaders: Vec<EvaderMachine> = (0..scenario.agents.evaders)
+        .map(|id| EvaderMachine::new(scenario, id))
+        .collect();
+    if let Some(t) = trace.as_deref_mut() {
+        let header = world.trace_header(
+            scenario.organizer.case.name(),
+            scenario.seed,
+            &scenario.name,
+        );
+        writeln!(t, "{header}")?;
+        writeln!(t, "{}", world.trace_line(&[]))?;
+    }
+    let mut rounds = 0u32;
+    let mut rewards_so_far = 0u64;
+    let mut reward_curve = Vec::new();
+    let mut flexibility = 0u32;
+    loop {
+        let state = world.state();
+        let tick = state.tick;
+        let reject = |who: &str, why: String| EpisodeError::Rejected {
+            tick,
+            who: who.to_string(),
+            why,
+        };
+        let mut book = world.move_book();
+        let mut bus: VecDeque<Message> = VecDeque::new();
+        for out in organizer
+            .on_world_state(&state)
+            .map_err(|e| reject("organizer", e.to_string()))?
+        {
+            bus.push_back(Message::Organizer(out));
+        }
+        if state.finished {
+            break;
+        }
+        for p in &mut pursuers {
+            for out in p
+                .on_world_state(&state)
+                .map_err(|e| reject("pursuer", e.to_string()))?
+            {
+                bus.push_back(Message::Pursuer(out));
+            }
+        }
+        let mut moves: Vec<Move> = Vec::new();
+        for e in &mut evaders {
+            if let Some(m) = e
+                .on_world_state(&state)
+                .map_err(|e| reject("evader", e.to_string()))?
+            {
+                moves.push(m);
+            }
+        }
+        while let Some(message) = bus.pop_front() {
+            match message {
+                Message::Organizer(out) => {
+                    let mut replies = Vec::new();
+                    for p in &mut pursuers {
+                        let r = match &out {
+                            OrganizerOutput::Outcome(o) => {
+                                if p.id() == 0 {
+                                    let handed: u64 =
+                                        o.outcomes.iter().map(|x| u64::from(x.rewards)).sum();
+                                    rewards_so_far += handed;
+                                    reward_curve.push((o.tick, rewards_so_far));
+                                }
+                                p.on_outcome(o)
+                            }
+                            OrganizerOutput::Inquiry(q) => p.on_inquiry(q),
+                            OrganizerOutput::Assignment(a) => {
+                                if p.id() == 0 {
+                                    rounds += 1;
+                                    flexibility = a.flexibility;
+                                }
+                                p.on_assignment(a)
+                            }
+                            OrganizerOutput::PayoffMap(m) => p.on_payoff_map(m),
+                        };
+                        replies.extend(r.map_err(|e| reject("pursuer", e.to_string()))?);
+                    }
+                    bus.extend(replies.into_iter().map(Message::Pursuer));
+                }
+                Message::Pursuer(PursuerOutput::Response(r)) => {
+                    for out in organizer
+                        .on_response(&r)
+                        .map_err(|e| reject("organizer", e.to_string()))?
+                    {
+                        bus.push_back(Message::Organizer(out));
+                    }
+                }
+                Message::Pursuer(PursuerOutput::Move(m)) => moves.push(m),
+            }
+        }
+        for m in &moves {
+            book.accept(m).map_err(|e| {
+                reject(
+                    "world",
+                    format!("{e} (agent {} role {})", m.agent_id, m.role),
+                )
+            })?;
+        }
+        if !book.is_complete() {
+            return Err(EpisodeError::Stalled {
+                tick,
+                missing: book.missing(),
+            });
+        }
+        let report = world.step(&book);
+        if let Some(t) = trace.as_deref_mut() {
+            writeln!(t, "{}", world.trace_line(&report.captured))?;
+        }
+    }
+    let outcome = world.outcome();
+    Ok(EpisodeResult {
+        case: scenario.organizer.case.name().to_string(),
+        seed: scenario.seed,
+        iterations: outcome.iterations,
+        captured_all: outcome.captured_all,
+        evaders_captured: outcome.evaders_captured,
+        flexibility: flexibility.max(organizer.flexibility()),
+        trajectory_hash: outcome.trajectory_hash,
+        missed_moves: outcome.missed_moves,
+        lower_bound,
+        rounds,
+        reward_curve,
+    })
+}

@@ -1,0 +1,260 @@
+//! `experiments`: the command line of the in-process runner. Its flags and output formats are
+//! a contract other tools rely on (docs/EXPERIMENTS.md).
+
+use clap::{Args, Parser, Subcommand};
+use experiments::paper::{format_table, run_paper, PaperPlan};
+use experiments::{bench, plots, run_episode};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::io::{IsTerminal, Write};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use world::{Case, EvaderPolicy, Scenario};
+
+#[derive(Parser)]
+#[command(
+    name = "experiments",
+    version,
+    about = "In-process runner of the pursuit experiments (paper Section 6)"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Args, Clone)]
+struct ScenarioArgs {
+    /// Scenario file (TOML); default: the paper's setup (scenarios/paper.toml).
+    #[arg(long)]
+    scenario: Option<PathBuf>,
+    /// Override the evader policy: random, flee or static.
+    #[arg(long, value_parser = parse_policy)]
+    evader_policy: Option<EvaderPolicy>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run the paper's cases over many episodes and print the comparison table.
+    Paper {
+        #[command(flatten)]
+        scenario: ScenarioArgs,
+        /// Episodes per case.
+        #[arg(long, default_value_t = 100)]
+        runs: u64,
+        /// Seed of the first episode; episode i uses seed + i in every case.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Comma-separated cases (default: all five).
+        #[arg(long, value_delimiter = ',', value_parser = parse_case)]
+        cases: Option<Vec<Case>>,
+        /// Write the full report as JSON.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Write PNG figures (Fig. 5–8 style) into this directory.
+        #[arg(long)]
+        plots: Option<PathBuf>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+    },
+    /// Run one episode.
+    Run {
+        #[command(flatten)]
+        scenario: ScenarioArgs,
+        /// Case (default: the scenario's).
+        #[arg(long, value_parser = parse_case)]
+        case: Option<Case>,
+        /// Seed (default: the scenario's).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Write the result JSON here (it is printed to stdout as well).
+        #[arg(long)]
+        result: Option<PathBuf>,
+        /// Write the JSONL trace here (docs/TRACE.md).
+        #[arg(long)]
+        trace: Option<PathBuf>,
+    },
+    /// Measure the full experiment and each kernel; prints figures (docs/BENCHMARKS.md).
+    Bench {
+        #[command(flatten)]
+        scenario: ScenarioArgs,
+        /// Episodes per case for the full-experiment figure.
+        #[arg(long, default_value_t = 100)]
+        runs: u64,
+        #[arg(long)]
+        jobs: Option<usize>,
+    },
+}
+
+fn parse_case(s: &str) -> Result<Case, String> {
+    s.parse()
+}
+
+fn parse_policy(s: &str) -> Result<EvaderPolicy, String> {
+    s.parse()
+}
+
+/// Bad input: one line on stderr, exit status 2.
+fn usage_error(message: impl std::fmt::Display) -> ExitCode {
+    eprintln!("experiments: {message}");
+    ExitCode::from(2)
+}
+
+fn load(args: &ScenarioArgs) -> Result<Scenario, ExitCode> {
+    let mut scenario = match &args.scenario {
+        Some(path) => Scenario::load(path).map_err(usage_error)?,
+        None => Scenario::paper(),
+    };
+    if let Some(p) = args.evader_policy {
+        scenario.evader.policy = p;
+    }
+    Ok(scenario)
+}
+
+fn thread_pool(jobs: Option<usize>) -> Result<(), ExitCode> {
+    if let Some(j) = jobs {
+        if j == 0 {
+            return Err(usage_error("--jobs must be at least 1"));
+        }
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(j)
+            .build_global()
+            .map_err(usage_error)?;
+    }
+    Ok(())
+}
+
+fn write_file(path: &PathBuf, text: &str) -> Result<(), ExitCode> {
+    std::fs::write(path, text).map_err(|e| {
+        eprintln!("experiments: cannot write {}: {e}", path.display());
+        ExitCode::FAILURE
+    })
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli.command) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(code) => code,
+    }
+}
+
+fn run(command: Command) -> Result<(), ExitCode> {
+    match command {
+        Command::Paper {
+            scenario,
+            runs,
+            seed,
+            cases,
+            json,
+            plots: plot_dir,
+            jobs,
+        } => {
+            let scenario = load(&scenario)?;
+            thread_pool(jobs)?;
+            if runs == 0 {
+                return Err(usage_error("--runs must be at least 1"));
+            }
+            let plan = PaperPlan {
+                scenario,
+                cases: cases.unwrap_or_else(|| Case::ALL.to_vec()),
+                runs,
+                seed,
+            };
+            let total = plan.cases.len() as u64 * runs;
+            let bar = if std::io::stdout().is_terminal() {
+                let b = ProgressBar::new(total);
+                b.set_style(
+                    ProgressStyle::with_template(
+                        "{bar:40} {pos}/{len} episodes {elapsed_precise} eta {eta}",
+                    )
+                    .expect("valid template"),
+                );
+                b
+            } else {
+                ProgressBar::hidden()
+            };
+            let started = std::time::Instant::now();
+            let report = run_paper(&plan, &|| bar.inc(1)).map_err(|e| {
+                bar.finish_and_clear();
+                eprintln!("experiments: {e}");
+                ExitCode::FAILURE
+            })?;
+            bar.finish_and_clear();
+            print!("{}", format_table(&report));
+            println!(
+                "{} episodes in {:.2} s",
+                total,
+                started.elapsed().as_secs_f64()
+            );
+            if let Some(path) = json {
+                write_file(
+                    &path,
+                    &serde_json::to_string_pretty(&report).expect("report serialises"),
+                )?;
+            }
+            if let Some(dir) = plot_dir {
+                let files = plots::write_all(&report, &dir).map_err(|e| {
+                    eprintln!("experiments: plotting failed: {e}");
+                    ExitCode::FAILURE
+                })?;
+                for f in files {
+                    println!("wrote {}", f.display());
+                }
+            }
+            Ok(())
+        }
+        Command::Run {
+            scenario,
+            case,
+            seed,
+            result,
+            trace,
+        } => {
+            let mut scenario = load(&scenario)?;
+            if let Some(c) = case {
+                scenario.organizer.case = c;
+            }
+            if let Some(s) = seed {
+                scenario.seed = s;
+            }
+            let mut trace_file = match &trace {
+                Some(path) => Some(std::io::BufWriter::new(
+                    std::fs::File::create(path).map_err(|e| {
+                        eprintln!("experiments: cannot create {}: {e}", path.display());
+                        ExitCode::FAILURE
+                    })?,
+                )),
+                None => None,
+            };
+            let outcome = run_episode(&scenario, trace_file.as_mut().map(|f| f as &mut dyn Write))
+                .map_err(|e| {
+                    eprintln!("experiments: {e}");
+                    ExitCode::FAILURE
+                })?;
+            if let Some(mut f) = trace_file {
+                f.flush().map_err(|e| {
+                    eprintln!("experiments: writing the trace: {e}");
+                    ExitCode::FAILURE
+                })?;
+            }
+            let text = serde_json::to_string_pretty(&outcome).expect("result serialises");
+            println!("{text}");
+            if let Some(path) = result {
+                write_file(&path, &text)?;
+            }
+            Ok(())
+        }
+        Command::Bench {
+            scenario,
+            runs,
+            jobs,
+        } => {
+            let scenario = load(&scenario)?;
+            thread_pool(jobs)?;
+            bench::run(&scenario, runs).map_err(|e| {
+                eprintln!("experiments: {e}");
+                ExitCode::FAILURE
+            })
+        }
+    }
+}

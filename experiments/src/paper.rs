@@ -1,0 +1,196 @@
+//! The paper's experiment (Section 6): every case on the same seeds, many episodes each.
+
+use crate::episode::{run_episode, EpisodeError, EpisodeResult};
+use crate::stats::{summarize, Summary};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use world::{Case, Scenario};
+
+/// One episode as the JSON's `episodes_detail` lists it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeDetail {
+    pub seed: u64,
+    pub iterations: u64,
+    pub captured_all: bool,
+    pub flexibility: u32,
+    pub lower_bound: Option<u64>,
+    pub trajectory_hash: String,
+}
+
+/// One case over all its episodes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CaseReport {
+    pub case: String,
+    pub episodes: usize,
+    pub captured_all: usize,
+    /// Mean iterations over all episodes (uncaptured ones count with the cap).
+    pub mean_iterations: f64,
+    pub std: f64,
+    pub ci95: [f64; 2],
+    pub mean_flexibility: f64,
+    pub mean_lower_bound: f64,
+    pub paper_iterations: f64,
+    pub paper_flexibility: Option<f64>,
+    /// Rewards handed out by iteration, averaged over episodes (Fig. 7): (iteration, mean cumulative).
+    pub reward_curve: Vec<(u64, f64)>,
+    pub episodes_detail: Vec<EpisodeDetail>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct PaperReport {
+    pub config: serde_json::Value,
+    pub cases: Vec<CaseReport>,
+}
+
+/// What to run.
+#[derive(Debug, Clone)]
+pub struct PaperPlan {
+    pub scenario: Scenario,
+    pub cases: Vec<Case>,
+    pub runs: u64,
+    pub seed: u64,
+}
+
+impl PaperPlan {
+    /// Episode `i` of every case uses seed `seed + i`: the cases meet the same start states.
+    pub fn scenario_for(&self, case: Case, i: u64) -> Scenario {
+        let mut s = self.scenario.clone();
+        s.organizer.case = case;
+        s.seed = self.seed.wrapping_add(i);
+        s
+    }
+}
+
+/// Runs the plan on the current rayon pool; `progress` is called once per finished episode.
+pub fn run_paper(
+    plan: &PaperPlan,
+    progress: &(dyn Fn() + Sync),
+) -> Result<PaperReport, EpisodeError> {
+    let jobs: Vec<(Case, u64)> = plan
+        .cases
+        .iter()
+        .flat_map(|&c| (0..plan.runs).map(move |i| (c, i)))
+        .collect();
+    let results: Vec<Result<EpisodeResult, EpisodeError>> = jobs
+        .par_iter()
+        .map(|&(case, i)| {
+            let r = run_episode(&plan.scenario_for(case, i), None);
+            progress();
+            r
+        })
+        .collect();
+    let mut results = results.into_iter();
+    let mut cases = Vec::new();
+    for &case in &plan.cases {
+        let episodes: Vec<EpisodeResult> = results
+            .by_ref()
+            .take(plan.runs as usize)
+            .collect::<Result<_, _>>()?;
+        cases.push(case_report(case, &episodes));
+    }
+    let config = serde_json::json!({
+        "runs": plan.runs,
+        "seed": plan.seed,
+        "cases": plan.cases.iter().map(|c| c.name()).collect::<Vec<_>>(),
+        "scenario": plan.scenario,
+    });
+    Ok(PaperReport { config, cases })
+}
+
+pub fn case_report(case: Case, episodes: &[EpisodeResult]) -> CaseReport {
+    let iterations: Vec<f64> = episodes.iter().map(|e| e.iterations as f64).collect();
+    let Summary {
+        mean, std, ci95, ..
+    } = summarize(&iterations);
+    let flex: Vec<f64> = episodes.iter().map(|e| f64::from(e.flexibility)).collect();
+    let bounds: Vec<f64> = episodes
+        .iter()
+        .filter_map(|e| e.lower_bound)
+        .map(|b| b as f64)
+        .collect();
+    CaseReport {
+        case: case.name().to_string(),
+        episodes: episodes.len(),
+        captured_all: episodes.iter().filter(|e| e.captured_all).count(),
+        mean_iterations: mean,
+        std,
+        ci95,
+        mean_flexibility: summarize(&flex).mean,
+        mean_lower_bound: summarize(&bounds).mean,
+        paper_iterations: case.paper_iterations(),
+        paper_flexibility: case.paper_flexibility(),
+        reward_curve: mean_reward_curve(episodes),
+        episodes_detail: episodes
+            .iter()
+            .map(|e| EpisodeDetail {
+                seed: e.seed,
+                iterations: e.iterations,
+                captured_all: e.captured_all,
+                flexibility: e.flexibility,
+                lower_bound: e.lower_bound,
+                trajectory_hash: e.trajectory_hash.clone(),
+            })
+            .collect(),
+    }
+}
+
+/// Cumulative rewards per iteration, averaged over episodes (an episode that ended keeps its
+/// final total).
+fn mean_reward_curve(episodes: &[EpisodeResult]) -> Vec<(u64, f64)> {
+    let last = episodes.iter().map(|e| e.iterations).max().unwrap_or(0);
+    if episodes.is_empty() {
+        return Vec::new();
+    }
+    (0..=last)
+        .map(|t| {
+            let total: u64 = episodes
+                .iter()
+                .map(|e| {
+                    e.reward_curve
+                        .iter()
+                        .take_while(|(tick, _)| *tick <= t)
+                        .last()
+                        .map_or(0, |(_, r)| *r)
+                })
+                .sum();
+            (t, total as f64 / episodes.len() as f64)
+        })
+        .collect()
+}
+
+/// The table printed by `paper`.
+pub fn format_table(report: &PaperReport) -> String {
+    let mut s = String::new();
+    s.push_str(&format!(
+        "{:<14} {:>8} {:>8} {:>9} {:>7} {:>17} {:>8} {:>8} {:>7} | {:>10} {:>10}\n",
+        "case",
+        "episodes",
+        "captured",
+        "mean it",
+        "std",
+        "95% CI",
+        "flex",
+        "bound",
+        "ratio",
+        "paper it",
+        "paper flex"
+    ));
+    for c in &report.cases {
+        s.push_str(&format!(
+            "{:<14} {:>8} {:>8} {:>9.2} {:>7.2} {:>17} {:>8.2} {:>8.2} {:>7.2} | {:>10.2} {:>10}\n",
+            c.case,
+            c.episodes,
+            c.captured_all,
+            c.mean_iterations,
+            c.std,
+            format!("[{:.2}, {:.2}]", c.ci95[0], c.ci95[1]),
+            c.mean_flexibility,
+            c.mean_lower_bound,
+            c.mean_iterations / c.mean_lower_bound,
+            c.paper_iterations,
+            c.paper_flexibility
+                .map_or("-".to_string(), |f| format!("{f:.2}")),
+        ));
+    }
+    s
+}
