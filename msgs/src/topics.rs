@@ -134,3 +134,23 @@ pub const ALL: &[Topic] = &[
     OUTCOME,
     RESULT,
 ];
+
+/// The topic table as docs/PROTOCOL.md shows it (a test keeps the two equal).
+pub fn markdown_table() -> String {
+    let mut s = String::from("| topic | type | QoS | published by | subscribed by |\n|---|---|---|---|---|\n");
+    for t in ALL {
+        let rel = match t.qos.reliability {
+            Reliability::Reliable => "reliable",
+            Reliability::BestEffort => "best effort",
+        };
+        let dur = match t.qos.durability {
+            Durability::Volatile => "volatile",
+            Durability::TransientLocal => "transient local",
+        };
+        s.push_str(&format!(
+            "| `/{}` | `pursuit_msgs/msg/{}` | {rel}, {dur}, keep last {} | {} | {} |\n",
+            t.name, t.type_name, t.qos.depth, t.publishers, t.subscribers
+        ));
+    }
+    s
+}
