@@ -2,5 +2,9 @@
 //! nearest pursuers) and `static`, each drawing only from its own seeded generator.
 
 pub mod machine;
+pub mod policy;
 
 pub use machine::EvaderMachine;
+
+#[cfg(test)]
+mod tests;
