@@ -1,0 +1,43 @@
+# shellcheck shell=bash
+# Source this file (bash) to use the ROS 2 environment that setup_ros_env.sh builds:
+#   source launch_scripts/ros_env.sh
+# It activates the virtualenv and sets what rclpy and rosidl look for at run time. Sourcing it
+# twice does not grow PATH or the library paths.
+#
+# PURSUIT_VENV overrides the virtualenv location (default: <repo>/.venv), as in setup_ros_env.sh.
+
+_pursuit_repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+_pursuit_venv="${PURSUIT_VENV:-$_pursuit_repo/.venv}"
+
+if [[ ! -x "$_pursuit_venv/bin/python" ]]; then
+  echo "ros_env.sh: no virtualenv at $_pursuit_venv; run launch_scripts/setup_ros_env.sh first" >&2
+else
+  # Prepends $2 to the colon list named $1 unless it is already in it.
+  _pursuit_prepend() {
+    local current="${!1:-}"
+    case ":$current:" in
+    *":$2:"*) ;;
+    *) export "$1=$2${current:+:$current}" ;;
+    esac
+  }
+
+  export VIRTUAL_ENV="$_pursuit_venv"
+  _pursuit_prepend PATH "$_pursuit_venv/bin"
+  # ament's resource index (rmw implementations, type support, message packages) lives in the
+  # virtualenv prefix; rclpy finds rmw_fastrtps_cpp through it.
+  _pursuit_prepend AMENT_PREFIX_PATH "$_pursuit_venv"
+  _pursuit_prepend CMAKE_PREFIX_PATH "$_pursuit_venv"
+  # The generated pursuit_msgs libraries are installed in <prefix>/lib; the wheels carry
+  # RPATHs of their own, ours do not.
+  _pursuit_prepend LD_LIBRARY_PATH "$_pursuit_venv/lib"
+  _pursuit_py_site="$("$_pursuit_venv/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')"
+  _pursuit_prepend PYTHONPATH "$_pursuit_py_site"
+  unset _pursuit_py_site
+
+  export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
+  export ROS_VERSION=2
+  export ROS_PYTHON_VERSION=3
+  export ROS_DISTRO="${ROS_DISTRO:-kilted}"
+  unset -f _pursuit_prepend
+fi
+unset _pursuit_repo _pursuit_venv
