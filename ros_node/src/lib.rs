@@ -1,1 +1,31 @@
-//! placeholder
+//! The ROS 2 plumbing the four node binaries (world, organizer, pursuer, evader) share, on top
+//! of ros2-client: what rcl would do for a C++ or Python node and ros2-client leaves to its
+//! user. `--ros-args` (namespace, node name, remaps, parameters, log level), `ROS_DOMAIN_ID`
+//! and the localhost-only switches, QoS and typed endpoints from the topic table, declared
+//! parameters behind the parameter services, logging to stderr and /rosout, the hello
+//! handshake and the re-send timing. The binaries are thin shells around the role state
+//! machines; everything about being a ROS node lives here.
+
+pub mod cli;
+pub mod env;
+pub mod heartbeat;
+pub mod launch;
+pub mod logging;
+pub mod names;
+pub mod node;
+pub mod params;
+pub mod qos;
+pub mod resend;
+pub mod ros_args;
+
+pub use cli::{finish, parse_command_line, runtime, terminated, Common, CommonArgs, Exit};
+pub use env::DdsEnv;
+pub use heartbeat::{Heartbeat, HELLO_PERIOD};
+pub use launch::Launch;
+pub use node::{NodeError, RosNode};
+pub use params::{Overrides, ParamTable};
+pub use resend::Backoff;
+pub use ros_args::{split_ros_args, RosArgs, RosArgsError};
+
+/// ros2-client, re-exported so the binaries use the very version this crate was built with.
+pub use ros2_client;

@@ -1,0 +1,326 @@
+//! What the four binaries share on the command line: the split of `--ros-args` from their own
+//! flags, the flags every node has, one-line errors with exit status 2 for bad input, and the
+//! exit statuses themselves.
+
+use crate::params::Overrides;
+use crate::ros_args::{split_ros_args, RosArgs};
+use std::ffi::OsString;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+
+/// Exit status for bad flags, a bad scenario or bad ROS arguments.
+pub const EXIT_USAGE: u8 = 2;
+/// Exit status for a run that could not complete (peers missing, DDS failure).
+pub const EXIT_FAILURE: u8 = 1;
+
+/// Default per-tick deadline: long enough to cover a coalition round of the paper's setup.
+pub const DEFAULT_DEADLINE_MS: u64 = 2000;
+/// Default wait for the peers (world: every node's hello; agents: the first state).
+pub const DEFAULT_JOIN_TIMEOUT_S: f64 = 60.0;
+
+/// How a binary ends when it does not end normally.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Exit {
+    pub code: u8,
+    /// One line, printed after the binary's name; empty prints nothing.
+    pub message: String,
+}
+
+impl Exit {
+    pub fn usage(message: impl Into<String>) -> Self {
+        Self {
+            code: EXIT_USAGE,
+            message: message.into(),
+        }
+    }
+
+    pub fn failure(message: impl Into<String>) -> Self {
+        Self {
+            code: EXIT_FAILURE,
+            message: message.into(),
+        }
+    }
+
+    /// An exit that has already said what it had to (help text, a signal).
+    pub fn quiet(code: u8) -> Self {
+        Self {
+            code,
+            message: String::new(),
+        }
+    }
+}
+
+/// Prints the error, if any, as `bin: message` and turns the result into the exit status.
+pub fn finish(bin: &str, result: Result<(), Exit>) -> ExitCode {
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            if !e.message.is_empty() {
+                eprintln!("{bin}: {}", e.message.replace('\n', " "));
+            }
+            ExitCode::from(e.code)
+        }
+    }
+}
+
+/// Parses the process's command line: ROS arguments out, then the binary's own flags.
+pub fn parse_command_line<T: clap::Parser>() -> Result<(T, RosArgs), Exit> {
+    parse_from(std::env::args_os())
+}
+
+/// As [`parse_command_line`], for a given argument list (program name first).
+pub fn parse_from<T: clap::Parser>(
+    args: impl IntoIterator<Item = OsString>,
+) -> Result<(T, RosArgs), Exit> {
+    let (own, ros) = split_ros_args(args).map_err(|e| Exit::usage(e.to_string()))?;
+    match T::try_parse_from(own) {
+        Ok(t) => Ok((t, ros)),
+        Err(e) => {
+            use clap::error::ErrorKind;
+            match e.kind() {
+                ErrorKind::DisplayHelp
+                | ErrorKind::DisplayVersion
+                | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+                    let _ = e.print();
+                    Err(Exit::quiet(0))
+                }
+                _ => Err(Exit::usage(clap_one_line(&e))),
+            }
+        }
+    }
+}
+
+/// clap's first line, without its `error: ` prefix, plus where to look for more.
+fn clap_one_line(e: &clap::Error) -> String {
+    let text = e.render().to_string();
+    let first = text
+        .lines()
+        .map(str::trim)
+        .find(|l| !l.is_empty())
+        .unwrap_or("invalid arguments");
+    format!(
+        "{} (see --help)",
+        first.strip_prefix("error: ").unwrap_or(first)
+    )
+}
+
+/// The flags every node binary has.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct CommonArgs {
+    /// Scenario file (TOML). Default: the paper's setup (scenarios/paper.toml, built in).
+    /// Parameter `scenario`.
+    #[arg(long, value_name = "FILE")]
+    pub scenario: Option<PathBuf>,
+    /// Overrides the scenario's case: AGR, AGRMF, SOFM+AGRMF, KMEANS+AGRMF or DBSCAN+AGRMF.
+    /// Parameter `case`.
+    #[arg(long, value_name = "NAME")]
+    pub case: Option<String>,
+    /// Overrides the scenario's seed. Parameter `seed`.
+    #[arg(long, value_name = "N")]
+    pub seed: Option<u64>,
+    /// Per-tick deadline in ms [default: 2000]. The world steps without the moves still missing
+    /// after it; the other nodes give up when the world has been silent for ten deadlines.
+    /// Parameter `deadline_ms`.
+    #[arg(long, value_name = "MS")]
+    pub deadline_ms: Option<u64>,
+    /// How long to wait for the peers at the start, in seconds [default: 60]. The world waits
+    /// for every node's hello, the other nodes for the world's first state.
+    /// Parameter `join_timeout_s`.
+    #[arg(long, value_name = "S")]
+    pub join_timeout_s: Option<f64>,
+}
+
+/// [`CommonArgs`] with parameters and defaults applied.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Common {
+    pub scenario: Option<PathBuf>,
+    pub case: Option<String>,
+    pub seed: Option<u64>,
+    pub deadline: Duration,
+    pub join_timeout: Duration,
+}
+
+impl CommonArgs {
+    /// Flags win over parameters, parameters over defaults.
+    pub fn resolve(&self, params: &Overrides) -> Result<Common, Exit> {
+        let p = |e: crate::params::ParamError| Exit::usage(e.to_string());
+        let scenario = match &self.scenario {
+            Some(s) => Some(s.clone()),
+            None => params
+                .string("scenario")
+                .map_err(p)?
+                .filter(|s| !s.is_empty() && s != BUILTIN_SCENARIO)
+                .map(PathBuf::from),
+        };
+        let case = match &self.case {
+            Some(c) => Some(c.clone()),
+            None => params.string("case").map_err(p)?,
+        };
+        let seed = match self.seed {
+            Some(s) => Some(s),
+            None => params.unsigned("seed").map_err(p)?,
+        };
+        let deadline_ms = match self.deadline_ms {
+            Some(d) => d,
+            None => params
+                .unsigned("deadline_ms")
+                .map_err(p)?
+                .unwrap_or(DEFAULT_DEADLINE_MS),
+        };
+        if deadline_ms == 0 {
+            return Err(Exit::usage("--deadline-ms must be at least 1"));
+        }
+        let join = match self.join_timeout_s {
+            Some(j) => j,
+            None => params
+                .number("join_timeout_s")
+                .map_err(p)?
+                .unwrap_or(DEFAULT_JOIN_TIMEOUT_S),
+        };
+        if !(join.is_finite() && join > 0.0 && join <= 86_400.0) {
+            return Err(Exit::usage(format!(
+                "--join-timeout-s must be in (0, 86400] (got {join})"
+            )));
+        }
+        Ok(Common {
+            scenario,
+            case,
+            seed,
+            deadline: Duration::from_millis(deadline_ms),
+            join_timeout: Duration::from_secs_f64(join),
+        })
+    }
+}
+
+/// The `scenario` parameter's value when the built-in paper scenario is used.
+pub const BUILTIN_SCENARIO: &str = "builtin:paper";
+
+impl Common {
+    /// The `scenario` parameter as declared.
+    pub fn scenario_param(&self) -> String {
+        self.scenario
+            .as_ref()
+            .map_or(BUILTIN_SCENARIO.to_string(), |p| p.display().to_string())
+    }
+}
+
+/// A small runtime: the nodes' work is one event loop, and RustDDS has its own threads.
+pub fn runtime() -> Result<tokio::runtime::Runtime, Exit> {
+    tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .map_err(|e| Exit::failure(format!("cannot start the async runtime: {e}")))
+}
+
+/// Resolves when the process is asked to stop; the value is the conventional exit status
+/// (130 for SIGINT, 143 for SIGTERM).
+pub async fn terminated() -> u8 {
+    use tokio::signal::unix::{signal, SignalKind};
+    let (Ok(mut int), Ok(mut term)) = (
+        signal(SignalKind::interrupt()),
+        signal(SignalKind::terminate()),
+    ) else {
+        return std::future::pending().await;
+    };
+    tokio::select! {
+        _ = int.recv() => 130,
+        _ = term.recv() => 143,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Debug, Parser)]
+    #[command(name = "demo")]
+    struct Demo {
+        #[command(flatten)]
+        common: CommonArgs,
+        #[arg(long)]
+        id: Option<u32>,
+    }
+
+    fn argv(args: &[&str]) -> Vec<OsString> {
+        std::iter::once("demo")
+            .chain(args.iter().copied())
+            .map(OsString::from)
+            .collect()
+    }
+
+    #[test]
+    fn own_flags_and_ros_args_are_separated() {
+        let (d, ros) = parse_from::<Demo>(argv(&[
+            "--id",
+            "3",
+            "--ros-args",
+            "-r",
+            "__ns:=/x",
+            "-p",
+            "seed:=9",
+            "--",
+            "--seed",
+            "4",
+        ]))
+        .unwrap();
+        assert_eq!(d.id, Some(3));
+        assert_eq!(d.common.seed, Some(4));
+        assert_eq!(ros.params.len(), 1);
+        assert_eq!(ros.for_node("demo").namespace, "/x");
+    }
+
+    #[test]
+    fn bad_flags_are_one_line_usage_errors() {
+        let e = parse_from::<Demo>(argv(&["--bogus"])).unwrap_err();
+        assert_eq!(e.code, EXIT_USAGE);
+        assert!(!e.message.contains('\n'));
+        assert!(e.message.contains("--bogus"), "{}", e.message);
+        let e = parse_from::<Demo>(argv(&["--ros-args", "-r", "nonsense"])).unwrap_err();
+        assert_eq!(e.code, EXIT_USAGE);
+        assert!(e.message.contains("nonsense"), "{}", e.message);
+    }
+
+    #[test]
+    fn flags_win_over_parameters_and_defaults_fill_in() {
+        let mut o = Overrides::default();
+        o.insert("seed", ros2_client::ParameterValue::Integer(5));
+        o.insert("deadline_ms", ros2_client::ParameterValue::Integer(300));
+        o.insert(
+            "scenario",
+            ros2_client::ParameterValue::String("s.toml".into()),
+        );
+        let c = CommonArgs {
+            seed: Some(7),
+            ..Default::default()
+        }
+        .resolve(&o)
+        .unwrap();
+        assert_eq!(c.seed, Some(7));
+        assert_eq!(c.deadline, Duration::from_millis(300));
+        assert_eq!(c.join_timeout, Duration::from_secs(60));
+        assert_eq!(c.scenario, Some(PathBuf::from("s.toml")));
+        assert_eq!(c.scenario_param(), "s.toml");
+    }
+
+    #[test]
+    fn wrong_parameter_types_and_ranges_are_usage_errors() {
+        let mut o = Overrides::default();
+        o.insert("seed", ros2_client::ParameterValue::String("x".into()));
+        assert_eq!(
+            CommonArgs::default().resolve(&o).unwrap_err().code,
+            EXIT_USAGE
+        );
+        let bad = CommonArgs {
+            deadline_ms: Some(0),
+            ..Default::default()
+        };
+        assert!(bad.resolve(&Overrides::default()).is_err());
+        let bad = CommonArgs {
+            join_timeout_s: Some(f64::NAN),
+            ..Default::default()
+        };
+        assert!(bad.resolve(&Overrides::default()).is_err());
+    }
+}

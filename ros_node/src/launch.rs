@@ -1,0 +1,116 @@
+//! The start of every node binary after its flags are parsed: logging, the DDS environment, the
+//! parameters supplied for this node, and then the node itself with its /rosout bridge and its
+//! spinner. Each step's failure is a one-line exit (2 for bad input, 1 for DDS trouble).
+
+use crate::cli::Exit;
+use crate::env::DdsEnv;
+use crate::logging::{self, LogConfig, RosoutSink};
+use crate::node::{NodeError, NodeSpec, RosNode};
+use crate::params::{Overrides, ParamTable};
+use crate::ros_args::{NodeArgs, RosArgs};
+use ros2_client::ParameterValue;
+
+pub struct Launch {
+    pub ros: RosArgs,
+    pub node_args: NodeArgs,
+    pub overrides: Overrides,
+    pub dds: DdsEnv,
+    log: LogConfig,
+    rosout: RosoutSink,
+}
+
+/// `/ns/name` for a namespace and a base name.
+pub fn fully_qualified(namespace: &str, name: &str) -> String {
+    format!("{}/{name}", namespace.trim_end_matches('/'))
+}
+
+impl Launch {
+    /// Sets up logging and reads the environment and parameters for the node whose built-in
+    /// name is `default_name`.
+    pub fn new(default_name: &str, ros: RosArgs) -> Result<Self, Exit> {
+        let node_args = ros.for_node(default_name);
+        let names = [default_name, node_args.node_name.as_str()];
+        let log = LogConfig::new(&ros, &names, std::env::var("RUST_LOG").ok().as_deref());
+        let rosout = logging::init(&log, &node_args.node_name);
+        let dds = DdsEnv::from_env().map_err(|e| Exit::usage(e.to_string()))?;
+        for note in &dds.notes {
+            tracing::warn!("{note}");
+        }
+        if let Some(enclave) = &ros.enclave {
+            tracing::warn!("--enclave {enclave} is ignored: these nodes run without DDS security");
+        }
+        let fqn = fully_qualified(&node_args.namespace, &node_args.node_name);
+        let overrides =
+            Overrides::collect(&ros, &fqn, &names).map_err(|e| Exit::usage(e.to_string()))?;
+        Ok(Self {
+            ros,
+            node_args,
+            overrides,
+            dds,
+            log,
+            rosout,
+        })
+    }
+
+    /// Creates the node with `params` declared, attaches /rosout and starts the spinner. Must
+    /// run inside the tokio runtime.
+    pub fn start_node(&self, params: &ParamTable) -> Result<RosNode, Exit> {
+        self.report_unused(params);
+        let mut node = RosNode::create(NodeSpec {
+            args: &self.node_args,
+            params,
+            dds: &self.dds,
+            rosout: self.log.rosout,
+        })
+        .map_err(|e| match e {
+            NodeError::Name(_) | NodeError::NodeName { .. } => Exit::usage(e.to_string()),
+            other => Exit::failure(other.to_string()),
+        })?;
+        self.rosout.attach(node.rosout_writer(), node.logger_name());
+        node.spawn_spinner()
+            .map_err(|e| Exit::failure(e.to_string()))?;
+        tracing::info!(
+            "node {} up: ROS domain {}, {}",
+            node.fully_qualified_name(),
+            node.domain_id(),
+            if self.dds.localhost_only {
+                "loopback only"
+            } else {
+                "all interfaces"
+            }
+        );
+        Ok(node)
+    }
+
+    /// Warns about supplied parameters the node does not have, or does not use as given.
+    fn report_unused(&self, params: &ParamTable) {
+        for (name, supplied) in self.overrides.iter() {
+            match params.get(name) {
+                None if supplied.specific && name != "use_sim_time" => tracing::warn!(
+                    "parameter `{name}` from {} is not a parameter of this node; ignored",
+                    supplied.source
+                ),
+                Some(declared) if !same_value(declared, &supplied.value) => tracing::warn!(
+                    "parameter `{name}` = {:?} from {} is not used: the node runs with {:?} \
+                     (a flag, or the scenario file, decides it)",
+                    supplied.value,
+                    supplied.source,
+                    declared
+                ),
+                _ => {}
+            }
+        }
+    }
+}
+
+fn same_value(a: &ParameterValue, b: &ParameterValue) -> bool {
+    let num = |v: &ParameterValue| match v {
+        ParameterValue::Integer(i) => Some(*i as f64),
+        ParameterValue::Double(d) => Some(*d),
+        _ => None,
+    };
+    match (num(a), num(b)) {
+        (Some(x), Some(y)) => x == y,
+        _ => a == b,
+    }
+}

@@ -1,0 +1,213 @@
+//! One ROS 2 node of the pursuit: its own DDS participant (domain and interfaces from the
+//! environment), its name and namespace after `--ros-args`, its declared parameters served
+//! through the standard parameter services, and typed publishers and subscriptions built from
+//! the topic table, so no binary spells a topic name, a type name or a QoS by hand.
+
+use crate::env::DdsEnv;
+use crate::names::{resolve, NameError, Remapper};
+use crate::params::ParamTable;
+use crate::qos::profile;
+use crate::ros_args::NodeArgs;
+use pursuit_msgs::topics::Topic;
+use pursuit_msgs::{RosMessage, PACKAGE};
+use ros2_client::dds::rustdds::DomainParticipantBuilder;
+use ros2_client::log::Log;
+use ros2_client::{
+    Context, MessageTypeName, Name, Node, NodeName, NodeOptions, ParameterValue, Publisher,
+    RosoutRaw, Subscription,
+};
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+/// A node that could not be set up. One line.
+#[derive(Debug, thiserror::Error)]
+pub enum NodeError {
+    #[error(transparent)]
+    Name(#[from] NameError),
+    #[error("invalid node name `{namespace}` / `{name}`: {why}")]
+    NodeName {
+        namespace: String,
+        name: String,
+        why: String,
+    },
+    #[error("DDS: {0}")]
+    Dds(String),
+    #[error("topic `{topic}` carries {expected}, not {got}")]
+    TypeMismatch {
+        topic: &'static str,
+        expected: &'static str,
+        got: &'static str,
+    },
+}
+
+/// What a node is made from.
+pub struct NodeSpec<'a> {
+    pub args: &'a NodeArgs,
+    pub params: &'a ParamTable,
+    pub dds: &'a DdsEnv,
+    /// Whether to create the /rosout writer.
+    pub rosout: bool,
+}
+
+pub struct RosNode {
+    // Declared before the context so it is dropped first: the node leaves the ROS graph
+    // before its participant goes away.
+    node: Node,
+    context: Context,
+    remapper: Remapper,
+    namespace: String,
+    name: String,
+}
+
+impl RosNode {
+    pub fn create(spec: NodeSpec<'_>) -> Result<Self, NodeError> {
+        let args = spec.args;
+        let node_name =
+            NodeName::new(&args.namespace, &args.node_name).map_err(|e| NodeError::NodeName {
+                namespace: args.namespace.clone(),
+                name: args.node_name.clone(),
+                why: e.to_string(),
+            })?;
+        let remapper = Remapper::new(args)?;
+        let mut builder = DomainParticipantBuilder::new(spec.dds.domain_id);
+        if let Some(nets) = spec.dds.only_networks() {
+            builder = builder.with_only_networks(nets);
+        }
+        let participant = builder
+            .build()
+            .map_err(|e| NodeError::Dds(format!("cannot create the participant: {e}")))?;
+        let context = Context::from_domain_participant(participant)
+            .map_err(|e| NodeError::Dds(format!("cannot create the ROS context: {e}")))?;
+
+        let mut options = NodeOptions::new()
+            .enable_rosout(spec.rosout)
+            .start_parameter_services(true);
+        let fixed: BTreeMap<String, ParameterValue> =
+            spec.params.entries().iter().cloned().collect();
+        for (name, value) in spec.params.entries() {
+            options = options.declare_parameter(name, value.clone());
+        }
+        options = options.parameter_validator(Box::new(move |name, value| match fixed.get(name) {
+            Some(v) if v == value => Ok(()),
+            Some(_) => Err(format!(
+                "parameter `{name}` is fixed for the episode; restart the node with \
+                     --ros-args -p {name}:=VALUE"
+            )),
+            None => Err(format!("no parameter `{name}`")),
+        }));
+        let node = context
+            .new_node(node_name, options)
+            .map_err(|e| NodeError::Dds(format!("cannot create the node: {e}")))?;
+        Ok(Self {
+            node,
+            context,
+            remapper,
+            namespace: args.namespace.clone(),
+            name: args.node_name.clone(),
+        })
+    }
+
+    /// The base name (after `__node`).
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    pub fn namespace(&self) -> &str {
+        &self.namespace
+    }
+
+    pub fn fully_qualified_name(&self) -> String {
+        self.node.fully_qualified_name()
+    }
+
+    /// The ROS logger name: the namespace and name joined by dots (`ns.pursuer_0`).
+    pub fn logger_name(&self) -> String {
+        let ns = self.namespace.trim_matches('/').replace('/', ".");
+        if ns.is_empty() {
+            self.name.clone()
+        } else {
+            format!("{ns}.{}", self.name)
+        }
+    }
+
+    pub fn domain_id(&self) -> u16 {
+        self.context.domain_id()
+    }
+
+    /// The escape hatch for what this type does not wrap.
+    pub fn node(&self) -> &Node {
+        &self.node
+    }
+
+    /// The /rosout writer (empty when rosout is off), for the logging bridge.
+    pub fn rosout_writer(&self) -> Arc<Option<Publisher<Log>>> {
+        self.node.rosout_writer()
+    }
+
+    /// The fully qualified, remapped name of a topic of the table.
+    pub fn topic_name(&self, topic: &Topic) -> Result<String, NameError> {
+        let fqn = resolve(topic.name, &self.namespace, &self.name)?;
+        Ok(self.remapper.apply(&fqn).to_string())
+    }
+
+    fn dds_topic<M: RosMessage>(
+        &self,
+        topic: &Topic,
+    ) -> Result<ros2_client::dds::rustdds::Topic, NodeError> {
+        if M::TYPE_NAME != topic.type_name {
+            return Err(NodeError::TypeMismatch {
+                topic: topic.name,
+                expected: topic.type_name,
+                got: M::TYPE_NAME,
+            });
+        }
+        let fqn = self.topic_name(topic)?;
+        let name = Name::parse(&fqn).map_err(|e| NameError {
+            name: fqn.clone(),
+            why: e.to_string(),
+        })?;
+        self.node
+            .create_topic(
+                &name,
+                MessageTypeName::new(PACKAGE, M::TYPE_NAME),
+                &profile(&topic.qos),
+            )
+            .map_err(|e| NodeError::Dds(format!("cannot create topic {fqn}: {e}")))
+    }
+
+    pub fn publisher<M: RosMessage + Serialize>(
+        &mut self,
+        topic: &Topic,
+    ) -> Result<Publisher<M>, NodeError> {
+        let t = self.dds_topic::<M>(topic)?;
+        self.node
+            .create_publisher(&t, Some(profile(&topic.qos)))
+            .map_err(|e| NodeError::Dds(format!("cannot publish on {}: {e}", topic.name)))
+    }
+
+    pub fn subscription<M: RosMessage + DeserializeOwned + 'static>(
+        &mut self,
+        topic: &Topic,
+    ) -> Result<Subscription<M>, NodeError> {
+        let t = self.dds_topic::<M>(topic)?;
+        self.node
+            .create_subscription(&t, Some(profile(&topic.qos)))
+            .map_err(|e| NodeError::Dds(format!("cannot subscribe to {}: {e}", topic.name)))
+    }
+
+    /// Runs the node's background work (graph bookkeeping, parameter services) on the current
+    /// tokio runtime until the node is dropped.
+    pub fn spawn_spinner(&mut self) -> Result<tokio::task::JoinHandle<()>, NodeError> {
+        let spinner = self
+            .node
+            .spinner()
+            .map_err(|e| NodeError::Dds(format!("cannot start the spinner: {e}")))?;
+        Ok(tokio::spawn(async move {
+            if let Err(e) = spinner.spin().await {
+                tracing::warn!("node spinner stopped: {e}");
+            }
+        }))
+    }
+}
