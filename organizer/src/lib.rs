@@ -4,8 +4,21 @@
 //! flexibility degree, and each group's immediate payoff map (eq. 4). Pure and deterministic:
 //! its only randomness is its own generator seeded from the scenario.
 
+pub mod coalition;
+pub mod dbscan;
+pub mod flexibility;
+pub mod grouping;
+pub mod kmeans;
 pub mod machine;
+pub mod membership;
+pub mod outcome;
+pub mod payoff;
+pub mod points;
+pub mod priority;
+pub mod round;
 pub mod schedule;
+pub mod sofm;
 
 pub use machine::{OrganizerMachine, OrganizerOutput, OrganizerRejection};
+pub use round::{plan_round, RoundInput, RoundPlan};
 pub use schedule::{round_due, RoundClock, RoundTrigger};

@@ -1,0 +1,210 @@
+//! A group's immediate payoff map (eq. 4, Section 4.2):
+//!
+//! r_group(x, y) = Σ_{i∈group} Re_i · pr_i · exp(−((x − x_i)² + (y − y_i)²) / (2σ²))
+//!
+//! Each evader's reward is spread as a Gaussian over the cells around it, so overlapping
+//! evaders of one group raise a ridge between them that draws the coalition to surround the
+//! group rather than one evader. The paper prints the exponent without σ; σ = 1 matches it.
+//!
+//! Only a window is sent: the bounding box of the group's evaders widened by the configured
+//! margin and clipped to the grid. Beyond ⌈3σ⌉ cells a Gaussian is under 1.2 % of its peak,
+//! and pursuers treat cells outside the window as paying 0.
+
+use pursuit_msgs::PayoffMap;
+use world::{Cell, Grid};
+
+/// One evader's term of eq. 4.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PayoffSource {
+    pub cell: Cell,
+    /// Re_i.
+    pub reward: f64,
+    /// pr_i.
+    pub priority: f64,
+}
+
+/// Eq. 4 at one cell.
+pub fn payoff_at(sources: &[PayoffSource], sigma: f64, x: i32, y: i32) -> f64 {
+    let two_s2 = 2.0 * sigma * sigma;
+    sources
+        .iter()
+        .map(|s| {
+            let dx = f64::from(x - s.cell.x);
+            let dy = f64::from(y - s.cell.y);
+            s.reward * s.priority * (-(dx * dx + dy * dy) / two_s2).exp()
+        })
+        .sum()
+}
+
+/// The window `(origin_x, origin_y, width, height)` for the sources: their bounding box
+/// ± `margin`, clipped to the grid. Empty (all zero) without sources.
+pub fn window(grid: &Grid, sources: &[PayoffSource], margin: u32) -> (i32, i32, u32, u32) {
+    let Some(first) = sources.first() else {
+        return (0, 0, 0, 0);
+    };
+    let (mut x0, mut y0, mut x1, mut y1) = (first.cell.x, first.cell.y, first.cell.x, first.cell.y);
+    for s in sources {
+        x0 = x0.min(s.cell.x);
+        y0 = y0.min(s.cell.y);
+        x1 = x1.max(s.cell.x);
+        y1 = y1.max(s.cell.y);
+    }
+    let m = i64::from(margin);
+    let clip = |v: i64, size: u32| v.clamp(0, i64::from(size) - 1);
+    let (x0, x1) = (
+        clip(i64::from(x0) - m, grid.width()),
+        clip(i64::from(x1) + m, grid.width()),
+    );
+    let (y0, y1) = (
+        clip(i64::from(y0) - m, grid.height()),
+        clip(i64::from(y1) + m, grid.height()),
+    );
+    // The grid sides are at most world::scenario::MAX_SIDE, so these fit in i32 / u32.
+    (
+        x0 as i32,
+        y0 as i32,
+        (x1 - x0 + 1) as u32,
+        (y1 - y0 + 1) as u32,
+    )
+}
+
+/// Where the map belongs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MapLabel<'a> {
+    pub round: u32,
+    pub group_id: u32,
+    pub pursuer_ids: &'a [u32],
+}
+
+/// The message for one group. The Gaussian separates into a row factor and a column factor,
+/// so a window costs (width + height) exponentials per evader instead of one per cell.
+pub fn payoff_map(
+    grid: &Grid,
+    sources: &[PayoffSource],
+    sigma: f64,
+    margin: u32,
+    label: MapLabel,
+) -> PayoffMap {
+    let (ox, oy, w, h) = window(grid, sources, margin);
+    let (wu, hu) = (w as usize, h as usize);
+    let mut acc = vec![0.0f64; wu * hu];
+    let mut gx = vec![0.0f64; wu];
+    let mut gy = vec![0.0f64; hu];
+    let two_s2 = 2.0 * sigma * sigma;
+    let gauss = |d: i32| {
+        let d = f64::from(d);
+        (-(d * d) / two_s2).exp()
+    };
+    for s in sources {
+        let weight = s.reward * s.priority;
+        for (col, g) in gx.iter_mut().enumerate() {
+            *g = gauss(ox + col as i32 - s.cell.x);
+        }
+        for (row, g) in gy.iter_mut().enumerate() {
+            *g = weight * gauss(oy + row as i32 - s.cell.y);
+        }
+        for (row, line) in acc.chunks_exact_mut(wu.max(1)).enumerate().take(hu) {
+            let fy = gy[row];
+            for (v, fx) in line.iter_mut().zip(&gx) {
+                *v += fy * fx;
+            }
+        }
+    }
+    PayoffMap {
+        round: label.round,
+        group_id: label.group_id,
+        pursuer_ids: label.pursuer_ids.to_vec(),
+        origin_x: ox,
+        origin_y: oy,
+        width: w,
+        height: h,
+        values: acc.into_iter().map(|v| v as f32).collect(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn src(x: i32, y: i32, reward: f64, priority: f64) -> PayoffSource {
+        PayoffSource {
+            cell: Cell::new(x, y),
+            reward,
+            priority,
+        }
+    }
+
+    fn value(map: &PayoffMap, x: i32, y: i32) -> f32 {
+        let col = (x - map.origin_x) as usize;
+        let row = (y - map.origin_y) as usize;
+        map.values[row * map.width as usize + col]
+    }
+
+    const LABEL: MapLabel<'static> = MapLabel {
+        round: 3,
+        group_id: 1,
+        pursuer_ids: &[4, 7],
+    };
+
+    #[test]
+    fn eq4_by_hand() {
+        // Re = 2, pr = 1.5 at (5, 5), σ = 1: peak 3; one cell off 3·e^{-1/2}; (6, 6) 3·e^{-1}.
+        let s = [src(5, 5, 2.0, 1.5)];
+        assert_eq!(payoff_at(&s, 1.0, 5, 5), 3.0);
+        assert!((payoff_at(&s, 1.0, 6, 5) - 3.0 * (-0.5f64).exp()).abs() < 1e-12);
+        assert!((payoff_at(&s, 1.0, 6, 6) - 3.0 * (-1.0f64).exp()).abs() < 1e-12);
+        // σ = 2 at distance 2: e^{-4/8}.
+        assert!((payoff_at(&s, 2.0, 7, 5) - 3.0 * (-0.5f64).exp()).abs() < 1e-12);
+        // Two evaders add up: halfway between (0,0) and (2,0), both weight 1.
+        let two = [src(0, 0, 1.0, 1.0), src(2, 0, 1.0, 1.0)];
+        assert!((payoff_at(&two, 1.0, 1, 0) - 2.0 * (-0.5f64).exp()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn map_values_match_eq4_at_known_cells() {
+        let grid = Grid::new(20, 20);
+        let s = [src(5, 5, 2.0, 1.5), src(8, 6, 3.0, 0.5)];
+        let map = payoff_map(&grid, &s, 1.0, 4, LABEL);
+        assert_eq!((map.round, map.group_id), (3, 1));
+        assert_eq!(map.pursuer_ids, vec![4, 7]);
+        assert_eq!(map.values.len(), (map.width * map.height) as usize);
+        for (x, y) in [(5, 5), (8, 6), (6, 5), (1, 1), (12, 10), (7, 7)] {
+            let want = payoff_at(&s, 1.0, x, y) as f32;
+            assert!(
+                (value(&map, x, y) - want).abs() <= 1e-6 * want.max(1.0),
+                "({x},{y})"
+            );
+        }
+        assert!((value(&map, 5, 5) - (3.0 + 1.5 * (-5.0f64).exp()) as f32).abs() < 1e-6);
+    }
+
+    #[test]
+    fn window_bounds() {
+        let grid = Grid::new(20, 10);
+        // Box (5..=8, 5..=6) ± 4 → x 1..=12, y 1..=9 clipped to 9.
+        let s = [src(5, 5, 1.0, 1.0), src(8, 6, 1.0, 1.0)];
+        assert_eq!(window(&grid, &s, 4), (1, 1, 12, 9));
+        // Near the corner: clipped at 0.
+        let corner = [src(0, 1, 1.0, 1.0)];
+        assert_eq!(window(&grid, &corner, 3), (0, 0, 4, 5));
+        // Far corner.
+        let far = [src(19, 9, 1.0, 1.0)];
+        assert_eq!(window(&grid, &far, 2), (17, 7, 3, 3));
+        assert_eq!(window(&grid, &[], 2), (0, 0, 0, 0));
+        // A huge margin covers the whole grid and no more.
+        assert_eq!(window(&grid, &s, u32::MAX), (0, 0, 20, 10));
+        let map = payoff_map(&grid, &corner, 1.0, 3, LABEL);
+        assert_eq!(
+            (map.origin_x, map.origin_y, map.width, map.height),
+            (0, 0, 4, 5)
+        );
+        assert_eq!(value(&map, 0, 1), 1.0);
+    }
+
+    #[test]
+    fn no_sources_empty_map() {
+        let map = payoff_map(&Grid::new(5, 5), &[], 1.0, 2, LABEL);
+        assert_eq!((map.width, map.height), (0, 0));
+        assert!(map.values.is_empty());
+    }
+}
