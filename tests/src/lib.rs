@@ -1,1 +1,214 @@
-//! placeholder
+//! Shared pieces of the system tests: the repository's paths, the release binaries, private
+//! network namespaces (every DDS process of a test runs inside one, deleted afterwards even
+//! when the test fails), the rclpy virtualenv, and processes that cannot outlive a test.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::time::{Duration, Instant};
+
+pub fn repo_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("tests/ sits in the repository")
+        .to_path_buf()
+}
+
+/// A release binary of the workspace; `tests/run_all.sh` builds them before the tests run.
+pub fn release_bin(name: &str) -> PathBuf {
+    let p = repo_root().join("target/release").join(name);
+    assert!(
+        p.exists(),
+        "{} is missing: run `cargo build --release --workspace --bins` first",
+        p.display()
+    );
+    p
+}
+
+/// The rclpy virtualenv made by `launch_scripts/setup_ros_env.sh`.
+pub fn venv() -> PathBuf {
+    std::env::var_os("PURSUIT_VENV")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| repo_root().join(".venv"))
+}
+
+/// The environment `launch_scripts/ros_env.sh` sets, for running rclpy helpers.
+pub fn ros_env(cmd: &mut Command) -> &mut Command {
+    let v = venv();
+    let path = format!(
+        "{}:{}",
+        v.join("bin").display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
+    cmd.env("VIRTUAL_ENV", &v)
+        .env("PATH", path)
+        .env("AMENT_PREFIX_PATH", &v)
+        .env("CMAKE_PREFIX_PATH", &v)
+        .env("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+        .env("ROS_VERSION", "2")
+        .env("ROS_PYTHON_VERSION", "3")
+        .env("ROS_DISTRO", "kilted")
+}
+
+/// Whether this test may create namespaces (root with `ip`). Multi-process tests need it; CI
+/// runs as root, so there a missing capability is a failure, not a skip.
+pub fn assert_can_use_netns() {
+    let ok = Command::new("ip")
+        .args(["netns", "list"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    let root = std::env::var("USER").map(|u| u == "root").unwrap_or(false) || euid_is_root();
+    assert!(
+        ok && root,
+        "multi-process tests need root and `ip netns` (they keep DDS inside a private namespace)"
+    );
+}
+
+fn euid_is_root() -> bool {
+    Command::new("id")
+        .arg("-u")
+        .output()
+        .is_ok_and(|o| String::from_utf8_lossy(&o.stdout).trim() == "0")
+}
+
+/// A private network namespace with only loopback; deleted (with whatever still runs in it)
+/// when dropped.
+pub struct Netns {
+    name: String,
+}
+
+impl Netns {
+    pub fn create() -> Netns {
+        assert_can_use_netns();
+        let out = Command::new("bash")
+            .arg(repo_root().join("launch_scripts/netns.sh"))
+            .arg("create")
+            .output()
+            .expect("run netns.sh");
+        assert!(
+            out.status.success(),
+            "netns.sh create failed: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let name = String::from_utf8_lossy(&out.stdout).trim().to_string();
+        assert!(!name.is_empty(), "netns.sh create printed no name");
+        Netns { name }
+    }
+
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// A command that runs `program` inside the namespace.
+    pub fn command(&self, program: impl AsRef<std::ffi::OsStr>) -> Command {
+        let mut c = Command::new("ip");
+        c.args(["netns", "exec", &self.name]).arg(program);
+        c
+    }
+}
+
+impl Drop for Netns {
+    fn drop(&mut self) {
+        let _ = Command::new("bash")
+            .arg(repo_root().join("launch_scripts/netns.sh"))
+            .args(["delete", &self.name])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .status();
+    }
+}
+
+/// A child process killed when dropped, so a failing test leaves nothing running.
+pub struct Guarded(pub Child);
+
+impl Guarded {
+    pub fn spawn(cmd: &mut Command) -> Guarded {
+        Guarded(
+            cmd.spawn()
+                .unwrap_or_else(|e| panic!("cannot start {cmd:?}: {e}")),
+        )
+    }
+
+    /// Waits up to `limit`; kills the process and panics when it is exceeded.
+    pub fn wait_for(&mut self, limit: Duration, what: &str) -> ExitStatus {
+        let start = Instant::now();
+        loop {
+            if let Some(status) = self.0.try_wait().expect("wait on child") {
+                return status;
+            }
+            if start.elapsed() > limit {
+                let _ = self.0.kill();
+                panic!("{what} did not finish within {limit:?}");
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+}
+
+impl Drop for Guarded {
+    fn drop(&mut self) {
+        if let Ok(None) = self.0.try_wait() {
+            let _ = self.0.kill();
+            let _ = self.0.wait();
+        }
+    }
+}
+
+/// A scratch directory removed when dropped.
+pub struct Scratch(pub PathBuf);
+
+impl Scratch {
+    pub fn new(tag: &str) -> Scratch {
+        let dir =
+            std::env::temp_dir().join(format!("pursuit-{tag}-{}-{}", std::process::id(), nanos()));
+        std::fs::create_dir_all(&dir).expect("create scratch dir");
+        Scratch(dir)
+    }
+
+    pub fn path(&self, file: &str) -> PathBuf {
+        self.0.join(file)
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        if std::env::var_os("PURSUIT_KEEP_SCRATCH").is_none() {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+}
+
+fn nanos() -> u128 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_nanos())
+        .unwrap_or(0)
+}
+
+/// Reads a result JSON file.
+pub fn read_json(path: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(path)
+        .unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{} is not JSON: {e}", path.display()))
+}
+
+/// Runs `launch_scripts/run_scenario.sh` with `args` (inside its own namespace via `--netns`)
+/// and returns (exit status, stdout, stderr).
+pub fn run_scenario(args: &[&str], limit: Duration) -> (ExitStatus, String, String) {
+    assert_can_use_netns();
+    let out_dir = Scratch::new("launch-log");
+    let stdout = std::fs::File::create(out_dir.path("stdout")).unwrap();
+    let stderr = std::fs::File::create(out_dir.path("stderr")).unwrap();
+    let mut cmd = Command::new("bash");
+    cmd.arg(repo_root().join("launch_scripts/run_scenario.sh"))
+        .arg("--netns")
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(stdout)
+        .stderr(stderr);
+    let mut child = Guarded::spawn(&mut cmd);
+    let status = child.wait_for(limit, "run_scenario.sh");
+    let read = |f: &str| std::fs::read_to_string(out_dir.path(f)).unwrap_or_default();
+    (status, read("stdout"), read("stderr"))
+}
