@@ -1,8 +1,8 @@
 # shellcheck shell=bash
 # Source this file (bash) to use the ROS 2 environment that setup_ros_env.sh builds:
 #   source launch_scripts/ros_env.sh
-# It activates the virtualenv and sets what rclpy and rosidl look for at run time. Sourcing it
-# twice does not grow PATH or the library paths.
+# It activates the virtualenv and sets the ROS 2 variables that tools expect. Sourcing it twice
+# does not grow the path lists.
 #
 # PURSUIT_VENV overrides the virtualenv location (default: <repo>/.venv), as in setup_ros_env.sh.
 
@@ -23,17 +23,13 @@ else
 
   export VIRTUAL_ENV="$_pursuit_venv"
   _pursuit_prepend PATH "$_pursuit_venv/bin"
-  # ament's resource index (rmw implementations, type support, message packages) lives in the
-  # virtualenv prefix; rclpy finds rmw_fastrtps_cpp through it.
+  # The ament prefix (resource index, cmake configs) is the virtualenv: building another
+  # interface package against it or looking packages up in the index needs these.
   _pursuit_prepend AMENT_PREFIX_PATH "$_pursuit_venv"
   _pursuit_prepend CMAKE_PREFIX_PATH "$_pursuit_venv"
-  # The generated pursuit_msgs libraries are installed in <prefix>/lib; the wheels carry
-  # RPATHs of their own, ours do not.
-  _pursuit_prepend LD_LIBRARY_PATH "$_pursuit_venv/lib"
-  _pursuit_py_site="$("$_pursuit_venv/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')"
-  _pursuit_prepend PYTHONPATH "$_pursuit_py_site"
-  unset _pursuit_py_site
-
+  # No LD_LIBRARY_PATH or PYTHONPATH: with pursuit_msgs installed into the virtualenv prefix,
+  # the venv's interpreter loads rclpy, Fast DDS and pursuit_msgs without them (checked with
+  # an empty environment), and setting them would leak cp311 modules into other interpreters.
   export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
   export ROS_VERSION=2
   export ROS_PYTHON_VERSION=3

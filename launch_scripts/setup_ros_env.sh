@@ -235,4 +235,8 @@ fi
 # 5. The result must be usable.
 ((CHECKED)) || import_check || die "python cannot import pursuit_msgs.msg.WorldState from $VENV"
 log "ok: 'from pursuit_msgs.msg import WorldState' works in $VENV"
-log "use it with: source $REPO/launch_scripts/ros_env.sh"
+if [[ -n "${PURSUIT_VENV:-}" ]]; then
+  log "use it with: PURSUIT_VENV=$VENV source $REPO/launch_scripts/ros_env.sh"
+else
+  log "use it with: source $REPO/launch_scripts/ros_env.sh"
+fi
