@@ -137,7 +137,9 @@ pub const ALL: &[Topic] = &[
 
 /// The topic table as docs/PROTOCOL.md shows it (a test keeps the two equal).
 pub fn markdown_table() -> String {
-    let mut s = String::from("| topic | type | QoS | published by | subscribed by |\n|---|---|---|---|---|\n");
+    let mut s = String::from(
+        "| topic | type | QoS | published by | subscribed by |\n|---|---|---|---|---|\n",
+    );
     for t in ALL {
         let rel = match t.qos.reliability {
             Reliability::Reliable => "reliable",

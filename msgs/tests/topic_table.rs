@@ -3,10 +3,20 @@
 
 #[test]
 fn protocol_doc_lists_the_topic_table() {
-    let doc = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/PROTOCOL.md")).unwrap();
+    let doc = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/PROTOCOL.md"))
+        .unwrap();
     let table = pursuit_msgs::topics::markdown_table();
-    assert!(doc.contains(&table), "docs/PROTOCOL.md must contain exactly:\n{table}");
+    assert!(
+        doc.contains(&table),
+        "docs/PROTOCOL.md must contain exactly:\n{table}"
+    );
     for t in pursuit_msgs::topics::ALL {
-        assert!(pursuit_msgs::MESSAGE_FILES.iter().any(|(name, _)| *name == t.type_name), "{}", t.type_name);
+        assert!(
+            pursuit_msgs::MESSAGE_FILES
+                .iter()
+                .any(|(name, _)| *name == t.type_name),
+            "{}",
+            t.type_name
+        );
     }
 }
