@@ -20,5 +20,11 @@ step "formatting and lints"
 cargo fmt --all -- --check
 cargo clippy --release --workspace --all-targets -- -D warnings
 
+step "rclpy fixtures and helper self test (inside a private network namespace)"
+mkdir -p target
+launch_scripts/netns.sh run -- bash -c 'source launch_scripts/ros_env.sh && python tests/ros/cdr_fixture.py --output target/cdr_fixture.json'
+export PURSUIT_CDR_FIXTURE="$PWD/target/cdr_fixture.json"
+bash tests/ros/selftest.sh
+
 step "tests"
 cargo test --release --workspace -- --test-threads=1
