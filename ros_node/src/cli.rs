@@ -205,6 +205,30 @@ impl Common {
     }
 }
 
+/// The id of a pursuer or evader node: `--id`, else `-p agent_id:=N`. It is needed before
+/// anything else, since it is part of the node's name.
+pub fn agent_id(flag: Option<u32>, ros: &RosArgs, role: &str) -> Result<u32, Exit> {
+    if let Some(id) = flag {
+        return Ok(id);
+    }
+    let from_param = ros
+        .params
+        .iter()
+        .rev()
+        .find(|p| p.node.is_none() && p.name == "agent_id");
+    match from_param {
+        Some(p) => p.value.trim().parse().map_err(|_| {
+            Exit::usage(format!(
+                "parameter `agent_id` must be a non-negative integer (got `{}`)",
+                p.value
+            ))
+        }),
+        None => Err(Exit::usage(format!(
+            "missing --id: which {role} is this node? (or --ros-args -p agent_id:=N)"
+        ))),
+    }
+}
+
 /// A small runtime: the nodes' work is one event loop, and RustDDS has its own threads.
 pub fn runtime() -> Result<tokio::runtime::Runtime, Exit> {
     tokio::runtime::Builder::new_current_thread()
@@ -302,6 +326,18 @@ mod tests {
         assert_eq!(c.join_timeout, Duration::from_secs(60));
         assert_eq!(c.scenario, Some(PathBuf::from("s.toml")));
         assert_eq!(c.scenario_param(), "s.toml");
+    }
+
+    #[test]
+    fn agent_id_from_flag_or_parameter() {
+        let (_, ros) = parse_from::<Demo>(argv(&["--ros-args", "-p", "agent_id:=4"])).unwrap();
+        assert_eq!(agent_id(None, &ros, "pursuer"), Ok(4));
+        assert_eq!(agent_id(Some(2), &ros, "pursuer"), Ok(2));
+        let e = agent_id(None, &RosArgs::default(), "evader").unwrap_err();
+        assert_eq!(e.code, EXIT_USAGE);
+        assert!(e.message.contains("--id"));
+        let (_, ros) = parse_from::<Demo>(argv(&["--ros-args", "-p", "agent_id:=x"])).unwrap();
+        assert!(agent_id(None, &ros, "pursuer").is_err());
     }
 
     #[test]

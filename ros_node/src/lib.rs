@@ -10,6 +10,7 @@ pub mod cli;
 pub mod env;
 pub mod heartbeat;
 pub mod launch;
+pub mod liveness;
 pub mod logging;
 pub mod names;
 pub mod node;
@@ -18,11 +19,14 @@ pub mod qos;
 pub mod resend;
 pub mod ros_args;
 
-pub use cli::{finish, parse_command_line, runtime, terminated, Common, CommonArgs, Exit};
+pub use cli::{
+    agent_id, finish, parse_command_line, runtime, terminated, Common, CommonArgs, Exit,
+};
 pub use env::DdsEnv;
 pub use heartbeat::{Heartbeat, HELLO_PERIOD};
 pub use launch::Launch;
-pub use node::{NodeError, RosNode};
+pub use liveness::WorldWatch;
+pub use node::{publisher_id, NodeError, RosNode};
 pub use params::{Overrides, ParamTable};
 pub use resend::Backoff;
 pub use ros_args::{split_ros_args, RosArgs, RosArgsError};

@@ -211,3 +211,12 @@ impl RosNode {
         }))
     }
 }
+
+/// The publishing writer of a sample, as hex, for log lines that must say who sent what.
+pub fn publisher_id(info: &ros2_client::MessageInfo) -> String {
+    info.publisher_gid()
+        .as_bytes()
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}

@@ -1,0 +1,156 @@
+//! An evader node: the `EvaderMachine` on DDS. Every world state gets the machine's move for
+//! its tick; a repeated state gets the same move again (the machine draws once per tick), which
+//! is how the world repairs a lost move.
+
+use clap::Parser;
+use evader::EvaderMachine;
+use futures::StreamExt;
+use pursuit_msgs::{topics, EpisodeResult, Hello, Move, WorldState};
+use ros_node::{Common, CommonArgs, Exit, Heartbeat, Launch, ParamTable, WorldWatch, HELLO_PERIOD};
+use std::process::ExitCode;
+use std::time::Instant;
+use tokio::time::sleep_until;
+use world::Scenario;
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "evader",
+    about = "One evader as a ROS 2 node (node name evader_<id>)",
+    after_help = "ROS arguments go after --ros-args (e.g. --ros-args -r __ns:=/run1); see \
+                  docs/RUNNING.md."
+)]
+struct Args {
+    /// Which evader this is (0-based, below the scenario's evader count). Parameter `agent_id`.
+    #[arg(long, value_name = "N")]
+    id: Option<u32>,
+    #[command(flatten)]
+    common: CommonArgs,
+}
+
+fn main() -> ExitCode {
+    ros_node::finish("evader", run())
+}
+
+fn run() -> Result<(), Exit> {
+    let (args, ros) = ros_node::parse_command_line::<Args>()?;
+    let id = ros_node::agent_id(args.id, &ros, "evader")?;
+    let launch = Launch::new(&format!("evader_{id}"), ros)?;
+    let common = args.common.resolve(&launch.overrides)?;
+    let scenario = load_scenario(&common)?;
+    if id >= scenario.agents.evaders {
+        return Err(Exit::usage(format!(
+            "evader id {id} is out of range: the scenario has {} evaders",
+            scenario.agents.evaders
+        )));
+    }
+    let mut params = ParamTable::new();
+    params.int("agent_id", i64::from(id));
+    scenario_params(&mut params, &common, &scenario);
+    let rt = ros_node::runtime()?;
+    rt.block_on(async {
+        let node = launch.start_node(&params)?;
+        serve(node, EvaderMachine::new(&scenario, id), &common).await
+    })
+}
+
+fn load_scenario(common: &Common) -> Result<Scenario, Exit> {
+    let mut s = match &common.scenario {
+        Some(path) => {
+            Scenario::load(path).map_err(|e| Exit::usage(format!("{}: {e}", path.display())))?
+        }
+        None => Scenario::from_toml(world::scenario::PAPER_TOML)
+            .map_err(|e| Exit::usage(e.to_string()))?,
+    };
+    if let Some(case) = &common.case {
+        s.organizer.case = case
+            .parse()
+            .map_err(|e: String| Exit::usage(format!("--case: {e}")))?;
+    }
+    if let Some(seed) = common.seed {
+        s.seed = seed;
+    }
+    Ok(s)
+}
+
+fn scenario_params(t: &mut ParamTable, common: &Common, s: &Scenario) {
+    t.string("scenario", &common.scenario_param())
+        .string("scenario_name", &s.name)
+        .string("case", s.organizer.case.name())
+        .unsigned("seed", s.seed)
+        .int("deadline_ms", common.deadline.as_millis() as i64)
+        .double("join_timeout_s", common.join_timeout.as_secs_f64())
+        .string("evader.policy", s.evader.policy.name())
+        .int("evader.flee_radius", i64::from(s.evader.flee_radius));
+}
+
+async fn serve(
+    mut node: ros_node::RosNode,
+    mut machine: EvaderMachine,
+    common: &Common,
+) -> Result<(), Exit> {
+    let fail = |e: ros_node::NodeError| Exit::failure(e.to_string());
+    let state_sub = node
+        .subscription::<WorldState>(&topics::WORLD_STATE)
+        .map_err(fail)?;
+    let result_sub = node
+        .subscription::<EpisodeResult>(&topics::RESULT)
+        .map_err(fail)?;
+    let move_pub = node.publisher::<Move>(&topics::MOVES).map_err(fail)?;
+    let hello_pub = node.publisher::<Hello>(&topics::HELLO).map_err(fail)?;
+    let mut heartbeat = Heartbeat::start(
+        hello_pub,
+        Hello {
+            role: Hello::ROLE_EVADER,
+            id: machine.id(),
+            node_name: node.fully_qualified_name(),
+        },
+        HELLO_PERIOD,
+    );
+    let states = state_sub.async_stream();
+    let results = result_sub.async_stream();
+    tokio::pin!(states, results);
+    let terminated = ros_node::terminated();
+    tokio::pin!(terminated);
+    let mut watch = WorldWatch::new(common.join_timeout, common.deadline, Instant::now());
+    loop {
+        tokio::select! {
+            code = &mut terminated => {
+                tracing::warn!("stopped by signal before the episode ended");
+                return Err(Exit::quiet(code));
+            }
+            Some(s) = states.next() => {
+                let state = match s {
+                    Ok((s, _)) => s,
+                    Err(e) => {
+                        tracing::warn!("world state not read: {e}");
+                        continue;
+                    }
+                };
+                watch.saw_state(Instant::now());
+                heartbeat.stop();
+                if state.finished {
+                    tracing::info!("episode finished at tick {}", state.tick);
+                    return Ok(());
+                }
+                match machine.on_world_state(&state) {
+                    Ok(Some(m)) => {
+                        if let Err(e) = move_pub.publish(m) {
+                            tracing::warn!("tick {}: move not published: {e}", state.tick);
+                        }
+                    }
+                    Ok(None) => {}
+                    Err(e) => tracing::warn!("tick {}: {e}", state.tick),
+                }
+            }
+            Some(r) = results.next() => {
+                if r.is_ok() {
+                    tracing::info!("episode result received");
+                    return Ok(());
+                }
+            }
+            _ = sleep_until(watch.gives_up_at().into()) => {
+                return Err(Exit::failure(watch.reason()));
+            }
+        }
+    }
+}
