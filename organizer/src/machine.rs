@@ -5,10 +5,19 @@
 //! and builds each group's payoff map. It never reads a clock or a socket: the node binary and
 //! the in-process runner feed it messages and publish what it returns.
 
+use crate::flexibility::Flexibility;
+use crate::outcome::round_outcome;
+use crate::priority::sightings;
+use crate::round::{plan_round, RoundInput};
+use crate::schedule::{round_due, RoundClock, RoundTrigger};
+use crate::sofm::Sofm;
 use pursuit_msgs::{
-    CoalitionAssignment, CoalitionInquiry, CoalitionOutcome, InquiryResponse, PayoffMap, WorldState,
+    Coalition, CoalitionAssignment, CoalitionInquiry, CoalitionOutcome, InquiryResponse, PayoffMap,
+    WorldState,
 };
-use world::Scenario;
+use rand_chacha::ChaCha8Rng;
+use world::seeding::{agent_rng, Role};
+use world::{Case, Cell, EvaderView, Grid, Scenario};
 
 /// A message the organizer wants published.
 #[derive(Debug, Clone, PartialEq)]
@@ -51,13 +60,56 @@ impl std::fmt::Display for OrganizerRejection {
 }
 
 pub struct OrganizerMachine {
-    // Implementation detail; see the methods.
+    scenario: Scenario,
+    grid: Grid,
+    rng: ChaCha8Rng,
+    sofm: Sofm,
+    last_tick: Option<u64>,
+    /// Per evader id: captured in some state seen. Only ever switches on, so a glitch in one
+    /// state cannot bring an evader back.
+    captured: Vec<bool>,
+    current: Option<Round>,
+    /// The coalitions of the last round that was formed: case AGR keeps them, and they are
+    /// what the next round's flexibility is measured against.
+    last_coalitions: Vec<Coalition>,
+    flexibility: Flexibility,
 }
+
+/// The round in progress.
+struct Round {
+    clock: RoundClock,
+    /// The outcome of the round before, published first when this one opened.
+    previous_outcome: Option<CoalitionOutcome>,
+    inquiry: CoalitionInquiry,
+    /// By pursuer id.
+    responses: Vec<Option<InquiryResponse>>,
+    missing: u32,
+    formed: Option<Formed>,
+}
+
+struct Formed {
+    assignment: CoalitionAssignment,
+    maps: Vec<PayoffMap>,
+}
+
+/// Confidence and credit live in [0.1, 1] (Section 3.1); this slack only absorbs rounding.
+const UNIT_SLACK: f64 = 1e-9;
 
 impl OrganizerMachine {
     pub fn new(scenario: &Scenario) -> Self {
-        let _ = scenario;
-        todo!()
+        let w = &scenario.world;
+        let obstacles: Vec<Cell> = w.obstacles.iter().map(|[x, y]| Cell::new(*x, *y)).collect();
+        Self {
+            grid: Grid::with_obstacles(w.width, w.height, &obstacles),
+            rng: agent_rng(scenario.seed, Role::Organizer, 0),
+            sofm: Sofm::new(&scenario.organizer.sofm),
+            last_tick: None,
+            captured: vec![false; scenario.agents.evaders as usize],
+            current: None,
+            last_coalitions: Vec::new(),
+            flexibility: Flexibility::default(),
+            scenario: scenario.clone(),
+        }
     }
 
     /// Feeds the state of a tick. Returns `[Outcome, Inquiry]` when it opens a round
@@ -67,8 +119,60 @@ impl OrganizerMachine {
         &mut self,
         state: &WorldState,
     ) -> Result<Vec<OrganizerOutput>, OrganizerRejection> {
-        let _ = state;
-        todo!()
+        if let Some(last) = self.last_tick {
+            if state.tick < last {
+                return Err(OrganizerRejection::BadState(format!(
+                    "tick {} is older than tick {last}",
+                    state.tick
+                )));
+            }
+            if state.tick == last {
+                return Ok(Vec::new());
+            }
+        }
+        self.check_state(state)?;
+        self.last_tick = Some(state.tick);
+        for e in &state.evaders {
+            if e.captured {
+                self.captured[e.id as usize] = true;
+            }
+        }
+        let clock = self.current.as_ref().map(|r| r.clock);
+        let reorganize = self.scenario.organizer.reorganize_on_capture;
+        let Some(trigger) = round_due(clock.as_ref(), state, reorganize) else {
+            return Ok(Vec::new());
+        };
+        let expired = trigger == RoundTrigger::LifeExpired;
+        let previous_outcome = self
+            .current
+            .take()
+            .map(|r| self.outcome_of(&r, state.tick, expired));
+        let round = previous_outcome.as_ref().map_or(0, |o| o.round + 1);
+        let inquiry = self.inquiry(round, state);
+        let expires_tick = if self.scenario.organizer.case == Case::Agr {
+            u64::MAX
+        } else {
+            state
+                .tick
+                .saturating_add(u64::from(self.scenario.organizer.life))
+        };
+        let pursuers = self.scenario.agents.pursuers;
+        let opened = Round {
+            clock: RoundClock {
+                round,
+                start_tick: state.tick,
+                expires_tick,
+                captured_at_start: self.captured.iter().filter(|&&c| c).count(),
+            },
+            previous_outcome,
+            inquiry,
+            responses: vec![None; pursuers as usize],
+            missing: pursuers,
+            formed: None,
+        };
+        let out = opened.published();
+        self.current = Some(opened);
+        Ok(out)
     }
 
     /// Feeds one pursuer's response. When the last expected response of the open round
@@ -77,23 +181,235 @@ impl OrganizerMachine {
         &mut self,
         response: &InquiryResponse,
     ) -> Result<Vec<OrganizerOutput>, OrganizerRejection> {
-        let _ = response;
-        todo!()
+        let open = self
+            .current
+            .as_ref()
+            .filter(|r| r.formed.is_none())
+            .map(|r| r.clock.round);
+        let Some(round) = self
+            .current
+            .as_mut()
+            .filter(|_| open == Some(response.round))
+        else {
+            return Err(OrganizerRejection::WrongRound {
+                got: response.round,
+                open,
+            });
+        };
+        let id = response.pursuer_id;
+        let Some(slot) = round.responses.get_mut(id as usize) else {
+            return Err(OrganizerRejection::UnknownPursuer(id));
+        };
+        if slot.is_some() {
+            return Err(OrganizerRejection::Duplicate(id));
+        }
+        check_response(response, &self.grid)?;
+        *slot = Some(response.clone());
+        round.missing -= 1;
+        if round.missing > 0 {
+            return Ok(Vec::new());
+        }
+        let responses: Vec<InquiryResponse> = round.responses.iter().flatten().cloned().collect();
+        let plan = plan_round(
+            &RoundInput {
+                organizer: &self.scenario.organizer,
+                payoff: &self.scenario.payoff,
+                grid: &self.grid,
+                round: round.clock.round,
+                evaders: &round.inquiry.evaders,
+                responses: &responses,
+                previous: &self.last_coalitions,
+            },
+            &mut self.sofm,
+            &mut self.rng,
+        );
+        let sets = plan
+            .coalitions
+            .iter()
+            .map(|c| c.pursuer_ids.clone())
+            .collect();
+        let assignment = CoalitionAssignment {
+            round: round.clock.round,
+            tick: round.clock.start_tick,
+            expires_tick: round.clock.expires_tick,
+            flexibility: self.flexibility.record(sets),
+            coalitions: plan.coalitions,
+        };
+        self.last_coalitions = assignment.coalitions.clone();
+        let formed = Formed {
+            assignment,
+            maps: plan.maps,
+        };
+        let mut out = Vec::with_capacity(1 + formed.maps.len());
+        formed.push_to(&mut out);
+        round.formed = Some(formed);
+        Ok(out)
     }
 
     /// Everything published for the current round so far (outcome, inquiry and, once formed,
     /// assignment and maps), for re-sending when a peer missed them. Idempotent for receivers.
     pub fn resend(&self) -> Vec<OrganizerOutput> {
-        todo!()
+        self.current.as_ref().map_or_else(Vec::new, |r| {
+            let mut out = r.published();
+            if let Some(f) = &r.formed {
+                f.push_to(&mut out);
+            }
+            out
+        })
     }
 
     /// The open round still waiting for responses, if any, and the pursuers not heard from.
     pub fn waiting_for(&self) -> Option<(u32, Vec<u32>)> {
-        todo!()
+        let r = self.current.as_ref().filter(|r| r.formed.is_none())?;
+        let missing = (0..r.responses.len() as u32)
+            .filter(|&id| r.responses[id as usize].is_none())
+            .collect();
+        Some((r.clock.round, missing))
     }
 
     /// Reorganizations so far (the flexibility degree).
     pub fn flexibility(&self) -> u32 {
-        todo!()
+        self.flexibility.total()
     }
+
+    /// The clock of the current round (opened, formed or not).
+    pub fn clock(&self) -> Option<RoundClock> {
+        self.current.as_ref().map(|r| r.clock)
+    }
+
+    /// The current round's assignment, once formed.
+    pub fn assignment(&self) -> Option<&CoalitionAssignment> {
+        self.current
+            .as_ref()?
+            .formed
+            .as_ref()
+            .map(|f| &f.assignment)
+    }
+
+    /// The outcome the current round would get if it ended at the last state seen (punishing
+    /// only if its life is over by then). Never published by the machine, since an episode's
+    /// last round has no successor; the runner uses it to account for that round's rewards.
+    pub fn closing_outcome(&self) -> Option<CoalitionOutcome> {
+        let r = self.current.as_ref()?;
+        let tick = self.last_tick?;
+        Some(self.outcome_of(r, tick, tick >= r.clock.expires_tick))
+    }
+
+    fn outcome_of(&self, round: &Round, tick: u64, life_expired: bool) -> CoalitionOutcome {
+        let coalitions = round
+            .formed
+            .as_ref()
+            .map_or(&[][..], |f| &f.assignment.coalitions[..]);
+        round_outcome(
+            round.clock.round,
+            tick,
+            self.scenario.agents.pursuers,
+            coalitions,
+            |e| self.captured.get(e as usize).copied().unwrap_or(false),
+            life_expired,
+        )
+    }
+
+    /// The inquiry of a round: the free evaders with eq. 1 from the state's pursuer cells.
+    fn inquiry(&self, round: u32, state: &WorldState) -> CoalitionInquiry {
+        let evaders: Vec<EvaderView> = state
+            .evaders
+            .iter()
+            .map(|e| EvaderView {
+                id: e.id,
+                cell: e.cell.into(),
+                difficulty: e.difficulty,
+                captured: self.captured[e.id as usize],
+            })
+            .collect();
+        let pursuers: Vec<Cell> = state.pursuers.iter().map(|p| p.cell.into()).collect();
+        CoalitionInquiry {
+            round,
+            tick: state.tick,
+            evaders: sightings(&evaders, &pursuers, self.scenario.pursuer.pursuit_range),
+        }
+    }
+
+    /// The checks of `StateView::new` without building its occupancy grid: this runs every
+    /// tick and only needs to know the state fits.
+    fn check_state(&self, s: &WorldState) -> Result<(), OrganizerRejection> {
+        let bad = |why: String| Err(OrganizerRejection::BadState(why));
+        let grid = &self.grid;
+        if s.width != grid.width() || s.height != grid.height() {
+            return bad(format!(
+                "grid {}x{}, expected {}x{}",
+                s.width,
+                s.height,
+                grid.width(),
+                grid.height()
+            ));
+        }
+        let agents = &self.scenario.agents;
+        if s.pursuers.len() != agents.pursuers as usize
+            || s.evaders.len() != agents.evaders as usize
+        {
+            return bad(format!(
+                "{} pursuers and {} evaders, expected {} and {}",
+                s.pursuers.len(),
+                s.evaders.len(),
+                agents.pursuers,
+                agents.evaders
+            ));
+        }
+        for (i, p) in s.pursuers.iter().enumerate() {
+            if p.id as usize != i || !grid.contains(p.cell.into()) {
+                return bad(format!("pursuer entry {i} (id {}, {:?})", p.id, p.cell));
+            }
+        }
+        for (i, e) in s.evaders.iter().enumerate() {
+            if e.id as usize != i
+                || !grid.contains(e.cell.into())
+                || !(1..=4).contains(&e.difficulty)
+            {
+                return bad(format!(
+                    "evader entry {i} (id {}, {:?}, difficulty {})",
+                    e.id, e.cell, e.difficulty
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Round {
+    /// What opening the round published: the previous outcome (if any), then the inquiry.
+    fn published(&self) -> Vec<OrganizerOutput> {
+        let mut out = Vec::with_capacity(2);
+        if let Some(o) = &self.previous_outcome {
+            out.push(OrganizerOutput::Outcome(o.clone()));
+        }
+        out.push(OrganizerOutput::Inquiry(self.inquiry.clone()));
+        out
+    }
+}
+
+impl Formed {
+    fn push_to(&self, out: &mut Vec<OrganizerOutput>) {
+        out.push(OrganizerOutput::Assignment(self.assignment.clone()));
+        out.extend(self.maps.iter().cloned().map(OrganizerOutput::PayoffMap));
+    }
+}
+
+fn check_response(r: &InquiryResponse, grid: &Grid) -> Result<(), OrganizerRejection> {
+    let unit = |v: f64| v.is_finite() && (-UNIT_SLACK..=1.0 + UNIT_SLACK).contains(&v);
+    let why = if !unit(r.confidence) {
+        format!("confidence {}", r.confidence)
+    } else if !unit(r.credit) {
+        format!("credit {}", r.credit)
+    } else if !(r.pursuit_range.is_finite() && r.pursuit_range >= 0.0) {
+        format!("pursuit range {}", r.pursuit_range)
+    } else if !grid.contains(r.cell.into()) {
+        format!("cell ({}, {}) is off the grid", r.cell.x, r.cell.y)
+    } else {
+        return Ok(());
+    };
+    Err(OrganizerRejection::Malformed(format!(
+        "response of pursuer {}: {why}",
+        r.pursuer_id
+    )))
 }
