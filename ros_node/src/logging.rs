@@ -7,7 +7,8 @@
 //! `RUST_LOG` is used as a tracing filter, else `info`. `--log-level NAME:=LEVEL` for the node's
 //! own name is the same as the plain form; for any other name it is a tracing target directive
 //! (`rustdds:=debug`). The DDS stack's own chatter stays at `warn` unless
-//! `--enable-external-lib-logs` or `RUST_LOG` says otherwise, and never goes to /rosout.
+//! `--enable-external-lib-logs` or `RUST_LOG` says otherwise (RustDDS at `error`: it warns
+//! about every large discovery datagram), and never goes to /rosout.
 
 use crate::ros_args::{LogLevel, RosArgs};
 use ros2_client::builtin_interfaces::Time;
@@ -19,6 +20,7 @@ use std::sync::{Arc, OnceLock};
 use std::time::{SystemTime, UNIX_EPOCH};
 use tracing::field::{Field, Visit};
 use tracing::{Event, Level, Subscriber};
+use tracing_log::NormalizeEvent;
 use tracing_subscriber::fmt::format::Writer;
 use tracing_subscriber::fmt::{FmtContext, FormatEvent, FormatFields};
 use tracing_subscriber::layer::{Context, SubscriberExt};
@@ -81,10 +83,18 @@ impl LogConfig {
             (level, _) => {
                 parts.push(tracing_level(level.unwrap_or(LogLevel::Info)).to_string());
                 if externals {
+                    // RustDDS warns about every discovery datagram above 1500 bytes, which
+                    // is each one with 40 peers; its errors still show.
+                    // The distribution check warns when ROS_DISTRO is unset, which it always
+                    // is without a ROS installation.
                     parts.extend(
-                        ["rustdds", "ros2_client", "mio"]
-                            .iter()
-                            .map(|t| format!("{t}=warn")),
+                        [
+                            "rustdds=error",
+                            "ros2_client=warn",
+                            "ros2_client::distributions=error",
+                            "mio=warn",
+                        ]
+                        .map(String::from),
                     );
                 }
             }
@@ -177,7 +187,9 @@ where
         mut writer: Writer<'_>,
         event: &Event<'_>,
     ) -> fmt::Result {
-        let meta = event.metadata();
+        // Events bridged from the `log` crate (RustDDS) carry their real target here.
+        let normalized = event.normalized_metadata();
+        let meta = normalized.as_ref().unwrap_or_else(|| event.metadata());
         let now = SystemTime::now()
             .duration_since(UNIX_EPOCH)
             .unwrap_or_default();
@@ -210,7 +222,8 @@ thread_local! {
 
 impl<S: Subscriber> Layer<S> for RosoutLayer {
     fn on_event(&self, event: &Event<'_>, _ctx: Context<'_, S>) {
-        let meta = event.metadata();
+        let normalized = event.normalized_metadata();
+        let meta = normalized.as_ref().unwrap_or_else(|| event.metadata());
         if *meta.level() > self.max_level || is_external(meta.target()) {
             return;
         }
@@ -287,7 +300,10 @@ mod tests {
     #[test]
     fn default_is_info_with_quiet_dds() {
         let c = LogConfig::new(&RosArgs::default(), &["world"], None);
-        assert_eq!(c.filter, "info,rustdds=warn,ros2_client=warn,mio=warn");
+        assert_eq!(
+            c.filter,
+            "info,rustdds=error,ros2_client=warn,ros2_client::distributions=error,mio=warn"
+        );
         assert_eq!(c.rosout_level, LogLevel::Info);
         assert!(c.stderr && c.rosout);
     }

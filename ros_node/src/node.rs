@@ -59,7 +59,11 @@ pub struct RosNode {
     remapper: Remapper,
     namespace: String,
     name: String,
+    spinner: Option<tokio::task::JoinHandle<()>>,
 }
+
+/// How long [`RosNode::shutdown`] waits for the spinner to wind down.
+const SPINNER_STOP: std::time::Duration = std::time::Duration::from_secs(2);
 
 impl RosNode {
     pub fn create(spec: NodeSpec<'_>) -> Result<Self, NodeError> {
@@ -106,6 +110,7 @@ impl RosNode {
             remapper,
             namespace: args.namespace.clone(),
             name: args.node_name.clone(),
+            spinner: None,
         })
     }
 
@@ -139,6 +144,10 @@ impl RosNode {
     /// The escape hatch for what this type does not wrap.
     pub fn node(&self) -> &Node {
         &self.node
+    }
+
+    pub fn node_mut(&mut self) -> &mut Node {
+        &mut self.node
     }
 
     /// The /rosout writer (empty when rosout is off), for the logging bridge.
@@ -198,17 +207,37 @@ impl RosNode {
     }
 
     /// Runs the node's background work (graph bookkeeping, parameter services) on the current
-    /// tokio runtime until the node is dropped.
-    pub fn spawn_spinner(&mut self) -> Result<tokio::task::JoinHandle<()>, NodeError> {
+    /// tokio runtime until [`Self::shutdown`].
+    pub fn spawn_spinner(&mut self) -> Result<(), NodeError> {
         let spinner = self
             .node
             .spinner()
             .map_err(|e| NodeError::Dds(format!("cannot start the spinner: {e}")))?;
-        Ok(tokio::spawn(async move {
+        self.spinner = Some(tokio::spawn(async move {
             if let Err(e) = spinner.spin().await {
                 tracing::warn!("node spinner stopped: {e}");
             }
-        }))
+        }));
+        Ok(())
+    }
+
+    /// Leaves the ROS graph in order: the node, then the spinner (it holds the participant
+    /// too), then the participant. Dropping a node without this lets the runtime drop the
+    /// spinner last, after the participant's event loop is gone, which RustDDS reports as
+    /// errors and peers see as an unannounced departure.
+    pub async fn shutdown(self) {
+        let RosNode {
+            node,
+            context,
+            spinner,
+            ..
+        } = self;
+        // Dropping the node announces its departure and tells the spinner to stop.
+        drop(node);
+        if let Some(handle) = spinner {
+            let _ = tokio::time::timeout(SPINNER_STOP, handle).await;
+        }
+        drop(context);
     }
 }
 

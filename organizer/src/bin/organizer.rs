@@ -71,23 +71,29 @@ fn run() -> Result<(), Exit> {
     let rt = ros_node::runtime()?;
     rt.block_on(async {
         let node = launch.start_node(&params)?;
-        Organizer::new(
+        let mut organizer = Organizer::new(
             node,
             &scenario,
             common,
             Duration::from_millis(resend),
             Duration::from_millis(resend_max),
-        )?
-        .run()
-        .await
+        )?;
+        let result = organizer.run().await;
+        organizer.into_node().shutdown().await;
+        result
     })
 }
 
 fn load_scenario(common: &Common) -> Result<Scenario, Exit> {
     let mut s = match &common.scenario {
-        Some(path) => {
-            Scenario::load(path).map_err(|e| Exit::usage(format!("{}: {e}", path.display())))?
-        }
+        // A read error names the file already; a content error does not.
+        Some(path) => Scenario::load(path).map_err(|e| {
+            if e.message.starts_with("cannot read") {
+                Exit::usage(e.to_string())
+            } else {
+                Exit::usage(format!("{}: {e}", path.display()))
+            }
+        })?,
         None => Scenario::from_toml(world::scenario::PAPER_TOML)
             .map_err(|e| Exit::usage(e.to_string()))?,
     };
@@ -155,7 +161,7 @@ impl Organizer {
         })
     }
 
-    async fn run(mut self) -> Result<(), Exit> {
+    async fn run(&mut self) -> Result<(), Exit> {
         let fail = |e: ros_node::NodeError| Exit::failure(e.to_string());
         let state_sub = self
             .node
@@ -277,6 +283,11 @@ impl Organizer {
                 }
             }
         }
+    }
+
+    /// The node alone, with this node's writers gone, ready to shut down.
+    fn into_node(self) -> ros_node::RosNode {
+        self.node
     }
 
     fn publish(&self, outputs: Vec<OrganizerOutput>) {

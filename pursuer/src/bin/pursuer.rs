@@ -54,16 +54,23 @@ fn run() -> Result<(), Exit> {
     scenario_params(&mut params, &common, &scenario);
     let rt = ros_node::runtime()?;
     rt.block_on(async {
-        let node = launch.start_node(&params)?;
-        serve(node, PursuerMachine::new(&scenario, id), &common).await
+        let mut node = launch.start_node(&params)?;
+        let result = serve(&mut node, PursuerMachine::new(&scenario, id), &common).await;
+        node.shutdown().await;
+        result
     })
 }
 
 fn load_scenario(common: &Common) -> Result<Scenario, Exit> {
     let mut s = match &common.scenario {
-        Some(path) => {
-            Scenario::load(path).map_err(|e| Exit::usage(format!("{}: {e}", path.display())))?
-        }
+        // A read error names the file already; a content error does not.
+        Some(path) => Scenario::load(path).map_err(|e| {
+            if e.message.starts_with("cannot read") {
+                Exit::usage(e.to_string())
+            } else {
+                Exit::usage(format!("{}: {e}", path.display()))
+            }
+        })?,
         None => Scenario::from_toml(world::scenario::PAPER_TOML)
             .map_err(|e| Exit::usage(e.to_string()))?,
     };
@@ -137,7 +144,7 @@ fn sample<T>(
 }
 
 async fn serve(
-    mut node: ros_node::RosNode,
+    node: &mut ros_node::RosNode,
     mut machine: PursuerMachine,
     common: &Common,
 ) -> Result<(), Exit> {

@@ -88,7 +88,10 @@ fn run() -> Result<(), Exit> {
     let rt = ros_node::runtime()?;
     rt.block_on(async {
         let node = launch.start_node(&params)?;
-        WorldNode::new(node, scenario, settings)?.run().await
+        let mut world = WorldNode::new(node, scenario, settings)?;
+        let result = world.run().await;
+        world.into_node().shutdown().await;
+        result
     })
 }
 
@@ -125,9 +128,14 @@ fn settings(args: &Args, launch: &Launch) -> Result<Settings, Exit> {
 
 fn load_scenario(common: &Common) -> Result<Scenario, Exit> {
     let mut s = match &common.scenario {
-        Some(path) => {
-            Scenario::load(path).map_err(|e| Exit::usage(format!("{}: {e}", path.display())))?
-        }
+        // A read error names the file already; a content error does not.
+        Some(path) => Scenario::load(path).map_err(|e| {
+            if e.message.starts_with("cannot read") {
+                Exit::usage(e.to_string())
+            } else {
+                Exit::usage(format!("{}: {e}", path.display()))
+            }
+        })?,
         None => Scenario::from_toml(world::scenario::PAPER_TOML)
             .map_err(|e| Exit::usage(e.to_string()))?,
     };
@@ -253,6 +261,21 @@ impl Roster {
     }
 }
 
+/// The result JSON: the in-process runner's fields, in its order, less what only it can know
+/// (the reference bound and the reward curve).
+#[derive(serde::Serialize)]
+struct ResultFile {
+    case: String,
+    seed: u64,
+    iterations: u64,
+    captured_all: bool,
+    evaders_captured: u32,
+    flexibility: u32,
+    trajectory_hash: String,
+    missed_moves: u32,
+    rounds: u32,
+}
+
 /// Counters reported at the end.
 #[derive(Default)]
 struct Stats {
@@ -312,7 +335,7 @@ impl WorldNode {
         })
     }
 
-    async fn run(mut self) -> Result<(), Exit> {
+    async fn run(&mut self) -> Result<(), Exit> {
         let fail = |e: ros_node::NodeError| Exit::failure(e.to_string());
         let hello_sub = self
             .node
@@ -533,8 +556,13 @@ impl WorldNode {
         Ok(())
     }
 
+    /// The node alone, with this node's writers gone, ready to shut down.
+    fn into_node(self) -> ros_node::RosNode {
+        self.node
+    }
+
     async fn finish<S>(
-        mut self,
+        &mut self,
         assignments: &mut S,
         started: Instant,
         joined: Instant,
@@ -575,19 +603,19 @@ impl WorldNode {
             w.flush()
                 .map_err(|e| Exit::failure(format!("writing the trace: {e}")))?;
         }
-        let json = serde_json::json!({
-            "case": case,
-            "seed": self.scenario.seed,
-            "iterations": outcome.iterations,
-            "captured_all": outcome.captured_all,
-            "evaders_captured": outcome.evaders_captured,
-            "flexibility": self.flexibility,
-            "trajectory_hash": outcome.trajectory_hash,
-            "missed_moves": outcome.missed_moves,
-            "rounds": self.rounds.len(),
-        });
+        let file = ResultFile {
+            case,
+            seed: self.scenario.seed,
+            iterations: outcome.iterations,
+            captured_all: outcome.captured_all,
+            evaders_captured: outcome.evaders_captured,
+            flexibility: self.flexibility,
+            trajectory_hash: outcome.trajectory_hash.clone(),
+            missed_moves: outcome.missed_moves,
+            rounds: self.rounds.len() as u32,
+        };
         if let Some(path) = &self.settings.result {
-            let text = serde_json::to_string_pretty(&json).unwrap_or_default();
+            let text = serde_json::to_string_pretty(&file).unwrap_or_default();
             std::fs::write(path, text + "\n")
                 .map_err(|e| Exit::failure(format!("cannot write {}: {e}", path.display())))?;
         }

@@ -1,0 +1,182 @@
+#!/usr/bin/env bash
+# Runs one episode as separate ROS 2 processes: the world, the organizer, one pursuer per
+# pursuer and one evader per evader of the scenario, each a node of its own over DDS.
+#
+# Usage: launch_scripts/run_scenario.sh [OPTIONS]
+#   --scenario FILE      scenario (TOML); default: the paper's setup built into the binaries
+#   --case NAME          override the scenario's case (the paper's scenario has SOFM+AGRMF)
+#   --seed S             override the scenario's seed
+#   --result OUT.json    where the world writes the result (default: in the log directory)
+#   --trace TRACE.jsonl  where the world writes the trace (default: none)
+#   --deadline-ms MS     per-tick deadline of the world (default: the binaries' 2000)
+#   --join-timeout-s S   how long the nodes wait for each other at the start (default: 60)
+#   --log-dir DIR        one log file per node (default: a new directory under /tmp)
+#   --netns              run every process in a private network namespace (root only), so no
+#                        DDS traffic leaves this machine; the namespace is deleted at the end
+#   --debug              use the debug build instead of the release build
+#   -h, --help           this text
+#
+# Builds the binaries (cargo build --release) when they are missing or older than the sources.
+# The world's progress is shown on stderr; the result JSON is printed at the end. Every child is
+# stopped on exit, error or Ctrl-C. Exit status: the world's (0 when the episode ran to its end),
+# 2 for bad options.
+set -uo pipefail
+
+REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+BINS=(world organizer pursuer evader)
+
+usage() { sed -n '2,/^set -uo/{/^set -uo/d;s/^# \{0,1\}//;p}' "${BASH_SOURCE[0]}"; }
+die() {
+  printf 'run_scenario.sh: %s\n' "$*" >&2
+  exit 2
+}
+
+SCENARIO="" CASE="" SEED="" RESULT="" TRACE="" DEADLINE="" JOIN="" LOG_DIR="" NETNS=0 PROFILE=release
+while (($#)); do
+  case "$1" in
+  --scenario | --case | --seed | --result | --trace | --deadline-ms | --join-timeout-s | --log-dir)
+    (($# >= 2)) || die "$1 needs a value"
+    case "$1" in
+    --scenario) SCENARIO="$2" ;;
+    --case) CASE="$2" ;;
+    --seed) SEED="$2" ;;
+    --result) RESULT="$2" ;;
+    --trace) TRACE="$2" ;;
+    --deadline-ms) DEADLINE="$2" ;;
+    --join-timeout-s) JOIN="$2" ;;
+    --log-dir) LOG_DIR="$2" ;;
+    esac
+    shift 2
+    ;;
+  --netns) NETNS=1 && shift ;;
+  --debug) PROFILE=debug && shift ;;
+  -h | --help) usage && exit 0 ;;
+  *) die "unknown option $1 (see --help)" ;;
+  esac
+done
+[[ -z "$SCENARIO" || -f "$SCENARIO" ]] || die "no scenario file $SCENARIO"
+[[ -z "$SEED" || "$SEED" =~ ^[0-9]+$ ]] || die "--seed must be a non-negative integer"
+if ((NETNS)) && [[ "$(id -u)" != 0 ]]; then
+  die "--netns needs root (ip netns); run as root or without --netns"
+fi
+
+# --- build -------------------------------------------------------------------------------
+TARGET_DIR="${CARGO_TARGET_DIR:-$REPO/target}"
+BIN_DIR="$TARGET_DIR/$PROFILE"
+needs_build() {
+  local b newest
+  for b in "${BINS[@]}"; do
+    [[ -x "$BIN_DIR/$b" ]] || return 0
+  done
+  # Any source, manifest or message definition newer than the oldest binary.
+  newest="$(cd "$REPO" && find Cargo.toml Cargo.lock msgs world organizer pursuer evader ros_node \
+    \( -name '*.rs' -o -name '*.toml' -o -name '*.msg' \) -newer "$BIN_DIR/$(oldest_bin)" -print -quit 2>/dev/null)"
+  [[ -n "$newest" ]]
+}
+oldest_bin() { (cd "$BIN_DIR" && ls -tr "${BINS[@]}" | head -n1); }
+if needs_build; then
+  printf 'run_scenario.sh: building the node binaries (%s)\n' "$PROFILE" >&2
+  build=(cargo build --manifest-path "$REPO/Cargo.toml")
+  [[ "$PROFILE" == release ]] && build+=(--release)
+  for b in "${BINS[@]}"; do build+=(--bin "$b"); done
+  "${build[@]}" >&2 || die "build failed"
+fi
+
+# --- what to run -------------------------------------------------------------------------
+COMMON=()
+[[ -n "$SCENARIO" ]] && COMMON+=(--scenario "$(cd "$(dirname "$SCENARIO")" && pwd)/$(basename "$SCENARIO")")
+[[ -n "$CASE" ]] && COMMON+=(--case "$CASE")
+[[ -n "$SEED" ]] && COMMON+=(--seed "$SEED")
+[[ -n "$DEADLINE" ]] && COMMON+=(--deadline-ms "$DEADLINE")
+[[ -n "$JOIN" ]] && COMMON+=(--join-timeout-s "$JOIN")
+
+COUNTS="$("$BIN_DIR/world" "${COMMON[@]}" --print-agents)" || exit 2
+read -r PURSUERS EVADERS <<<"$COUNTS"
+[[ "$PURSUERS" =~ ^[0-9]+$ && "$EVADERS" =~ ^[0-9]+$ ]] || die "cannot read the agent counts ($COUNTS)"
+
+if [[ -z "$LOG_DIR" ]]; then
+  LOG_DIR="$(mktemp -d /tmp/pursuit-run.XXXXXX)"
+else
+  mkdir -p "$LOG_DIR" || die "cannot create $LOG_DIR"
+fi
+[[ -n "$RESULT" ]] || RESULT="$LOG_DIR/result.json"
+WORLD_ARGS=(--result "$RESULT")
+[[ -n "$TRACE" ]] && WORLD_ARGS+=(--trace "$TRACE")
+
+# --- children and cleanup ----------------------------------------------------------------
+# Each child runs in its own process group (job control), so stopping a group also stops
+# whatever it started.
+set -m
+CHILDREN=()
+cleanup() {
+  local pid i alive
+  for pid in "${CHILDREN[@]}"; do kill -TERM -- "-$pid" 2>/dev/null; done
+  for ((i = 0; i < 30; i++)); do
+    alive=0
+    for pid in "${CHILDREN[@]}"; do kill -0 -- "-$pid" 2>/dev/null && alive=1; done
+    ((alive)) || break
+    sleep 0.1
+  done
+  for pid in "${CHILDREN[@]}"; do kill -KILL -- "-$pid" 2>/dev/null; done
+  CHILDREN=()
+}
+trap cleanup EXIT
+trap 'exit 130' INT
+trap 'exit 143' TERM
+
+PREFIX=()
+if ((NETNS)); then
+  if [[ -f "$REPO/launch_scripts/netns.sh" ]]; then
+    # shellcheck source=netns.sh
+    source "$REPO/launch_scripts/netns.sh"
+    # Keeps our EXIT trap and deletes the namespace after it.
+    pursuit_netns_create || die "cannot create a network namespace"
+    NS="$PURSUIT_NETNS_NAME"
+  else
+    NS="pursuit-run-$$"
+    ip netns add "$NS" || die "cannot create network namespace $NS"
+    trap 'cleanup; ip netns del "$NS" 2>/dev/null' EXIT
+    ip netns exec "$NS" ip link set lo up &&
+      ip netns exec "$NS" ip link set lo multicast on &&
+      ip netns exec "$NS" ip route add 224.0.0.0/4 dev lo || die "cannot configure $NS"
+  fi
+  PREFIX=(ip netns exec "$NS")
+  printf 'run_scenario.sh: network namespace %s\n' "$NS" >&2
+elif [[ "${ROS_LOCALHOST_ONLY:-}" != 1 && "${ROS_AUTOMATIC_DISCOVERY_RANGE:-}" != LOCALHOST ]]; then
+  printf 'run_scenario.sh: warning: DDS traffic may leave this machine; use --netns, or set ROS_LOCALHOST_ONLY=1\n' >&2
+fi
+
+start() { # start NAME CMD...: runs CMD in the background, its stderr and stdout in NAME.log
+  local name="$1"
+  shift
+  "${PREFIX[@]}" "$@" >"$LOG_DIR/$name.log" 2>&1 &
+  CHILDREN+=("$!")
+}
+
+printf 'run_scenario.sh: %s pursuers, %s evaders; logs in %s\n' "$PURSUERS" "$EVADERS" "$LOG_DIR" >&2
+# The world's log is also followed on stderr (its progress lines).
+"${PREFIX[@]}" "$BIN_DIR/world" "${COMMON[@]}" "${WORLD_ARGS[@]}" 2> >(tee "$LOG_DIR/world.log" >&2) &
+WORLD_PID=$!
+CHILDREN+=("$WORLD_PID")
+start organizer "$BIN_DIR/organizer" "${COMMON[@]}"
+for ((i = 0; i < PURSUERS; i++)); do start "pursuer_$i" "$BIN_DIR/pursuer" --id "$i" "${COMMON[@]}"; done
+for ((i = 0; i < EVADERS; i++)); do start "evader_$i" "$BIN_DIR/evader" --id "$i" "${COMMON[@]}"; done
+
+wait "$WORLD_PID"
+STATUS=$?
+if ((STATUS == 0)); then
+  # The agents exit on the final state; give them a moment before the cleanup stops them.
+  for ((i = 0; i < 20; i++)); do
+    alive=0
+    for pid in "${CHILDREN[@]:1}"; do kill -0 "$pid" 2>/dev/null && alive=1; done
+    ((alive)) || break
+    sleep 0.1
+  done
+  cat "$RESULT"
+else
+  printf 'run_scenario.sh: the world exited with status %s; node logs in %s\n' "$STATUS" "$LOG_DIR" >&2
+  grep -l -E '\[(ERROR|WARN)\]' "$LOG_DIR"/*.log 2>/dev/null | head -n 5 | while read -r f; do
+    printf '  %s: %s\n' "$(basename "$f")" "$(grep -E '\[(ERROR|WARN)\]' "$f" | tail -n1)" >&2
+  done
+fi
+exit "$STATUS"
