@@ -125,7 +125,8 @@ impl Default for SofmConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct KmeansConfig {
-    /// Number of clusters; 0 picks k in 2..=n-1 by the best silhouette ("most suitable").
+    /// Number of clusters; 0 picks k in 2..=min(n-1, 32) by the best silhouette ("most
+    /// suitable"); with fewer than 3 evaders each keeps its own group.
     pub k: u32,
     pub max_iterations: u32,
     /// k-means++ restarts per k; the lowest inertia wins.
@@ -147,7 +148,7 @@ impl Default for KmeansConfig {
 #[serde(deny_unknown_fields, default)]
 pub struct DbscanConfig {
     /// Neighbourhood radius in membership-vector space; 0 picks it from the data (the knee
-    /// of the sorted nearest-neighbour distances).
+    /// of the sorted k-distances, k = min_points − 1; see `organizer::dbscan`).
     pub eps: f64,
     /// Points (including itself) a core point needs; 1 makes every point a core point, so no
     /// evader is left as noise (noise points become groups of their own anyway).
