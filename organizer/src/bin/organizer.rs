@@ -228,8 +228,13 @@ impl Organizer {
                     match last_tick {
                         Some(t) if state.tick < t => continue,
                         Some(t) if state.tick == t => {
-                            if round_tick == Some(t) {
+                            // The world asks again at the round's tick: some pursuer may
+                            // lack the round's messages. Answered at the backoff's pace, so
+                            // a slow round is not flooded while the world keeps asking.
+                            let now = Instant::now();
+                            if round_tick == Some(t) && backoff.is_due(now) {
                                 self.publish(self.machine.resend());
+                                backoff.fired(now);
                             }
                             continue;
                         }
@@ -252,6 +257,8 @@ impl Organizer {
                         Ok(out) => {
                             if !out.is_empty() {
                                 tracing::debug!("round {} formed", r.round);
+                                // Just published: a repeat is due only a full gap later.
+                                backoff.reset(Instant::now());
                             }
                             self.publish(out);
                         }

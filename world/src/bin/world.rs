@@ -37,7 +37,8 @@ struct Args {
     /// Write the trace (JSONL: header, then one line per tick from tick 0) here. Parameter `trace`.
     #[arg(long, value_name = "TRACE.jsonl")]
     trace: Option<PathBuf>,
-    /// First re-publish of a state whose moves are missing, in ms [default: 10]; the gap then
+    /// Least wait before re-publishing a state whose moves are missing, in ms [default: 10];
+    /// the first wait is twice the recent typical tick when that is longer, and the gap then
     /// doubles up to --resend-max-ms. Parameter `resend_ms`.
     #[arg(long, value_name = "MS")]
     resend_ms: Option<u64>,
@@ -58,6 +59,8 @@ const FINAL_REPEATS: u32 = 3;
 const FINAL_GAP: Duration = Duration::from_millis(50);
 /// Time left for reliable delivery of the last samples before the process exits.
 const LINGER: Duration = Duration::from_millis(300);
+/// Weight of the newest tick in the moving average of tick times.
+const TYPICAL_WEIGHT: f64 = 0.1;
 
 struct Settings {
     common: Common,
@@ -279,6 +282,8 @@ struct ResultFile {
 /// Counters reported at the end.
 #[derive(Default)]
 struct Stats {
+    /// Wall time of each tick, from publishing its state to having its moves.
+    tick_ms: Vec<f64>,
     republished: u64,
     late_ticks: u64,
     rejected: u64,
@@ -295,6 +300,8 @@ struct WorldNode {
     flexibility: u32,
     rounds: BTreeSet<u32>,
     stats: Stats,
+    /// A moving average of recent tick times, for the first re-send.
+    typical_tick: Option<Duration>,
 }
 
 /// What woke the lockstep loop.
@@ -332,6 +339,7 @@ impl WorldNode {
             flexibility: 0,
             rounds: BTreeSet::new(),
             stats: Stats::default(),
+            typical_tick: None,
         })
     }
 
@@ -409,7 +417,7 @@ impl WorldNode {
             let mut book = self.machine.move_book();
             let tick_start = Instant::now();
             let mut backoff =
-                Backoff::new(self.settings.resend, self.settings.resend_max, tick_start);
+                Backoff::new(self.first_resend(), self.settings.resend_max, tick_start);
             let deadline = tick_start + self.settings.common.deadline;
             let mut late = false;
             while !book.is_complete() {
@@ -451,6 +459,12 @@ impl WorldNode {
                 }
             }
             self.stats.late_ticks += u64::from(late);
+            let took = tick_start.elapsed();
+            self.stats.tick_ms.push(took.as_secs_f64() * 1e3);
+            self.typical_tick = Some(match self.typical_tick {
+                None => took,
+                Some(t) => t.mul_f64(1.0 - TYPICAL_WEIGHT) + took.mul_f64(TYPICAL_WEIGHT),
+            });
             let report = self.machine.step(&book);
             if first_tick.is_none() {
                 let d = joined.elapsed();
@@ -469,6 +483,17 @@ impl WorldNode {
         let ticks_time = joined.elapsed();
         self.finish(&mut assignments, started, joined, ticks_time, first_tick)
             .await
+    }
+
+    /// Re-publishing a state makes every agent answer again, so doing it before the answers
+    /// could normally have arrived only adds load: on a busy machine (forty processes on two
+    /// cores) the normal tick is several milliseconds. The first re-send therefore waits twice
+    /// the recent typical tick, and never less than `--resend-ms`.
+    fn first_resend(&self) -> Duration {
+        let adaptive = self.typical_tick.map_or(Duration::ZERO, |t| t * 2);
+        adaptive
+            .max(self.settings.resend)
+            .min(self.settings.resend_max)
     }
 
     fn publish_state(&self, state: &WorldState) {
@@ -620,10 +645,18 @@ impl WorldNode {
                 .map_err(|e| Exit::failure(format!("cannot write {}: {e}", path.display())))?;
         }
         let ticks = outcome.iterations.max(1) as f64;
+        let mut sorted = self.stats.tick_ms.clone();
+        sorted.sort_by(f64::total_cmp);
+        let pct = |q: f64| {
+            sorted
+                .get(((sorted.len() as f64 - 1.0) * q).round() as usize)
+                .copied()
+                .unwrap_or(0.0)
+        };
         tracing::info!(
             "episode done: {} ticks, {}/{} captured, flexibility {}, {} missed moves; join {:.3} s, \
-             first tick {:.1} ms, {:.1} ticks/s ({:.2} ms/tick), {} re-published states on {} \
-             late ticks, {} rejected moves, total {:.2} s",
+             first tick {:.1} ms, {:.1} ticks/s, tick median {:.2} ms p99 {:.2} ms max {:.1} ms, \
+             {} re-published states on {} late ticks, {} rejected moves, total {:.2} s",
             outcome.iterations,
             outcome.evaders_captured,
             self.machine.evaders().len(),
@@ -632,7 +665,9 @@ impl WorldNode {
             (joined - started).as_secs_f64(),
             first_tick.unwrap_or_default().as_secs_f64() * 1e3,
             ticks / ticks_time.as_secs_f64().max(1e-9),
-            ticks_time.as_secs_f64() * 1e3 / ticks,
+            pct(0.5),
+            pct(0.99),
+            pct(1.0),
             self.stats.republished,
             self.stats.late_ticks,
             self.stats.rejected,
