@@ -2,6 +2,12 @@
 //! Q-learning on its group's immediate payoff map, and the collision-aware choice of the next
 //! move, including the joint capture step near an evader. Pure and deterministic.
 
+pub mod capability;
+pub mod capture;
 pub mod machine;
+pub mod qlearning;
+pub mod validate;
 
+pub use capability::Capability;
 pub use machine::{PursuerMachine, PursuerOutput, PursuerRejection};
+pub use qlearning::QTable;

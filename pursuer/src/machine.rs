@@ -2,12 +2,33 @@
 //! position, confidence, credit and range, applies each round's outcome to its capability,
 //! holds its coalition and its group's payoff map, and chooses a move for every tick once it
 //! has what that tick needs (the round's assignment and map when a round is due).
+//!
+//! Order independence. Over DDS the world's states and the organizer's messages arrive in any
+//! order, so every output waits for exactly the inputs it depends on and is then computed from
+//! those alone:
+//! - the move of tick t needs the state of t and, when `round_due` says a round opens at t,
+//!   that round's assignment and (for a member of a coalition) its group's map;
+//! - the response to inquiry r needs the outcome of round r−1 applied (when this pursuer
+//!   answered an earlier round; a pursuer that joins late has nothing to apply) and a state
+//!   at least as new as the inquiry, whose cell it reports.
+//!
+//! Whatever input completes an output returns it, so a response can come out of
+//! [`PursuerMachine::on_world_state`] or [`PursuerMachine::on_outcome`], and a move out of
+//! [`PursuerMachine::on_assignment`] or [`PursuerMachine::on_payoff_map`].
+//!
+//! The pursuer draws no random numbers: every tie is broken by a fixed order, which is what
+//! lets a capture team compute one shared plan without talking.
 
+use crate::capability::Capability;
+use crate::capture;
+use crate::qlearning::QTable;
+use crate::validate::{self, Counts};
+use organizer::schedule::{round_due, RoundClock};
 use pursuit_msgs::{
     CoalitionAssignment, CoalitionInquiry, CoalitionOutcome, InquiryResponse, Move, PayoffMap,
     WorldState,
 };
-use world::Scenario;
+use world::{Action, Cell, Grid, Scenario, StateView};
 
 /// A message the pursuer wants published.
 #[derive(Debug, Clone, PartialEq)]
@@ -34,16 +55,67 @@ impl std::fmt::Display for PursuerRejection {
     }
 }
 
-pub struct PursuerMachine {}
+/// Maps that arrived before their round's assignment; a few rounds' worth is plenty.
+const EARLY_MAPS: usize = 8;
+
+/// The latest state, checked and indexed.
+struct Seen {
+    state: WorldState,
+    view: StateView,
+}
+
+/// A solved table and the map it was solved from.
+struct Plan {
+    map: PayoffMap,
+    table: QTable,
+}
+
+pub struct PursuerMachine {
+    id: u32,
+    scenario: Scenario,
+    grid: Grid,
+    counts: Counts,
+    capability: Capability,
+    latest: Option<Seen>,
+    /// The move chosen for the latest tick.
+    chosen: Option<Move>,
+    assignment: Option<CoalitionAssignment>,
+    /// This pursuer's group's map for the held assignment's round.
+    map: Option<PayoffMap>,
+    early_maps: Vec<PayoffMap>,
+    plan: Option<Plan>,
+    answered: Option<InquiryResponse>,
+    pending: Option<CoalitionInquiry>,
+    applied: Option<u32>,
+}
 
 impl PursuerMachine {
     pub fn new(scenario: &Scenario, id: u32) -> Self {
-        let _ = (scenario, id);
-        todo!()
+        let w = &scenario.world;
+        let obstacles: Vec<Cell> = w.obstacles.iter().map(|[x, y]| Cell::new(*x, *y)).collect();
+        Self {
+            id,
+            scenario: scenario.clone(),
+            grid: Grid::with_obstacles(w.width, w.height, &obstacles),
+            counts: Counts {
+                pursuers: scenario.agents.pursuers,
+                evaders: scenario.agents.evaders,
+            },
+            capability: Capability::default(),
+            latest: None,
+            chosen: None,
+            assignment: None,
+            map: None,
+            early_maps: Vec::new(),
+            plan: None,
+            answered: None,
+            pending: None,
+            applied: None,
+        }
     }
 
     pub fn id(&self) -> u32 {
-        todo!()
+        self.id
     }
 
     /// The state of a tick. Returns the move for it when the pursuer holds what the tick needs,
@@ -53,8 +125,37 @@ impl PursuerMachine {
         &mut self,
         state: &WorldState,
     ) -> Result<Vec<PursuerOutput>, PursuerRejection> {
-        let _ = state;
-        todo!()
+        let view = StateView::new(&self.scenario, &self.grid, state)
+            .map_err(|e| PursuerRejection::Malformed(e.to_string()))?;
+        if view.pursuers.get(self.id as usize).is_none() {
+            return Err(PursuerRejection::Malformed(format!(
+                "the state has no pursuer {}",
+                self.id
+            )));
+        }
+        if let Some(seen) = &self.latest {
+            if state.tick < seen.state.tick {
+                return Err(PursuerRejection::Stale(format!(
+                    "state of tick {}, already at {}",
+                    state.tick, seen.state.tick
+                )));
+            }
+            if state.tick == seen.state.tick {
+                return Ok(self
+                    .chosen
+                    .iter()
+                    .map(|m| PursuerOutput::Move(*m))
+                    .collect());
+            }
+        }
+        self.latest = Some(Seen {
+            state: state.clone(),
+            view,
+        });
+        self.chosen = None;
+        let mut out = self.release_response();
+        out.extend(self.release_move());
+        Ok(out)
     }
 
     /// An inquiry: answered once the previous round's outcome is applied; a repeat is answered
@@ -63,8 +164,27 @@ impl PursuerMachine {
         &mut self,
         inquiry: &CoalitionInquiry,
     ) -> Result<Vec<PursuerOutput>, PursuerRejection> {
-        let _ = inquiry;
-        todo!()
+        validate::inquiry(&self.grid, self.counts, inquiry).map_err(PursuerRejection::Malformed)?;
+        if let Some(r) = &self.answered {
+            if inquiry.round == r.round {
+                return Ok(vec![PursuerOutput::Response(r.clone())]);
+            }
+            if inquiry.round < r.round {
+                return Err(stale("inquiry", inquiry.round, r.round));
+            }
+        }
+        if let Some(a) = &self.assignment {
+            if inquiry.round < a.round {
+                return Err(stale("inquiry", inquiry.round, a.round));
+            }
+        }
+        if let Some(p) = &self.pending {
+            if inquiry.round < p.round {
+                return Err(stale("inquiry", inquiry.round, p.round));
+            }
+        }
+        self.pending = Some(inquiry.clone());
+        Ok(self.release_response())
     }
 
     /// A round's outcome: applied once per round. May release a pending response.
@@ -72,8 +192,20 @@ impl PursuerMachine {
         &mut self,
         outcome: &CoalitionOutcome,
     ) -> Result<Vec<PursuerOutput>, PursuerRejection> {
-        let _ = outcome;
-        todo!()
+        validate::outcome(self.counts, outcome).map_err(PursuerRejection::Malformed)?;
+        if let Some(done) = self.applied {
+            if outcome.round == done {
+                return Ok(Vec::new());
+            }
+            if outcome.round < done {
+                return Err(stale("outcome", outcome.round, done));
+            }
+        }
+        if let Some(mine) = outcome.outcomes.iter().find(|o| o.pursuer_id == self.id) {
+            self.capability.apply(mine);
+        }
+        self.applied = Some(outcome.round);
+        Ok(self.release_response())
     }
 
     /// The round's coalitions. May release a pending move.
@@ -81,8 +213,36 @@ impl PursuerMachine {
         &mut self,
         assignment: &CoalitionAssignment,
     ) -> Result<Vec<PursuerOutput>, PursuerRejection> {
-        let _ = assignment;
-        todo!()
+        validate::assignment(self.counts, assignment).map_err(PursuerRejection::Malformed)?;
+        if let Some(held) = &self.assignment {
+            if assignment.round < held.round {
+                return Err(stale("assignment", assignment.round, held.round));
+            }
+            if assignment.round == held.round {
+                // A repeat (the first one counts).
+                return Ok(Vec::new());
+            }
+        }
+        if let Some(r) = &self.answered {
+            if assignment.round < r.round {
+                return Err(stale("assignment", assignment.round, r.round));
+            }
+        }
+        let group = own_group(assignment, self.id);
+        self.map = None;
+        let round = assignment.round;
+        if let Some(g) = group {
+            if let Some(k) = self
+                .early_maps
+                .iter()
+                .position(|m| m.round == round && m.group_id == g)
+            {
+                self.map = Some(self.early_maps.swap_remove(k));
+            }
+        }
+        self.early_maps.retain(|m| m.round > round);
+        self.assignment = Some(assignment.clone());
+        Ok(self.release_move())
     }
 
     /// A group's payoff map (maps of other groups are ignored). May release a pending move.
@@ -90,20 +250,223 @@ impl PursuerMachine {
         &mut self,
         map: &PayoffMap,
     ) -> Result<Vec<PursuerOutput>, PursuerRejection> {
-        let _ = map;
-        todo!()
+        if !map.pursuer_ids.contains(&self.id) {
+            return Ok(Vec::new());
+        }
+        validate::payoff_map(&self.grid, self.counts, map).map_err(PursuerRejection::Malformed)?;
+        let Some(held) = &self.assignment else {
+            self.keep_early(map);
+            return Ok(Vec::new());
+        };
+        if map.round < held.round {
+            return Err(stale("payoff map", map.round, held.round));
+        }
+        if map.round > held.round {
+            self.keep_early(map);
+            return Ok(Vec::new());
+        }
+        let group = own_group(held, self.id);
+        if group != Some(map.group_id) {
+            return Err(PursuerRejection::Malformed(format!(
+                "the map of group {} lists pursuer {}, whose group in round {} is {:?}",
+                map.group_id, self.id, map.round, group
+            )));
+        }
+        if self.map.is_some() {
+            // A repeat (the first one counts).
+            return Ok(Vec::new());
+        }
+        self.map = Some(map.clone());
+        Ok(self.release_move())
     }
 
     /// (successes, tasks, abandoned): c_s, c_t, c_b of Section 3.1.
     pub fn counters(&self) -> (u32, u32, u32) {
-        todo!()
+        let c = &self.capability;
+        (c.successes, c.tasks, c.abandoned)
     }
 
     pub fn confidence(&self) -> f64 {
-        todo!()
+        self.capability.confidence()
     }
 
     pub fn credit(&self) -> f64 {
-        todo!()
+        self.capability.credit()
+    }
+
+    /// The solved table of the current map, if one was needed so far (for tools and tests).
+    pub fn q_table(&self) -> Option<&QTable> {
+        self.plan.as_ref().map(|p| &p.table)
+    }
+
+    fn keep_early(&mut self, map: &PayoffMap) {
+        if self
+            .early_maps
+            .iter()
+            .any(|m| m.round == map.round && m.group_id == map.group_id)
+        {
+            return;
+        }
+        self.early_maps.push(map.clone());
+        if self.early_maps.len() > EARLY_MAPS {
+            self.early_maps.sort_by_key(|m| m.round);
+            self.early_maps.remove(0);
+        }
+    }
+
+    /// The response to the pending inquiry, once what it needs is in.
+    fn release_response(&mut self) -> Vec<PursuerOutput> {
+        let Some(inquiry) = &self.pending else {
+            return Vec::new();
+        };
+        let Some(seen) = &self.latest else {
+            return Vec::new();
+        };
+        if seen.state.tick < inquiry.tick {
+            return Vec::new();
+        }
+        let outcome_due = self.answered.is_some() && inquiry.round > 0;
+        if outcome_due && self.applied.is_none_or(|r| r + 1 < inquiry.round) {
+            return Vec::new();
+        }
+        let cell = seen.view.pursuers[self.id as usize];
+        let response = InquiryResponse {
+            round: inquiry.round,
+            pursuer_id: self.id,
+            cell: cell.into(),
+            confidence: self.capability.confidence(),
+            credit: self.capability.credit(),
+            pursuit_range: self.scenario.pursuer.pursuit_range,
+        };
+        self.pending = None;
+        self.answered = Some(response.clone());
+        vec![PursuerOutput::Response(response)]
+    }
+
+    /// The move of the latest tick, once what it needs is in (and only once).
+    fn release_move(&mut self) -> Vec<PursuerOutput> {
+        if self.chosen.is_some() {
+            return Vec::new();
+        }
+        let Some(seen) = &self.latest else {
+            return Vec::new();
+        };
+        if seen.state.finished {
+            return Vec::new();
+        }
+        let Some(assignment) = &self.assignment else {
+            return Vec::new();
+        };
+        let tick = seen.state.tick;
+        if assignment.tick > tick {
+            return Vec::new();
+        }
+        // The captures counted at the round's start, read from this (newer) state.
+        let at_start = seen
+            .state
+            .evaders
+            .iter()
+            .filter(|e| e.captured && e.captured_tick <= assignment.tick)
+            .count();
+        let clock = RoundClock::of(assignment, at_start);
+        let reorganize = self.scenario.organizer.reorganize_on_capture;
+        if round_due(Some(&clock), &seen.state, reorganize).is_some() {
+            return Vec::new();
+        }
+        let group = own_group(assignment, self.id);
+        if group.is_some() && self.map.is_none() {
+            return Vec::new();
+        }
+        let action = self.choose();
+        let m = Move {
+            tick,
+            role: Move::ROLE_PURSUER,
+            agent_id: self.id,
+            action: action.code(),
+        };
+        self.chosen = Some(m);
+        vec![PursuerOutput::Move(m)]
+    }
+
+    /// The action for the latest tick; everything it needs is held.
+    fn choose(&mut self) -> Action {
+        let (Some(seen), Some(assignment)) = (&self.latest, &self.assignment) else {
+            return Action::Stay;
+        };
+        let view = &seen.view;
+        let me = view.pursuers[self.id as usize];
+        let cfg = &self.scenario.pursuer;
+        let coalition = assignment
+            .coalitions
+            .iter()
+            .find(|c| c.pursuer_ids.contains(&self.id));
+        let target = coalition.and_then(|c| capture::nearest_evader(view, &c.evader_ids, me));
+        let (Some(c), Some((target, distance))) = (coalition, target) else {
+            // No coalition, or all its evaders are caught: head for the nearest free evader,
+            // to be close when the next round forms.
+            let all: Vec<u32> = (0..self.counts.evaders).collect();
+            return match capture::nearest_evader(view, &all, me) {
+                Some((e, _)) => capture::toward(view, me, e.cell),
+                None => capture::hold(view, me),
+            };
+        };
+        if distance <= cfg.engage_radius {
+            let team = capture::team(
+                view,
+                &c.pursuer_ids,
+                &c.evader_ids,
+                &target,
+                self.id,
+                cfg.engage_radius,
+                cfg.planner_members,
+            );
+            let actions = capture::plan(view, &team, &target, self.scenario.world.conflict);
+            let mine = team.iter().position(|&id| id == self.id);
+            return mine
+                .and_then(|k| actions.get(k).copied())
+                .unwrap_or_else(|| capture::hold(view, me));
+        }
+        let Some(map) = &self.map else {
+            return capture::toward(view, me, target.cell);
+        };
+        let fresh = self.plan.as_ref().is_none_or(|p| !same_map(&p.map, map));
+        if fresh {
+            self.plan = Some(Plan {
+                map: map.clone(),
+                table: QTable::solve(&self.grid, map, &cfg.qlearning),
+            });
+        }
+        let Some(plan) = &self.plan else {
+            return capture::toward(view, me, target.cell);
+        };
+        if plan.table.is_flat() {
+            return capture::toward(view, me, target.cell);
+        }
+        capture::greedy_q(view, me, &plan.table)
     }
 }
+
+/// The group this pursuer belongs to in the assignment.
+fn own_group(a: &CoalitionAssignment, id: u32) -> Option<u32> {
+    a.coalitions
+        .iter()
+        .find(|c| c.pursuer_ids.contains(&id))
+        .map(|c| c.group_id)
+}
+
+/// Same window and values: the solved table carries over (a new round often re-sends the
+/// very same map when its evaders have not moved).
+fn same_map(a: &PayoffMap, b: &PayoffMap) -> bool {
+    a.origin_x == b.origin_x
+        && a.origin_y == b.origin_y
+        && a.width == b.width
+        && a.height == b.height
+        && a.values == b.values
+}
+
+fn stale(what: &str, got: u32, held: u32) -> PursuerRejection {
+    PursuerRejection::Stale(format!("{what} of round {got}, already at round {held}"))
+}
+
+#[cfg(test)]
+mod tests;

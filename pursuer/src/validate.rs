@@ -1,0 +1,227 @@
+//! Checks on the organizer's messages before a pursuer lets them change anything. A message
+//! that fails is reported as malformed and dropped; the checks are the ones the protocol lists
+//! (unknown ids, map size not `width*height`, window off the grid, non-finite values).
+
+use pursuit_msgs::{CoalitionAssignment, CoalitionInquiry, CoalitionOutcome, PayoffMap};
+use world::{Cell, Grid};
+
+/// The sizes every id is checked against.
+#[derive(Debug, Clone, Copy)]
+pub struct Counts {
+    pub pursuers: u32,
+    pub evaders: u32,
+}
+
+pub fn payoff_map(grid: &Grid, counts: Counts, m: &PayoffMap) -> Result<(), String> {
+    let cells = u64::from(m.width) * u64::from(m.height);
+    if m.values.len() as u64 != cells {
+        return Err(format!(
+            "payoff map of group {} has {} values for a {}x{} window",
+            m.group_id,
+            m.values.len(),
+            m.width,
+            m.height
+        ));
+    }
+    if cells > 0 {
+        let inside = m.origin_x >= 0
+            && m.origin_y >= 0
+            && i64::from(m.origin_x) + i64::from(m.width) <= i64::from(grid.width())
+            && i64::from(m.origin_y) + i64::from(m.height) <= i64::from(grid.height());
+        if !inside {
+            return Err(format!(
+                "payoff window {}x{} at ({}, {}) is off the {}x{} grid",
+                m.width,
+                m.height,
+                m.origin_x,
+                m.origin_y,
+                grid.width(),
+                grid.height()
+            ));
+        }
+    }
+    if let Some(v) = m.values.iter().find(|v| !v.is_finite()) {
+        return Err(format!("payoff map of group {} holds {v}", m.group_id));
+    }
+    ids(&m.pursuer_ids, counts.pursuers, "pursuer")
+}
+
+pub fn assignment(counts: Counts, a: &CoalitionAssignment) -> Result<(), String> {
+    if a.expires_tick <= a.tick {
+        return Err(format!(
+            "round {} expires at tick {} before it starts at {}",
+            a.round, a.expires_tick, a.tick
+        ));
+    }
+    let mut pursuers = Vec::new();
+    let mut evaders = Vec::new();
+    for c in &a.coalitions {
+        pursuers.extend_from_slice(&c.pursuer_ids);
+        evaders.extend_from_slice(&c.evader_ids);
+    }
+    ids(&pursuers, counts.pursuers, "pursuer")?;
+    ids(&evaders, counts.evaders, "evader")?;
+    let mut groups: Vec<u32> = a.coalitions.iter().map(|c| c.group_id).collect();
+    groups.sort_unstable();
+    if groups.windows(2).any(|w| w[0] == w[1]) {
+        return Err(format!("round {} names a group twice", a.round));
+    }
+    Ok(())
+}
+
+pub fn outcome(counts: Counts, o: &CoalitionOutcome) -> Result<(), String> {
+    let ids_: Vec<u32> = o.outcomes.iter().map(|x| x.pursuer_id).collect();
+    ids(&ids_, counts.pursuers, "pursuer")
+}
+
+pub fn inquiry(grid: &Grid, counts: Counts, q: &CoalitionInquiry) -> Result<(), String> {
+    for e in &q.evaders {
+        if e.id >= counts.evaders {
+            return Err(format!("unknown evader id {}", e.id));
+        }
+        if !grid.contains(Cell::from(e.cell)) {
+            return Err(format!("evader {} off the grid", e.id));
+        }
+        if !e.reward.is_finite() || !e.priority.is_finite() {
+            return Err(format!(
+                "evader {} has a non-finite reward or priority",
+                e.id
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Every id below `limit`, none twice.
+fn ids(ids: &[u32], limit: u32, what: &str) -> Result<(), String> {
+    if let Some(id) = ids.iter().find(|&&id| id >= limit) {
+        return Err(format!("unknown {what} id {id}"));
+    }
+    let mut sorted = ids.to_vec();
+    sorted.sort_unstable();
+    if let Some(w) = sorted.windows(2).find(|w| w[0] == w[1]) {
+        return Err(format!("{what} {} listed twice", w[0]));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use pursuit_msgs::{Coalition, EvaderSighting, GridCell, PursuerOutcome};
+
+    const COUNTS: Counts = Counts {
+        pursuers: 4,
+        evaders: 2,
+    };
+
+    fn good_map() -> PayoffMap {
+        PayoffMap {
+            round: 1,
+            group_id: 0,
+            pursuer_ids: vec![0, 1],
+            origin_x: 2,
+            origin_y: 3,
+            width: 3,
+            height: 2,
+            values: vec![0.5; 6],
+        }
+    }
+
+    #[test]
+    fn maps() {
+        let g = Grid::new(5, 5);
+        assert!(payoff_map(&g, COUNTS, &good_map()).is_ok());
+        let mut m = good_map();
+        m.values.pop();
+        assert!(payoff_map(&g, COUNTS, &m).is_err());
+        let mut m = good_map();
+        m.origin_x = 3;
+        assert!(payoff_map(&g, COUNTS, &m).is_err());
+        let mut m = good_map();
+        m.origin_y = -1;
+        assert!(payoff_map(&g, COUNTS, &m).is_err());
+        let mut m = good_map();
+        m.values[2] = f32::NAN;
+        assert!(payoff_map(&g, COUNTS, &m).is_err());
+        let mut m = good_map();
+        m.pursuer_ids = vec![0, 9];
+        assert!(payoff_map(&g, COUNTS, &m).is_err());
+        // A huge declared size must not overflow.
+        let mut m = good_map();
+        m.width = u32::MAX;
+        m.height = u32::MAX;
+        assert!(payoff_map(&g, COUNTS, &m).is_err());
+        let empty = PayoffMap {
+            width: 0,
+            height: 0,
+            values: vec![],
+            ..good_map()
+        };
+        assert!(payoff_map(&g, COUNTS, &empty).is_ok());
+    }
+
+    #[test]
+    fn assignments_outcomes_inquiries() {
+        let a = CoalitionAssignment {
+            round: 0,
+            tick: 0,
+            expires_tick: 10,
+            flexibility: 0,
+            coalitions: vec![
+                Coalition {
+                    group_id: 0,
+                    evader_ids: vec![0],
+                    pursuer_ids: vec![0, 1],
+                },
+                Coalition {
+                    group_id: 1,
+                    evader_ids: vec![1],
+                    pursuer_ids: vec![2],
+                },
+            ],
+        };
+        assert!(assignment(COUNTS, &a).is_ok());
+        let mut b = a.clone();
+        b.coalitions[1].pursuer_ids = vec![1];
+        assert!(assignment(COUNTS, &b).is_err());
+        let mut b = a.clone();
+        b.coalitions[1].evader_ids = vec![7];
+        assert!(assignment(COUNTS, &b).is_err());
+        let mut b = a.clone();
+        b.expires_tick = 0;
+        assert!(assignment(COUNTS, &b).is_err());
+        let mut b = a;
+        b.coalitions[1].group_id = 0;
+        assert!(assignment(COUNTS, &b).is_err());
+
+        let o = |id| CoalitionOutcome {
+            round: 0,
+            tick: 10,
+            outcomes: vec![PursuerOutcome {
+                pursuer_id: id,
+                participated: true,
+                rewards: 0,
+                punishments: 1,
+            }],
+        };
+        assert!(outcome(COUNTS, &o(3)).is_ok());
+        assert!(outcome(COUNTS, &o(4)).is_err());
+
+        let g = Grid::new(5, 5);
+        let q = |x, reward| CoalitionInquiry {
+            round: 0,
+            tick: 0,
+            evaders: vec![EvaderSighting {
+                id: 1,
+                cell: GridCell::new(x, 0),
+                difficulty: 2,
+                reward,
+                priority: 1.0,
+            }],
+        };
+        assert!(inquiry(&g, COUNTS, &q(4, 2.0)).is_ok());
+        assert!(inquiry(&g, COUNTS, &q(5, 2.0)).is_err());
+        assert!(inquiry(&g, COUNTS, &q(1, f64::INFINITY)).is_err());
+    }
+}
