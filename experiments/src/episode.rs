@@ -29,7 +29,8 @@ pub struct EpisodeResult {
     /// Coalition rounds held.
     pub rounds: u32,
     /// Rewards handed out, summed over pursuers, at each round's end: (tick, cumulative).
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    /// Feeds the paper report's reward curve (Fig. 7); not part of the result file.
+    #[serde(skip)]
     pub reward_curve: Vec<(u64, u64)>,
 }
 
