@@ -86,10 +86,13 @@ impl LogConfig {
                     // RustDDS warns about every discovery datagram above 1500 bytes, which
                     // is each one with 40 peers; its errors still show.
                     // The distribution check warns when ROS_DISTRO is unset, which it always
-                    // is without a ROS installation.
+                    // is without a ROS installation. RustDDS's pub/sub module only ever
+                    // complains that its busy event loop did not take an entity's removal in
+                    // time, which happens at exit when forty peers leave at once.
                     parts.extend(
                         [
                             "rustdds=error",
+                            "rustdds::dds::pubsub=off",
                             "ros2_client=warn",
                             "ros2_client::distributions=error",
                             "mio=warn",
@@ -302,7 +305,8 @@ mod tests {
         let c = LogConfig::new(&RosArgs::default(), &["world"], None);
         assert_eq!(
             c.filter,
-            "info,rustdds=error,ros2_client=warn,ros2_client::distributions=error,mio=warn"
+            "info,rustdds=error,rustdds::dds::pubsub=off,ros2_client=warn,\
+             ros2_client::distributions=error,mio=warn"
         );
         assert_eq!(c.rosout_level, LogLevel::Info);
         assert!(c.stderr && c.rosout);
