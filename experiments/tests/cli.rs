@@ -1,0 +1,233 @@
+//! The runner's command line as other tools use it: outputs, formats, determinism, and clear
+//! exit-status-2 errors on bad input.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn experiments(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_experiments"))
+        .args(args)
+        .output()
+        .expect("run experiments")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("pursuit-cli-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn small() -> String {
+    format!("{}/../scenarios/small.toml", env!("CARGO_MANIFEST_DIR"))
+}
+
+fn run_json(args: &[&str]) -> serde_json::Value {
+    let out = experiments(args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("run prints JSON")
+}
+
+#[test]
+fn run_is_deterministic_and_writes_result_and_trace() {
+    let dir = scratch("run");
+    let result = dir.join("r.json");
+    let trace = dir.join("t.jsonl");
+    let small = small();
+    let a = run_json(&[
+        "run",
+        "--scenario",
+        &small,
+        "--case",
+        "AGRMF",
+        "--seed",
+        "7",
+        "--result",
+        result.to_str().unwrap(),
+        "--trace",
+        trace.to_str().unwrap(),
+    ]);
+    for key in [
+        "case",
+        "seed",
+        "iterations",
+        "captured_all",
+        "flexibility",
+        "trajectory_hash",
+    ] {
+        assert!(a.get(key).is_some(), "missing {key}");
+    }
+    assert_eq!(a["case"], "AGRMF");
+    let written: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&result).unwrap()).unwrap();
+    assert_eq!(written, a);
+    let b = run_json(&[
+        "run",
+        "--scenario",
+        &small,
+        "--case",
+        "AGRMF",
+        "--seed",
+        "7",
+    ]);
+    assert_eq!(a["trajectory_hash"], b["trajectory_hash"]);
+    let c = run_json(&[
+        "run",
+        "--scenario",
+        &small,
+        "--case",
+        "AGRMF",
+        "--seed",
+        "8",
+    ]);
+    assert_ne!(a["trajectory_hash"], c["trajectory_hash"]);
+
+    let lines: Vec<serde_json::Value> = std::fs::read_to_string(&trace)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines[0]["type"], "episode");
+    assert_eq!(lines[0]["width"], 30);
+    assert_eq!(lines[0]["evaders"].as_array().unwrap().len(), 2);
+    assert_eq!(lines[1]["tick"], 0);
+    assert_eq!(lines.len() as u64 - 2, a["iterations"].as_u64().unwrap());
+    assert_eq!(lines.last().unwrap()["tick"], a["iterations"]);
+    for (i, l) in lines[1..].iter().enumerate() {
+        assert_eq!(l["tick"], i as u64);
+        assert_eq!(l["pursuers"].as_array().unwrap().len(), 6);
+    }
+    std::fs::remove_dir_all(dir).ok();
+}
+
+#[test]
+fn paper_writes_the_documented_json() {
+    let dir = scratch("paper");
+    let json = dir.join("p.json");
+    let small = small();
+    let out = experiments(&[
+        "paper",
+        "--scenario",
+        &small,
+        "--runs",
+        "3",
+        "--cases",
+        "AGRMF,SOFM+AGRMF",
+        "--json",
+        json.to_str().unwrap(),
+        "--jobs",
+        "1",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        table.contains("SOFM+AGRMF") && table.contains("47.64"),
+        "{table}"
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let cases = report["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 2);
+    assert_eq!(cases[1]["case"], "SOFM+AGRMF");
+    for key in [
+        "episodes",
+        "captured_all",
+        "mean_iterations",
+        "std",
+        "ci95",
+        "mean_flexibility",
+        "mean_lower_bound",
+        "episodes_detail",
+    ] {
+        assert!(cases[0].get(key).is_some(), "missing {key}");
+    }
+    let detail = cases[0]["episodes_detail"].as_array().unwrap();
+    assert_eq!(detail.len(), 3);
+    assert_eq!(detail[0]["seed"], 1);
+    assert_eq!(detail[2]["seed"], 3);
+    for key in [
+        "iterations",
+        "captured_all",
+        "flexibility",
+        "lower_bound",
+        "trajectory_hash",
+    ] {
+        assert!(detail[0].get(key).is_some(), "missing {key}");
+    }
+    assert!(report["config"]["scenario"]["world"]["width"] == 30);
+    std::fs::remove_dir_all(dir).ok();
+}
+
+fn assert_usage_error(args: &[&str], needle: &str) {
+    let out = experiments(args);
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains(needle),
+        "{args:?}: expected `{needle}` in: {err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn bad_input_exits_2_naming_the_field() {
+    let dir = scratch("bad");
+    let cases = [
+        ("zero.toml", "[world]\nwidth = 0\n", "world.width"),
+        (
+            "crowded.toml",
+            "[world]\nwidth = 4\nheight = 4\n[agents]\npursuers = 15\nevaders = 9\n",
+            "agents.pursuers",
+        ),
+        (
+            "difficulty.toml",
+            "[agents]\ndifficulty_max = 5\n",
+            "agents.difficulty_max",
+        ),
+        (
+            "case.toml",
+            "[organizer]\ncase = \"GREEDY\"\n",
+            "organizer.case",
+        ),
+        (
+            "policy.toml",
+            "[evader]\npolicy = \"teleport\"\n",
+            "evader.policy",
+        ),
+        ("sigma.toml", "[payoff]\nsigma = -2.0\n", "payoff.sigma"),
+        ("typo.toml", "[world]\nwidht = 10\n", "world.widht"),
+    ];
+    for (file, text, field) in cases {
+        let path = dir.join(file);
+        std::fs::write(&path, text).unwrap();
+        let err = experiments(&["run", "--scenario", path.to_str().unwrap()]);
+        assert_eq!(err.status.code(), Some(2), "{file}");
+        let stderr = String::from_utf8_lossy(&err.stderr);
+        assert_eq!(
+            stderr.trim().lines().count(),
+            1,
+            "{file}: one line expected: {stderr}"
+        );
+        assert!(stderr.contains(field), "{file}: {stderr}");
+    }
+    assert_usage_error(&["run", "--case", "FOO"], "unknown case");
+    assert_usage_error(
+        &["paper", "--evader-policy", "fly"],
+        "unknown evader policy",
+    );
+    assert_usage_error(&["run", "--scenario", "/nonexistent/x.toml"], "cannot read");
+    assert_usage_error(&["paper", "--runs", "0"], "--runs");
+    std::fs::remove_dir_all(dir).ok();
+}
