@@ -129,6 +129,10 @@ pub struct CommonArgs {
     /// Parameter `join_timeout_s`.
     #[arg(long, value_name = "S")]
     pub join_timeout_s: Option<f64>,
+    /// Write timestamps of this node's protocol events here (JSON lines) when it ends, for the
+    /// node-system benchmark. Parameter `stats`.
+    #[arg(long, value_name = "FILE")]
+    pub stats: Option<PathBuf>,
 }
 
 /// [`CommonArgs`] with parameters and defaults applied.
@@ -139,6 +143,7 @@ pub struct Common {
     pub seed: Option<u64>,
     pub deadline: Duration,
     pub join_timeout: Duration,
+    pub stats: Option<PathBuf>,
 }
 
 impl CommonArgs {
@@ -183,12 +188,21 @@ impl CommonArgs {
                 "--join-timeout-s must be in (0, 86400] (got {join})"
             )));
         }
+        let stats = match &self.stats {
+            Some(s) => Some(s.clone()),
+            None => params
+                .string("stats")
+                .map_err(p)?
+                .filter(|s| !s.is_empty())
+                .map(PathBuf::from),
+        };
         Ok(Common {
             scenario,
             case,
             seed,
             deadline: Duration::from_millis(deadline_ms),
             join_timeout: Duration::from_secs_f64(join),
+            stats,
         })
     }
 }
@@ -202,6 +216,13 @@ impl Common {
         self.scenario
             .as_ref()
             .map_or(BUILTIN_SCENARIO.to_string(), |p| p.display().to_string())
+    }
+
+    /// The `stats` parameter as declared (empty when off).
+    pub fn stats_param(&self) -> String {
+        self.stats
+            .as_ref()
+            .map_or(String::new(), |p| p.display().to_string())
     }
 }
 

@@ -18,6 +18,7 @@ pub mod params;
 pub mod qos;
 pub mod resend;
 pub mod ros_args;
+pub mod stats;
 
 pub use cli::{
     agent_id, finish, parse_command_line, runtime, terminated, Common, CommonArgs, Exit,
@@ -30,6 +31,7 @@ pub use node::{publisher_id, NodeError, RosNode};
 pub use params::{Overrides, ParamTable};
 pub use resend::Backoff;
 pub use ros_args::{split_ros_args, RosArgs, RosArgsError};
+pub use stats::Stamps;
 
 /// ros2-client, re-exported so the binaries use the very version this crate was built with.
 pub use ros2_client;

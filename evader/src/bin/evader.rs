@@ -6,7 +6,9 @@ use clap::Parser;
 use evader::EvaderMachine;
 use futures::StreamExt;
 use pursuit_msgs::{topics, EpisodeResult, Hello, Move, WorldState};
-use ros_node::{Common, CommonArgs, Exit, Heartbeat, Launch, ParamTable, WorldWatch, HELLO_PERIOD};
+use ros_node::{
+    Common, CommonArgs, Exit, Heartbeat, Launch, ParamTable, Stamps, WorldWatch, HELLO_PERIOD,
+};
 use std::process::ExitCode;
 use std::time::Instant;
 use tokio::time::sleep_until;
@@ -86,6 +88,7 @@ fn scenario_params(t: &mut ParamTable, common: &Common, s: &Scenario) {
         .unsigned("seed", s.seed)
         .int("deadline_ms", common.deadline.as_millis() as i64)
         .double("join_timeout_s", common.join_timeout.as_secs_f64())
+        .string("stats", &common.stats_param())
         .string("evader.policy", s.evader.policy.name())
         .int("evader.flee_radius", i64::from(s.evader.flee_radius));
 }
@@ -119,45 +122,56 @@ async fn serve(
     let terminated = ros_node::terminated();
     tokio::pin!(terminated);
     let mut watch = WorldWatch::new(common.join_timeout, common.deadline, Instant::now());
-    loop {
-        tokio::select! {
-            code = &mut terminated => {
-                tracing::warn!("stopped by signal before the episode ended");
-                return Err(Exit::quiet(code));
-            }
-            Some(s) = states.next() => {
-                let state = match s {
-                    Ok((s, _)) => s,
-                    Err(e) => {
-                        tracing::warn!("world state not read: {e}");
-                        continue;
-                    }
-                };
-                watch.saw_state(Instant::now());
-                heartbeat.stop();
-                if state.finished {
-                    tracing::info!("episode finished at tick {}", state.tick);
-                    return Ok(());
+    let mut stamps = Stamps::new(common.stats.clone());
+    // The loop's every exit goes through here, so the stats are written whatever the ending.
+    let ended = async {
+        loop {
+            tokio::select! {
+                code = &mut terminated => {
+                    tracing::warn!("stopped by signal before the episode ended");
+                    return Err(Exit::quiet(code));
                 }
-                match machine.on_world_state(&state) {
-                    Ok(Some(m)) => {
-                        if let Err(e) = move_pub.publish(m) {
-                            tracing::warn!("tick {}: move not published: {e}", state.tick);
+                Some(s) = states.next() => {
+                    let state = match s {
+                        Ok((s, _)) => s,
+                        Err(e) => {
+                            tracing::warn!("world state not read: {e}");
+                            continue;
                         }
+                    };
+                    stamps.mark("state", state.tick);
+                    watch.saw_state(Instant::now());
+                    heartbeat.stop();
+                    if state.finished {
+                        tracing::info!("episode finished at tick {}", state.tick);
+                        return Ok(());
                     }
-                    Ok(None) => {}
-                    Err(e) => tracing::warn!("tick {}: {e}", state.tick),
+                    match machine.on_world_state(&state) {
+                        Ok(Some(m)) => {
+                            if let Err(e) = move_pub.publish(m) {
+                                tracing::warn!("tick {}: move not published: {e}", state.tick);
+                            }
+                            stamps.mark("move_out", state.tick);
+                        }
+                        Ok(None) => {}
+                        Err(e) => tracing::warn!("tick {}: {e}", state.tick),
+                    }
                 }
-            }
-            Some(r) = results.next() => {
-                if r.is_ok() {
-                    tracing::info!("episode result received");
-                    return Ok(());
+                Some(r) = results.next() => {
+                    if r.is_ok() {
+                        tracing::info!("episode result received");
+                        return Ok(());
+                    }
                 }
-            }
-            _ = sleep_until(watch.gives_up_at().into()) => {
-                return Err(Exit::failure(watch.reason()));
+                _ = sleep_until(watch.gives_up_at().into()) => {
+                    return Err(Exit::failure(watch.reason()));
+                }
             }
         }
     }
+    .await;
+    if let Err(e) = stamps.write() {
+        tracing::warn!("stats not written: {e}");
+    }
+    ended
 }

@@ -12,10 +12,11 @@ use pursuit_msgs::{
     topics, CoalitionAssignment, CoalitionInquiry, CoalitionOutcome, EpisodeResult, Hello,
     InquiryResponse, PayoffMap, WorldState,
 };
-use ros_node::ros2_client::Publisher;
+use ros_node::ros2_client::{MessageInfo, Publisher};
+use ros_node::stats::unix_ns;
 use ros_node::{
-    publisher_id, Backoff, Common, CommonArgs, Exit, Heartbeat, Launch, ParamTable, WorldWatch,
-    HELLO_PERIOD,
+    publisher_id, Backoff, Common, CommonArgs, Exit, Heartbeat, Launch, ParamTable, Stamps,
+    WorldWatch, HELLO_PERIOD,
 };
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
@@ -116,6 +117,7 @@ fn scenario_params(common: &Common, s: &Scenario) -> ParamTable {
         .unsigned("seed", s.seed)
         .int("deadline_ms", common.deadline.as_millis() as i64)
         .double("join_timeout_s", common.join_timeout.as_secs_f64())
+        .string("stats", &common.stats_param())
         .int("agents.pursuers", i64::from(s.agents.pursuers))
         .int("agents.evaders", i64::from(s.agents.evaders))
         .int("organizer.life", i64::from(s.organizer.life))
@@ -137,6 +139,7 @@ struct Organizer {
     map_pub: Publisher<PayoffMap>,
     resend: Duration,
     resend_max: Duration,
+    stamps: Stamps,
 }
 
 impl Organizer {
@@ -155,6 +158,7 @@ impl Organizer {
             map_pub: node.publisher(&topics::PAYOFF_MAP).map_err(fail)?,
             machine: OrganizerMachine::new(scenario),
             node,
+            stamps: Stamps::new(common.stats.clone()),
             common,
             resend,
             resend_max,
@@ -240,6 +244,7 @@ impl Organizer {
                         }
                         _ => {}
                     }
+                    self.stamps.mark("state", state.tick);
                     match self.machine.on_world_state(&state) {
                         Ok(out) => {
                             last_tick = Some(state.tick);
@@ -247,23 +252,16 @@ impl Organizer {
                                 round_tick = Some(state.tick);
                                 backoff.reset(Instant::now());
                             }
+                            if let Some(round) = inquiry_round(&out) {
+                                self.stamps.mark_of("inquiry", round, state.tick);
+                            }
                             self.publish(out);
                         }
                         Err(e) => tracing::warn!("tick {}: {e}", state.tick),
                     }
                 }
                 Some(r) = responses.next() => match r {
-                    Ok((r, info)) => match self.machine.on_response(&r) {
-                        Ok(out) => {
-                            if !out.is_empty() {
-                                tracing::debug!("round {} formed", r.round);
-                                // Just published: a repeat is due only a full gap later.
-                                backoff.reset(Instant::now());
-                            }
-                            self.publish(out);
-                        }
-                        Err(e) => log_rejection(&e, &r, &publisher_id(&info)),
-                    },
+                    Ok((r, info)) => self.on_response(&r, &info, &mut backoff),
                     Err(e) => tracing::warn!("response not read: {e}"),
                 },
                 Some(r) = results.next() => {
@@ -281,6 +279,7 @@ impl Organizer {
                         tracing::debug!(
                             "round {round}: re-publishing, no response yet from pursuers {missing:?}"
                         );
+                        self.stamps.mark("resend", u64::from(round));
                         self.publish(self.machine.resend());
                     }
                     backoff.fired(Instant::now());
@@ -292,8 +291,34 @@ impl Organizer {
         }
     }
 
-    /// The node alone, with this node's writers gone, ready to shut down.
+    fn on_response(&mut self, r: &InquiryResponse, info: &MessageInfo, backoff: &mut Backoff) {
+        let received = unix_ns();
+        match self.machine.on_response(r) {
+            Ok(out) => {
+                let round = u64::from(r.round);
+                self.stamps
+                    .record("response", round, Some(u64::from(r.pursuer_id)), received);
+                let formed = !out.is_empty();
+                if formed {
+                    tracing::debug!("round {round} formed");
+                    self.stamps.mark("formed", round);
+                    // Just published: a repeat is due only a full gap later.
+                    backoff.reset(Instant::now());
+                }
+                self.publish(out);
+                if formed {
+                    self.stamps.mark("published", round);
+                }
+            }
+            Err(e) => log_rejection(&e, r, &publisher_id(info)),
+        }
+    }
+
+    /// The node alone, with this node's writers gone, ready to shut down. Writes the stats.
     fn into_node(self) -> ros_node::RosNode {
+        if let Err(e) = self.stamps.write() {
+            tracing::warn!("stats not written: {e}");
+        }
         self.node
     }
 
@@ -316,6 +341,13 @@ impl Organizer {
             }
         }
     }
+}
+
+fn inquiry_round(out: &[OrganizerOutput]) -> Option<u64> {
+    out.iter().find_map(|o| match o {
+        OrganizerOutput::Inquiry(q) => Some(u64::from(q.round)),
+        _ => None,
+    })
 }
 
 /// Repeats and late answers are what re-sending produces; anything else is worth a warning.

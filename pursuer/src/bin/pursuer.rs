@@ -12,7 +12,9 @@ use pursuit_msgs::{
     InquiryResponse, Move, PayoffMap, WorldState,
 };
 use ros_node::ros2_client::{Publisher, ReadError};
-use ros_node::{Common, CommonArgs, Exit, Heartbeat, Launch, ParamTable, WorldWatch, HELLO_PERIOD};
+use ros_node::{
+    Common, CommonArgs, Exit, Heartbeat, Launch, ParamTable, Stamps, WorldWatch, HELLO_PERIOD,
+};
 use std::process::ExitCode;
 use std::time::Instant;
 use tokio::time::sleep_until;
@@ -93,6 +95,7 @@ fn scenario_params(t: &mut ParamTable, common: &Common, s: &Scenario) {
         .unsigned("seed", s.seed)
         .int("deadline_ms", common.deadline.as_millis() as i64)
         .double("join_timeout_s", common.join_timeout.as_secs_f64())
+        .string("stats", &common.stats_param())
         .double("pursuer.pursuit_range", s.pursuer.pursuit_range)
         .double("pursuer.qlearning.discount", q.discount)
         .int("pursuer.qlearning.max_sweeps", i64::from(q.max_sweeps))
@@ -102,19 +105,26 @@ fn scenario_params(t: &mut ParamTable, common: &Common, s: &Scenario) {
 struct Outputs {
     response_pub: Publisher<InquiryResponse>,
     move_pub: Publisher<Move>,
+    stamps: Stamps,
 }
 
 impl Outputs {
-    fn publish(&self, result: Result<Vec<PursuerOutput>, PursuerRejection>, what: &str) {
+    fn publish(&mut self, result: Result<Vec<PursuerOutput>, PursuerRejection>, what: &str) {
         match result {
             Ok(out) => {
                 for o in out {
                     let sent = match o {
                         PursuerOutput::Response(r) => {
-                            self.response_pub.publish(r).map_err(|e| e.to_string())
+                            let round = u64::from(r.round);
+                            let sent = self.response_pub.publish(r).map_err(|e| e.to_string());
+                            self.stamps.mark("response_out", round);
+                            sent
                         }
                         PursuerOutput::Move(m) => {
-                            self.move_pub.publish(m).map_err(|e| e.to_string())
+                            let tick = m.tick;
+                            let sent = self.move_pub.publish(m).map_err(|e| e.to_string());
+                            self.stamps.mark("move_out", tick);
+                            sent
                         }
                     };
                     if let Err(e) = sent {
@@ -167,9 +177,10 @@ async fn serve(
     let result_sub = node
         .subscription::<EpisodeResult>(&topics::RESULT)
         .map_err(fail)?;
-    let out = Outputs {
+    let mut out = Outputs {
         response_pub: node.publisher(&topics::RESPONSE).map_err(fail)?,
         move_pub: node.publisher(&topics::MOVES).map_err(fail)?,
+        stamps: Stamps::new(common.stats.clone()),
     };
     let hello_pub = node.publisher::<Hello>(&topics::HELLO).map_err(fail)?;
     let mut heartbeat = Heartbeat::start(
@@ -191,55 +202,68 @@ async fn serve(
     let terminated = ros_node::terminated();
     tokio::pin!(terminated);
     let mut watch = WorldWatch::new(common.join_timeout, common.deadline, Instant::now());
-    loop {
-        tokio::select! {
-            code = &mut terminated => {
-                tracing::warn!("stopped by signal before the episode ended");
-                return Err(Exit::quiet(code));
-            }
-            Some(s) = states.next() => {
-                let Some(state) = sample(s, "world state") else { continue };
-                watch.saw_state(Instant::now());
-                heartbeat.stop();
-                if state.finished {
-                    let (s, t, b) = machine.counters();
-                    tracing::info!(
-                        "episode finished at tick {}; successes {s}, tasks {t}, abandoned {b}",
-                        state.tick
-                    );
-                    return Ok(());
+    // The loop's every exit goes through here, so the stats are written whatever the ending.
+    let ended = async {
+        loop {
+            tokio::select! {
+                code = &mut terminated => {
+                    tracing::warn!("stopped by signal before the episode ended");
+                    return Err(Exit::quiet(code));
                 }
-                out.publish(machine.on_world_state(&state), "world state");
-            }
-            Some(q) = inquiries.next() => {
-                if let Some(q) = sample(q, "inquiry") {
-                    out.publish(machine.on_inquiry(&q), "inquiry");
+                Some(s) = states.next() => {
+                    let Some(state) = sample(s, "world state") else { continue };
+                    out.stamps.mark("state", state.tick);
+                    watch.saw_state(Instant::now());
+                    heartbeat.stop();
+                    if state.finished {
+                        let (s, t, b) = machine.counters();
+                        tracing::info!(
+                            "episode finished at tick {}; successes {s}, tasks {t}, abandoned {b}",
+                            state.tick
+                        );
+                        return Ok(());
+                    }
+                    out.publish(machine.on_world_state(&state), "world state");
                 }
-            }
-            Some(o) = outcomes.next() => {
-                if let Some(o) = sample(o, "outcome") {
-                    out.publish(machine.on_outcome(&o), "outcome");
+                Some(q) = inquiries.next() => {
+                    if let Some(q) = sample(q, "inquiry") {
+                        out.stamps.mark("inquiry", u64::from(q.round));
+                        out.publish(machine.on_inquiry(&q), "inquiry");
+                    }
                 }
-            }
-            Some(a) = assignments.next() => {
-                if let Some(a) = sample(a, "assignment") {
-                    out.publish(machine.on_assignment(&a), "assignment");
+                Some(o) = outcomes.next() => {
+                    if let Some(o) = sample(o, "outcome") {
+                        out.stamps.mark("outcome", u64::from(o.round));
+                        out.publish(machine.on_outcome(&o), "outcome");
+                    }
                 }
-            }
-            Some(m) = maps.next() => {
-                if let Some(m) = sample(m, "payoff map") {
-                    out.publish(machine.on_payoff_map(&m), "payoff map");
+                Some(a) = assignments.next() => {
+                    if let Some(a) = sample(a, "assignment") {
+                        out.stamps.mark("assignment", u64::from(a.round));
+                        out.publish(machine.on_assignment(&a), "assignment");
+                    }
                 }
-            }
-            Some(r) = results.next() => {
-                if r.is_ok() {
-                    tracing::info!("episode result received");
-                    return Ok(());
+                Some(m) = maps.next() => {
+                    if let Some(m) = sample(m, "payoff map") {
+                        out.stamps.mark_of("map", u64::from(m.round), u64::from(m.group_id));
+                        out.publish(machine.on_payoff_map(&m), "payoff map");
+                    }
                 }
-            }
-            _ = sleep_until(watch.gives_up_at().into()) => {
-                return Err(Exit::failure(watch.reason()));
+                Some(r) = results.next() => {
+                    if r.is_ok() {
+                        tracing::info!("episode result received");
+                        return Ok(());
+                    }
+                }
+                _ = sleep_until(watch.gives_up_at().into()) => {
+                    return Err(Exit::failure(watch.reason()));
+                }
             }
         }
     }
+    .await;
+    if let Err(e) = out.stamps.write() {
+        tracing::warn!("stats not written: {e}");
+    }
+    ended
 }

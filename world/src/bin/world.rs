@@ -10,7 +10,7 @@ use clap::Parser;
 use futures::StreamExt;
 use pursuit_msgs::{topics, CoalitionAssignment, EpisodeResult, Hello, Move, WorldState};
 use ros_node::ros2_client::{MessageInfo, Publisher};
-use ros_node::{publisher_id, Backoff, Common, CommonArgs, Exit, Launch, ParamTable};
+use ros_node::{publisher_id, Backoff, Common, CommonArgs, Exit, Launch, ParamTable, Stamps};
 use std::collections::BTreeSet;
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -84,7 +84,10 @@ fn run() -> Result<(), Exit> {
         println!("{} {}", scenario.agents.pursuers, scenario.agents.evaders);
         return Ok(());
     }
-    for path in [&settings.result, &settings.trace].into_iter().flatten() {
+    for path in [&settings.result, &settings.trace, &settings.common.stats]
+        .into_iter()
+        .flatten()
+    {
         check_writable(path)?;
     }
     let params = params(&settings, &scenario);
@@ -186,6 +189,7 @@ fn params(s: &Settings, scenario: &Scenario) -> ParamTable {
         .int("resend_max_ms", s.resend_max.as_millis() as i64)
         .unsigned("progress_every", s.progress_every)
         .string("result", &shown(&s.result))
+        .string("stats", &s.common.stats_param())
         .string("trace", &shown(&s.trace))
         .int("world.width", i64::from(scenario.world.width))
         .int("world.height", i64::from(scenario.world.height))
@@ -302,6 +306,7 @@ struct WorldNode {
     stats: Stats,
     /// A moving average of recent tick times, for the first re-send.
     typical_tick: Option<Duration>,
+    stamps: Stamps,
 }
 
 /// What woke the lockstep loop.
@@ -328,6 +333,7 @@ impl WorldNode {
             None => None,
         };
         let machine = WorldMachine::new(&scenario);
+        let stamps = Stamps::new(settings.common.stats.clone());
         Ok(Self {
             node,
             scenario,
@@ -340,6 +346,7 @@ impl WorldNode {
             rounds: BTreeSet::new(),
             stats: Stats::default(),
             typical_tick: None,
+            stamps,
         })
     }
 
@@ -400,6 +407,7 @@ impl WorldNode {
             }
         }
         let joined = Instant::now();
+        self.stamps.mark("joined", 0);
         tracing::info!(
             "all {} nodes joined after {:.3} s",
             roster.expected(),
@@ -413,6 +421,7 @@ impl WorldNode {
             if state.finished {
                 break;
             }
+            self.stamps.mark("state", state.tick);
             self.publish_state(&state);
             let mut book = self.machine.move_book();
             let tick_start = Instant::now();
@@ -441,6 +450,7 @@ impl WorldNode {
                 match wake {
                     Wake::Move(m, info) => self.accept(&mut book, &m, &info),
                     Wake::Resend => {
+                        self.stamps.mark("resend", state.tick);
                         self.publish_state(&state);
                         self.stats.republished += 1;
                         late = true;
@@ -459,6 +469,7 @@ impl WorldNode {
                 }
             }
             self.stats.late_ticks += u64::from(late);
+            self.stamps.mark("tick", state.tick);
             let took = tick_start.elapsed();
             self.stats.tick_ms.push(took.as_secs_f64() * 1e3);
             self.typical_tick = Some(match self.typical_tick {
@@ -627,6 +638,9 @@ impl WorldNode {
         if let Some(w) = self.trace.as_mut() {
             w.flush()
                 .map_err(|e| Exit::failure(format!("writing the trace: {e}")))?;
+        }
+        if let Err(e) = self.stamps.write() {
+            tracing::warn!("stats not written: {e}");
         }
         let file = ResultFile {
             case,
