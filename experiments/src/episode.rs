@@ -7,10 +7,11 @@
 use evader::EvaderMachine;
 use organizer::{OrganizerMachine, OrganizerOutput};
 use pursuer::{PursuerMachine, PursuerOutput};
-use pursuit_msgs::Move;
+use pursuit_msgs::{CoalitionInquiry, InquiryResponse, Move, PayoffMap};
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 use std::io::Write;
+use std::time::{Duration, Instant};
 use world::{Scenario, Side, WorldMachine};
 
 /// The result of one episode; the JSON written by `run --result` and the multi-process world.
@@ -49,6 +50,44 @@ pub enum EpisodeError {
     Trace(#[from] std::io::Error),
 }
 
+/// Where an episode's time goes (filled by [`run_episode_profiled`]), plus the inputs and
+/// outputs of its first coalition round for the kernel micro-benchmarks.
+#[derive(Debug, Default, Clone)]
+pub struct Profile {
+    /// Organizer: states and responses, including each round's memberships, grouping,
+    /// coalitions and payoff maps.
+    pub organizer: Duration,
+    /// Pursuers: outcomes, inquiries, assignments and maps (Q-learning runs here or at the
+    /// first move after a map).
+    pub pursuer_round: Duration,
+    /// Pursuers: choosing moves from states.
+    pub pursuer_move: Duration,
+    pub evaders: Duration,
+    pub world: Duration,
+    pub iterations: u64,
+    pub rounds: u32,
+    pub pursuer_ticks: u64,
+    pub first_inquiry: Option<CoalitionInquiry>,
+    pub first_responses: Vec<InquiryResponse>,
+    pub first_maps: Vec<PayoffMap>,
+}
+
+fn timed<T>(
+    slot: &mut Option<&mut Profile>,
+    pick: fn(&mut Profile) -> &mut Duration,
+    f: impl FnOnce() -> T,
+) -> T {
+    match slot {
+        Some(p) => {
+            let start = Instant::now();
+            let out = f();
+            *pick(p) += start.elapsed();
+            out
+        }
+        None => f(),
+    }
+}
+
 enum Message {
     Organizer(OrganizerOutput),
     Pursuer(PursuerOutput),
@@ -57,7 +96,17 @@ enum Message {
 /// Runs an episode to its end. `trace`, if given, receives the JSONL trace (docs/TRACE.md).
 pub fn run_episode(
     scenario: &Scenario,
+    trace: Option<&mut dyn Write>,
+) -> Result<EpisodeResult, EpisodeError> {
+    run_episode_profiled(scenario, trace, None)
+}
+
+/// [`run_episode`], measuring where the time goes when `profile` is given (the run itself is
+/// the same: timing never feeds back into the machines).
+pub fn run_episode_profiled(
+    scenario: &Scenario,
     mut trace: Option<&mut dyn Write>,
+    mut profile: Option<&mut Profile>,
 ) -> Result<EpisodeResult, EpisodeError> {
     let mut world = WorldMachine::new(scenario);
     let lower_bound = crate::bound::lower_bound(&world);
@@ -91,37 +140,47 @@ pub fn run_episode(
         };
         let mut book = world.move_book();
         let mut bus: VecDeque<Message> = VecDeque::new();
-        for out in organizer
-            .on_world_state(&state)
-            .map_err(|e| reject("organizer", e.to_string()))?
-        {
+        let opened = timed(
+            &mut profile,
+            |p| &mut p.organizer,
+            || organizer.on_world_state(&state),
+        );
+        for out in opened.map_err(|e| reject("organizer", e.to_string()))? {
             bus.push_back(Message::Organizer(out));
         }
         if state.finished {
             break;
         }
         for p in &mut pursuers {
-            for out in p
-                .on_world_state(&state)
-                .map_err(|e| reject("pursuer", e.to_string()))?
-            {
+            let outs = timed(
+                &mut profile,
+                |p| &mut p.pursuer_move,
+                || p.on_world_state(&state),
+            );
+            for out in outs.map_err(|e| reject("pursuer", e.to_string()))? {
                 bus.push_back(Message::Pursuer(out));
             }
         }
         let mut moves: Vec<Move> = Vec::new();
         for e in &mut evaders {
-            if let Some(m) = e
-                .on_world_state(&state)
-                .map_err(|e| reject("evader", e.to_string()))?
-            {
+            let m = timed(
+                &mut profile,
+                |p| &mut p.evaders,
+                || e.on_world_state(&state),
+            );
+            if let Some(m) = m.map_err(|e| reject("evader", e.to_string()))? {
                 moves.push(m);
             }
         }
         while let Some(message) = bus.pop_front() {
             match message {
                 Message::Organizer(out) => {
+                    if let Some(prof) = profile.as_deref_mut() {
+                        record_first_round(prof, &out);
+                    }
                     let mut replies = Vec::new();
                     for p in &mut pursuers {
+                        let started = profile.is_some().then(Instant::now);
                         let r = match &out {
                             OrganizerOutput::Outcome(o) => {
                                 if p.id() == 0 {
@@ -142,15 +201,29 @@ pub fn run_episode(
                             }
                             OrganizerOutput::PayoffMap(m) => p.on_payoff_map(m),
                         };
+                        if let (Some(prof), Some(t)) = (profile.as_deref_mut(), started) {
+                            prof.pursuer_round += t.elapsed();
+                        }
                         replies.extend(r.map_err(|e| reject("pursuer", e.to_string()))?);
                     }
                     bus.extend(replies.into_iter().map(Message::Pursuer));
                 }
                 Message::Pursuer(PursuerOutput::Response(r)) => {
-                    for out in organizer
-                        .on_response(&r)
-                        .map_err(|e| reject("organizer", e.to_string()))?
-                    {
+                    if let Some(prof) = profile.as_deref_mut() {
+                        let first = prof
+                            .first_inquiry
+                            .as_ref()
+                            .is_some_and(|q| q.round == r.round);
+                        if first && prof.first_maps.is_empty() {
+                            prof.first_responses.push(r.clone());
+                        }
+                    }
+                    let outs = timed(
+                        &mut profile,
+                        |p| &mut p.organizer,
+                        || organizer.on_response(&r),
+                    );
+                    for out in outs.map_err(|e| reject("organizer", e.to_string()))? {
                         bus.push_back(Message::Organizer(out));
                     }
                 }
@@ -171,12 +244,19 @@ pub fn run_episode(
                 missing: book.missing(),
             });
         }
-        let report = world.step(&book);
+        if let Some(prof) = profile.as_deref_mut() {
+            prof.pursuer_ticks += pursuers.len() as u64;
+        }
+        let report = timed(&mut profile, |p| &mut p.world, || world.step(&book));
         if let Some(t) = trace.as_deref_mut() {
             writeln!(t, "{}", world.trace_line(&report.captured))?;
         }
     }
     let outcome = world.outcome();
+    if let Some(prof) = profile {
+        prof.iterations += outcome.iterations;
+        prof.rounds += rounds;
+    }
     Ok(EpisodeResult {
         case: scenario.organizer.case.name().to_string(),
         seed: scenario.seed,
@@ -190,4 +270,21 @@ pub fn run_episode(
         rounds,
         reward_curve,
     })
+}
+
+fn record_first_round(profile: &mut Profile, out: &OrganizerOutput) {
+    match out {
+        OrganizerOutput::Inquiry(q) if profile.first_inquiry.is_none() => {
+            profile.first_inquiry = Some(q.clone())
+        }
+        OrganizerOutput::PayoffMap(m)
+            if profile
+                .first_inquiry
+                .as_ref()
+                .is_some_and(|q| q.round == m.round) =>
+        {
+            profile.first_maps.push(m.clone())
+        }
+        _ => {}
+    }
 }

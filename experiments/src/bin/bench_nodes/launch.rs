@@ -1,0 +1,286 @@
+//! Starting one episode's processes and reaping them with `wait4`, which hands over each
+//! child's own CPU time and peak resident set exactly (no sampling of /proc, nothing lost at
+//! exit). A watchdog stops the stragglers once the world is done, and everything at a hard
+//! limit, so one stuck node cannot hang the benchmark.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Role {
+    World,
+    Organizer,
+    Pursuer,
+    Evader,
+}
+
+/// One node process of the episode.
+#[derive(Debug, Clone)]
+pub struct Node {
+    pub role: Role,
+    pub id: u32,
+    pub name: String,
+    pub stats: PathBuf,
+    pub log: PathBuf,
+}
+
+/// What `wait4` reported for a node.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Usage {
+    pub user: Duration,
+    pub system: Duration,
+    pub max_rss_kib: u64,
+    /// Exit status, or 128 + signal.
+    pub status: i32,
+    /// When it ended, from the launch.
+    pub ended: Duration,
+}
+
+impl Usage {
+    pub fn cpu(&self) -> Duration {
+        self.user + self.system
+    }
+}
+
+pub struct Plan<'a> {
+    pub bin_dir: &'a Path,
+    /// Flags every node gets (scenario, case, seed, deadline, join timeout).
+    pub common: &'a [String],
+    /// Flags for the world only.
+    pub world: &'a [String],
+    pub pursuers: u32,
+    pub evaders: u32,
+    pub dir: &'a Path,
+    /// Everything still running this long after the launch is stopped.
+    pub limit: Duration,
+}
+
+pub struct Launched {
+    /// Nanoseconds since the epoch just before the first process was started.
+    pub launched_ns: u64,
+    pub nodes: Vec<(Node, Usage)>,
+    pub result: PathBuf,
+    /// Launch to the last exit.
+    pub wall: Duration,
+}
+
+/// How long the agents may outlive the world (they exit on its final state).
+const GRACE: Duration = Duration::from_secs(3);
+/// Between SIGTERM and SIGKILL.
+const KILL_AFTER: Duration = Duration::from_secs(2);
+
+pub fn run(plan: &Plan<'_>) -> std::io::Result<Launched> {
+    let mut nodes = vec![node(plan.dir, Role::World, 0, "world")];
+    nodes.push(node(plan.dir, Role::Organizer, 0, "organizer"));
+    nodes.extend((0..plan.pursuers).map(|i| node(plan.dir, Role::Pursuer, i, "pursuer")));
+    nodes.extend((0..plan.evaders).map(|i| node(plan.dir, Role::Evader, i, "evader")));
+    let result = plan.dir.join("result.json");
+
+    let alive: Arc<Mutex<BTreeMap<i32, usize>>> = Arc::default();
+    let world_done = Arc::new(AtomicBool::new(false));
+    let all_done = Arc::new(AtomicBool::new(false));
+    let started = Instant::now();
+    let launched_ns = unix_ns();
+    for (i, n) in nodes.iter().enumerate() {
+        // The reaper starts once every node runs, so no pid can end before it is known.
+        match command(plan, n, &result).and_then(|mut c| c.spawn()) {
+            Ok(child) => {
+                alive
+                    .lock()
+                    .unwrap_or_else(|e| e.into_inner())
+                    .insert(child.id() as i32, i);
+            }
+            Err(e) => {
+                stop_all(&alive, libc::SIGKILL);
+                reap_all(&alive);
+                return Err(std::io::Error::new(
+                    e.kind(),
+                    format!("cannot start {}: {e}", n.name),
+                ));
+            }
+        }
+    }
+
+    let watchdog = {
+        let alive = Arc::clone(&alive);
+        let world_done = Arc::clone(&world_done);
+        let all_done = Arc::clone(&all_done);
+        let limit = plan.limit;
+        std::thread::spawn(move || watch(&alive, &world_done, &all_done, started, limit))
+    };
+
+    let mut usage: Vec<Option<Usage>> = vec![None; nodes.len()];
+    loop {
+        if alive.lock().unwrap_or_else(|e| e.into_inner()).is_empty() {
+            break;
+        }
+        let Some((pid, status, ru)) = wait_any() else {
+            break;
+        };
+        let ended = started.elapsed();
+        let index = alive.lock().unwrap_or_else(|e| e.into_inner()).remove(&pid);
+        if let Some(i) = index {
+            usage[i] = Some(Usage {
+                user: timeval(ru.ru_utime),
+                system: timeval(ru.ru_stime),
+                // Linux reports ru_maxrss in KiB.
+                max_rss_kib: ru.ru_maxrss.max(0) as u64,
+                status: exit_code(status),
+                ended,
+            });
+            if nodes[i].role == Role::World {
+                world_done.store(true, Ordering::SeqCst);
+            }
+        }
+    }
+    let wall = started.elapsed();
+    all_done.store(true, Ordering::SeqCst);
+    let _ = watchdog.join();
+    Ok(Launched {
+        launched_ns,
+        nodes: nodes
+            .into_iter()
+            .zip(usage)
+            .map(|(n, u)| (n, u.unwrap_or_default()))
+            .collect(),
+        result,
+        wall,
+    })
+}
+
+/// The epoch clock the nodes stamp their events with.
+fn unix_ns() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as u64)
+}
+
+fn node(dir: &Path, role: Role, id: u32, base: &str) -> Node {
+    let name = match role {
+        Role::World | Role::Organizer => base.to_string(),
+        Role::Pursuer | Role::Evader => format!("{base}_{id}"),
+    };
+    Node {
+        role,
+        id,
+        stats: dir.join(format!("{name}.stats.jsonl")),
+        log: dir.join(format!("{name}.log")),
+        name,
+    }
+}
+
+fn command(plan: &Plan<'_>, n: &Node, result: &Path) -> std::io::Result<Command> {
+    let bin = match n.role {
+        Role::World => "world",
+        Role::Organizer => "organizer",
+        Role::Pursuer => "pursuer",
+        Role::Evader => "evader",
+    };
+    let mut cmd = Command::new(plan.bin_dir.join(bin));
+    cmd.args(plan.common)
+        .arg("--stats")
+        .arg(&n.stats)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(File::create(&n.log)?);
+    match n.role {
+        Role::World => {
+            cmd.arg("--result")
+                .arg(result)
+                .args(["--progress-every", "0"])
+                .args(plan.world);
+        }
+        Role::Organizer => {}
+        Role::Pursuer | Role::Evader => {
+            cmd.arg("--id").arg(n.id.to_string());
+        }
+    }
+    Ok(cmd)
+}
+
+/// Blocks until some child ends; `None` when there are no children left.
+fn wait_any() -> Option<(i32, i32, libc::rusage)> {
+    loop {
+        let mut status = 0;
+        // SAFETY: plain out-parameters for the syscall; rusage is valid when zeroed.
+        let mut ru: libc::rusage = unsafe { std::mem::zeroed() };
+        let pid = unsafe { libc::wait4(-1, &mut status, 0, &mut ru) };
+        if pid > 0 {
+            return Some((pid, status, ru));
+        }
+        if std::io::Error::last_os_error().raw_os_error() != Some(libc::EINTR) {
+            return None;
+        }
+    }
+}
+
+fn exit_code(status: i32) -> i32 {
+    if libc::WIFEXITED(status) {
+        libc::WEXITSTATUS(status)
+    } else if libc::WIFSIGNALED(status) {
+        128 + libc::WTERMSIG(status)
+    } else {
+        -1
+    }
+}
+
+fn timeval(t: libc::timeval) -> Duration {
+    Duration::from_secs(t.tv_sec.max(0) as u64) + Duration::from_micros(t.tv_usec.max(0) as u64)
+}
+
+fn stop_all(alive: &Mutex<BTreeMap<i32, usize>>, signal: i32) {
+    for pid in alive.lock().unwrap_or_else(|e| e.into_inner()).keys() {
+        // SAFETY: signalling our own children by pid.
+        unsafe {
+            libc::kill(*pid, signal);
+        }
+    }
+}
+
+fn reap_all(alive: &Mutex<BTreeMap<i32, usize>>) {
+    while !alive.lock().unwrap_or_else(|e| e.into_inner()).is_empty() {
+        match wait_any() {
+            Some((pid, _, _)) => {
+                alive.lock().unwrap_or_else(|e| e.into_inner()).remove(&pid);
+            }
+            None => break,
+        }
+    }
+}
+
+/// Polls a few flags every 50 ms (negligible next to 44 DDS processes): after the world ends
+/// the others get [`GRACE`], and at the hard limit everyone is stopped.
+fn watch(
+    alive: &Mutex<BTreeMap<i32, usize>>,
+    world_done: &AtomicBool,
+    all_done: &AtomicBool,
+    started: Instant,
+    limit: Duration,
+) {
+    let mut world_ended: Option<Instant> = None;
+    let mut termed: Option<Instant> = None;
+    while !all_done.load(Ordering::SeqCst) {
+        std::thread::sleep(Duration::from_millis(50));
+        let now = Instant::now();
+        if world_ended.is_none() && world_done.load(Ordering::SeqCst) {
+            world_ended = Some(now);
+        }
+        let overdue = world_ended.is_some_and(|t| now - t > GRACE) || now - started > limit;
+        match termed {
+            None if overdue => {
+                stop_all(alive, libc::SIGTERM);
+                termed = Some(now);
+            }
+            Some(t) if now - t > KILL_AFTER => {
+                stop_all(alive, libc::SIGKILL);
+                termed = Some(now);
+            }
+            _ => {}
+        }
+    }
+}

@@ -1,0 +1,293 @@
+//! `bench_nodes`: the node system's benchmark. Runs one episode as separate ROS 2 processes
+//! (world, organizer, every pursuer and evader) a few times and prints, per run and over the
+//! runs: launch to first tick, iterations per second over DDS next to the in-process runner
+//! on the same episode (measured in the same invocation), the tick and coalition-round
+//! latencies leg by leg, and each role's CPU time and peak RSS. Figures only, no assertions
+//! (docs/BENCHMARKS.md records them).
+//!
+//! It starts DDS processes, so it refuses to run in the machine's own network namespace:
+//! `launch_scripts/bench_nodes.sh` builds everything and runs it inside a private one.
+
+mod launch;
+mod report;
+mod timeline;
+
+use clap::Parser;
+use launch::{Launched, Plan};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+use timeline::Stamps;
+use world::Scenario;
+
+#[derive(Parser)]
+#[command(
+    name = "bench_nodes",
+    about = "Benchmark of the ROS 2 node system (run it through launch_scripts/bench_nodes.sh)"
+)]
+struct Cli {
+    /// Scenario file (TOML); default: the paper's setup built into the binaries.
+    #[arg(long, value_name = "FILE")]
+    scenario: Option<PathBuf>,
+    /// Overrides the scenario's case.
+    #[arg(long, value_name = "NAME")]
+    case: Option<String>,
+    /// Overrides the scenario's seed.
+    #[arg(long, value_name = "N")]
+    seed: Option<u64>,
+    /// Episodes over DDS.
+    #[arg(long, default_value_t = 3)]
+    runs: u32,
+    /// Where the node binaries are (default: next to this program).
+    #[arg(long, value_name = "DIR")]
+    bin_dir: Option<PathBuf>,
+    /// Keep every node's log and stamps here (default: a temporary directory, removed).
+    #[arg(long, value_name = "DIR")]
+    keep: Option<PathBuf>,
+    /// Also write the figures as JSON.
+    #[arg(long, value_name = "OUT.json")]
+    json: Option<PathBuf>,
+    /// Passed to every node.
+    #[arg(long, value_name = "MS")]
+    deadline_ms: Option<u64>,
+    /// Passed to every node [default: 30].
+    #[arg(long, value_name = "S", default_value_t = 30.0)]
+    join_timeout_s: f64,
+    /// Extra flags for the world, e.g. "--resend-ms 5" (split on spaces).
+    #[arg(long, value_name = "FLAGS", allow_hyphen_values = true)]
+    world_flags: Option<String>,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(&cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(message) => {
+            eprintln!("bench_nodes: {message}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn run(cli: &Cli) -> Result<(), String> {
+    in_private_netns()?;
+    let scenario = load(cli)?;
+    let bin_dir = match &cli.bin_dir {
+        Some(d) => d.clone(),
+        None => std::env::current_exe()
+            .map_err(|e| e.to_string())?
+            .parent()
+            .map(Path::to_path_buf)
+            .ok_or("cannot find the binaries' directory")?,
+    };
+    for b in ["world", "organizer", "pursuer", "evader"] {
+        if !bin_dir.join(b).is_file() {
+            return Err(format!(
+                "{} is missing (cargo build --release)",
+                bin_dir.join(b).display()
+            ));
+        }
+    }
+    let common = common_flags(cli, &scenario);
+    let world_flags: Vec<String> = cli
+        .world_flags
+        .as_deref()
+        .unwrap_or("")
+        .split_whitespace()
+        .map(str::to_string)
+        .collect();
+    let scratch = match &cli.keep {
+        Some(d) => d.clone(),
+        None => std::env::temp_dir().join(format!("bench-nodes-{}", std::process::id())),
+    };
+    println!(
+        "node system: `{}` ({}, seed {}), {} processes ({} pursuers, {} evaders), {} runs, {} cores",
+        scenario.name,
+        scenario.organizer.case,
+        scenario.seed,
+        2 + scenario.agents.pursuers + scenario.agents.evaders,
+        scenario.agents.pursuers,
+        scenario.agents.evaders,
+        cli.runs,
+        std::thread::available_parallelism().map_or(0, |n| n.get())
+    );
+    let mut runs = Vec::new();
+    for i in 0..cli.runs {
+        let dir = scratch.join(format!("run-{}", i + 1));
+        std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        let plan = Plan {
+            bin_dir: &bin_dir,
+            common: &common,
+            world: &world_flags,
+            pursuers: scenario.agents.pursuers,
+            evaders: scenario.agents.evaders,
+            dir: &dir,
+            limit: Duration::from_secs_f64(cli.join_timeout_s) + Duration::from_secs(120),
+        };
+        let launched = launch::run(&plan).map_err(|e| e.to_string())?;
+        let in_process = in_process(&scenario)?;
+        let run = measure(i + 1, &launched, in_process)?;
+        report::print_run(&run, cli.runs);
+        runs.push(run);
+        // Let the namespace's sockets and the kernel settle before the next start.
+        std::thread::sleep(Duration::from_secs(1));
+    }
+    report::print_summary(&runs);
+    if let Some(path) = &cli.json {
+        let text = serde_json::to_string_pretty(&report::json(&scenario, &runs))
+            .map_err(|e| e.to_string())?;
+        std::fs::write(path, text + "\n").map_err(|e| format!("{}: {e}", path.display()))?;
+    }
+    if cli.keep.is_none() {
+        let _ = std::fs::remove_dir_all(&scratch);
+    } else {
+        println!("logs and stamps in {}", scratch.display());
+    }
+    Ok(())
+}
+
+/// DDS multicasts on, and sends to, every interface it finds: only a namespace with nothing
+/// but loopback keeps it on this machine.
+fn in_private_netns() -> Result<(), String> {
+    let outside = non_loopback_interfaces()?;
+    if outside.is_empty() {
+        return Ok(());
+    }
+    Err(format!(
+        "this starts DDS processes and must run where only loopback exists (found {}): use \
+         launch_scripts/bench_nodes.sh, which runs it in a private network namespace",
+        outside.join(", ")
+    ))
+}
+
+fn non_loopback_interfaces() -> Result<Vec<String>, String> {
+    let mut list: *mut libc::ifaddrs = std::ptr::null_mut();
+    // SAFETY: getifaddrs fills a linked list that freeifaddrs releases; every node is read
+    // before that, and ifa_name is a NUL-terminated string owned by the list.
+    unsafe {
+        if libc::getifaddrs(&mut list) != 0 {
+            return Err(format!(
+                "cannot list the network interfaces: {}",
+                std::io::Error::last_os_error()
+            ));
+        }
+        let mut names = Vec::new();
+        let mut cur = list;
+        while !cur.is_null() {
+            let ifa = &*cur;
+            if ifa.ifa_flags & libc::IFF_LOOPBACK as u32 == 0 && !ifa.ifa_name.is_null() {
+                let name = std::ffi::CStr::from_ptr(ifa.ifa_name)
+                    .to_string_lossy()
+                    .into_owned();
+                if !names.contains(&name) {
+                    names.push(name);
+                }
+            }
+            cur = ifa.ifa_next;
+        }
+        libc::freeifaddrs(list);
+        Ok(names)
+    }
+}
+
+fn load(cli: &Cli) -> Result<Scenario, String> {
+    let mut s = match &cli.scenario {
+        Some(p) => Scenario::load(p).map_err(|e| format!("{}: {e}", p.display()))?,
+        None => Scenario::paper(),
+    };
+    if let Some(c) = &cli.case {
+        s.organizer.case = c.parse().map_err(|e: String| format!("--case: {e}"))?;
+    }
+    if let Some(seed) = cli.seed {
+        s.seed = seed;
+    }
+    Ok(s)
+}
+
+fn common_flags(cli: &Cli, scenario: &Scenario) -> Vec<String> {
+    let mut f = Vec::new();
+    if let Some(p) = &cli.scenario {
+        let abs = std::fs::canonicalize(p).unwrap_or_else(|_| p.clone());
+        f.extend(["--scenario".to_string(), abs.display().to_string()]);
+    }
+    f.extend([
+        "--case".to_string(),
+        scenario.organizer.case.name().to_string(),
+        "--seed".to_string(),
+        scenario.seed.to_string(),
+        "--join-timeout-s".to_string(),
+        cli.join_timeout_s.to_string(),
+    ]);
+    if let Some(d) = cli.deadline_ms {
+        f.extend(["--deadline-ms".to_string(), d.to_string()]);
+    }
+    f
+}
+
+/// The same episode in one process: enough repetitions for a stable median.
+pub struct InProcess {
+    pub iterations: u64,
+    pub hash: String,
+    pub median_ms: f64,
+    pub repeats: usize,
+}
+
+fn in_process(scenario: &Scenario) -> Result<InProcess, String> {
+    const MIN_REPEATS: usize = 5;
+    const MIN_TIME: Duration = Duration::from_millis(500);
+    let started = Instant::now();
+    let mut times = Vec::new();
+    let mut last = None;
+    while times.len() < MIN_REPEATS || started.elapsed() < MIN_TIME {
+        let t = Instant::now();
+        let r = experiments::run_episode(scenario, None).map_err(|e| e.to_string())?;
+        times.push(t.elapsed().as_secs_f64() * 1e3);
+        last = Some(r);
+    }
+    let r = last.ok_or("no in-process run")?;
+    Ok(InProcess {
+        iterations: r.iterations,
+        hash: r.trajectory_hash,
+        median_ms: report::percentile(&times, 0.5),
+        repeats: times.len(),
+    })
+}
+
+/// One run's figures.
+pub struct Run {
+    pub index: u32,
+    pub world_status: i32,
+    pub iterations: Option<u64>,
+    pub hash: Option<String>,
+    pub missed_moves: Option<u64>,
+    pub timeline: timeline::Timeline,
+    pub in_process: InProcess,
+    pub nodes: Vec<(launch::Node, launch::Usage)>,
+    pub wall: Duration,
+}
+
+fn measure(index: u32, l: &Launched, in_process: InProcess) -> Result<Run, String> {
+    let mut stamped = Vec::new();
+    for (n, _) in &l.nodes {
+        stamped.push((
+            n.clone(),
+            Stamps::read(&n.stats).map_err(|e| e.to_string())?,
+        ));
+    }
+    let timeline = timeline::build(l.launched_ns, &stamped);
+    let result: Option<serde_json::Value> = std::fs::read_to_string(&l.result)
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok());
+    let field = |k: &str| result.as_ref().and_then(|r| r.get(k).cloned());
+    Ok(Run {
+        index,
+        world_status: l.nodes.first().map_or(-1, |(_, u)| u.status),
+        iterations: field("iterations").and_then(|v| v.as_u64()),
+        hash: field("trajectory_hash").and_then(|v| v.as_str().map(str::to_string)),
+        missed_moves: field("missed_moves").and_then(|v| v.as_u64()),
+        timeline,
+        in_process,
+        nodes: l.nodes.clone(),
+        wall: l.wall,
+    })
+}
