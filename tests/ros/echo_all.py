@@ -11,6 +11,14 @@ Stops after --duration seconds, or --linger seconds after the first WorldState w
 finished=true (so the EpisodeResult that follows it is recorded too), or on SIGINT/SIGTERM.
 A summary (counts per topic, whether the episode finished) goes to stderr.
 
+With --ready-file, the file is written (holding the matched publisher count of every topic)
+once each subscription has matched at least the publishers --ready-min asks for, so a test can
+hold the start of an episode until this recorder is attached.
+
+--depth deepens every reader's history beyond the table's: a lockstep episode runs hundreds of
+ticks per second, faster than Python takes samples out of the reader, and a keep-last reader
+as shallow as the writers would drop the oldest ones.
+
 Exit status: 0, or 1 with --require-finished when no finished WorldState arrived.
 """
 
@@ -37,11 +45,28 @@ def parse_args(argv):
                    help="record for the whole --duration")
     p.add_argument("--require-finished", action="store_true",
                    help="exit 1 when no WorldState with finished=true arrived")
+    p.add_argument("--depth", type=int, default=None,
+                   help="reader history depth for every topic (default: the table's)")
+    p.add_argument("--ready-file", default=None,
+                   help="write this file once every --ready-min is met")
+    p.add_argument("--ready-min", action="append", default=[], metavar="NAME=N",
+                   help="topic (relative name as in topics.json) and the publishers it must have matched")
     p.add_argument("--domain", type=int, default=None, help="ROS domain id (default: ROS_DOMAIN_ID or 0)")
     p.add_argument("--output", default="-", help="JSON lines file (default stdout)")
     args = p.parse_args(argv)
     if args.duration <= 0 or args.linger < 0:
         pursuit_ros.fail("--duration must be positive and --linger not negative")
+    if args.depth is not None and args.depth < 1:
+        pursuit_ros.fail("--depth must be positive")
+    ready = {}
+    for spec in args.ready_min:
+        name, _, count = spec.partition("=")
+        if not name or not count.isdigit():
+            pursuit_ros.fail(f"bad --ready-min {spec!r} (want NAME=N)")
+        ready[name] = int(count)
+    if ready and not args.ready_file:
+        pursuit_ros.fail("--ready-min needs --ready-file")
+    args.ready_min = ready
     return args
 
 
@@ -54,6 +79,10 @@ def main(argv):
         if unknown:
             pursuit_ros.fail(f"unknown topics {unknown}; known: {sorted(known)}")
         table = [t for t in table if t["name"] in args.topics]
+    listed = {t["name"] for t in table}
+    unknown = sorted(set(args.ready_min) - listed)
+    if unknown:
+        pursuit_ros.fail(f"--ready-min names topics not recorded: {unknown}")
 
     import rclpy
     from rclpy.executors import ExternalShutdownException
@@ -82,20 +111,30 @@ def main(argv):
         if type_name.endswith("/WorldState") and getattr(msg, "finished", False) and state["finished_at"] is None:
             state["finished_at"] = time.monotonic()
 
-    subscriptions = []
+    subscriptions = {}
     for t in table:
         name = pursuit_ros.resolve(args.namespace, t["name"])
         type_name = f"{pursuit_ros.PACKAGE}/msg/{t['type']}"
         cls = pursuit_ros.message_class(t["type"])
         counts[name] = 0
-        subscriptions.append(
-            node.create_subscription(
-                cls,
-                name,
-                lambda msg, n=name, ty=type_name: on_message(n, ty, msg),
-                pursuit_ros.qos_profile(t),
-            )
+        qos = pursuit_ros.qos_profile(t)
+        if args.depth is not None:
+            qos.depth = max(args.depth, t["depth"])
+        subscriptions[t["name"]] = node.create_subscription(
+            cls,
+            name,
+            lambda msg, n=name, ty=type_name: on_message(n, ty, msg),
+            qos,
         )
+
+    def check_ready():
+        matched = {n: s.get_publisher_count() for n, s in subscriptions.items()}
+        if all(matched[n] >= want for n, want in args.ready_min.items()):
+            with open(args.ready_file + ".tmp", "w", encoding="utf-8") as f:
+                json.dump({"matched_publishers": matched}, f, sort_keys=True)
+            os.replace(args.ready_file + ".tmp", args.ready_file)
+            return True
+        return False
 
     def request_stop(*_):
         state["stop"] = True
@@ -104,8 +143,11 @@ def main(argv):
     signal.signal(signal.SIGINT, request_stop)
 
     deadline = start + args.duration
+    ready = args.ready_file is None
     try:
         while not state["stop"]:
+            if not ready:
+                ready = check_ready()
             now = time.monotonic()
             if now >= deadline:
                 break

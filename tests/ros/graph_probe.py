@@ -5,6 +5,9 @@ Examples (inside the virtualenv and inside the run's network namespace):
   graph_probe.py --node /pursuit/world --node /pursuit/pursuer_0 --all-topics --timeout 20
   graph_probe.py --topic /pursuit/world_state=pursuit_msgs/msg/WorldState
 
+With --count TOPIC=PUBS:SUBS it also waits until that topic has exactly PUBS publishers and
+SUBS subscribers (either may be `*`); the report lists the differences in count_mismatches.
+
 Exit status: 0 when everything expected was seen, 1 on timeout (the report names what is
 missing), 2 on bad arguments. The probe's own node is left out of the report.
 """
@@ -30,12 +33,22 @@ def parse_args(argv):
                    help="namespace that relative topic names resolve in (default /)")
     p.add_argument("--min-publishers", type=int, default=0,
                    help="also wait until every expected topic has this many publishers")
+    p.add_argument("--count", action="append", default=[], metavar="TOPIC=PUBS:SUBS",
+                   help="exact publisher and subscriber counts of an expected topic (`*` for any)")
     p.add_argument("--timeout", type=float, default=30.0, help="seconds to wait (default 30)")
     p.add_argument("--domain", type=int, default=None, help="ROS domain id (default: ROS_DOMAIN_ID or 0)")
     p.add_argument("--output", default="-", help="report file (default stdout)")
     args = p.parse_args(argv)
     if args.timeout < 0:
         pursuit_ros.fail("--timeout must not be negative")
+    counts = {}
+    for spec in args.count:
+        name, _, numbers = spec.partition("=")
+        pubs, _, subs = numbers.partition(":")
+        if not name or not all(n == "*" or n.isdigit() for n in (pubs, subs)):
+            pursuit_ros.fail(f"bad --count {spec!r} (want TOPIC=PUBS:SUBS)")
+        counts[pursuit_ros.resolve(args.namespace, name)] = tuple(None if n == "*" else int(n) for n in (pubs, subs))
+    args.count = counts
     return args
 
 
@@ -50,6 +63,8 @@ def expected_topics(args):
         if not name:
             pursuit_ros.fail(f"bad --topic {spec!r}")
         topics[pursuit_ros.resolve(args.namespace, name)] = type_name or None
+    for name in args.count:
+        topics.setdefault(name, None)
     return topics
 
 
@@ -88,6 +103,14 @@ def main(argv):
                 "subscribers": node.count_subscribers(name),
             }
         short = [n for n, c in counts.items() if c["publishers"] < args.min_publishers]
+        count_mismatches = []
+        for name, (pubs, subs) in sorted(args.count.items()):
+            seen = counts.get(name)
+            if seen is None:
+                continue  # already missing
+            if (pubs is not None and seen["publishers"] != pubs) or (subs is not None and seen["subscribers"] != subs):
+                count_mismatches.append({"topic": name, "expected": [pubs, subs],
+                                         "seen": [seen["publishers"], seen["subscribers"]]})
         state.update(
             nodes=nodes,
             topics={n: {"types": t, **counts.get(n, {})} for n, t in sorted(topics.items())},
@@ -95,8 +118,9 @@ def main(argv):
             missing_topics=missing_topics,
             type_mismatches=mismatches,
             too_few_publishers=short,
+            count_mismatches=count_mismatches,
         )
-        return not (missing_nodes or missing_topics or mismatches or short)
+        return not (missing_nodes or missing_topics or mismatches or short or count_mismatches)
 
     try:
         ok = pursuit_ros.wait_until(node, snapshot, args.timeout)
