@@ -31,6 +31,30 @@ pub fn venv() -> PathBuf {
         .unwrap_or_else(|| repo_root().join(".venv"))
 }
 
+/// The virtualenv's interpreter, which runs the rclpy helpers of `tests/ros/`.
+pub fn venv_python() -> PathBuf {
+    venv().join("bin/python")
+}
+
+/// Whether the tests that need real ROS 2 (rclpy) and namespaces run. They do unless
+/// `PURSUIT_SKIP_ROS_TESTS=1` says otherwise, and then the skip is printed; without the
+/// virtualenv or root they fail instead of passing silently, since CI has both.
+pub fn ros_tests_enabled(test: &str) -> bool {
+    if std::env::var("PURSUIT_SKIP_ROS_TESTS").is_ok_and(|v| v == "1") {
+        eprintln!("note: {test} skipped (PURSUIT_SKIP_ROS_TESTS=1)");
+        return false;
+    }
+    assert_can_use_netns();
+    let python = venv_python();
+    assert!(
+        python.exists(),
+        "{} is missing: run launch_scripts/setup_ros_env.sh (or set PURSUIT_SKIP_ROS_TESTS=1 to skip \
+         the ROS 2 tests)",
+        python.display()
+    );
+    true
+}
+
 /// The environment `launch_scripts/ros_env.sh` sets, for running rclpy helpers.
 pub fn ros_env(cmd: &mut Command) -> &mut Command {
     let v = venv();
@@ -100,6 +124,11 @@ impl Netns {
         &self.name
     }
 
+    /// The processes still running inside the namespace.
+    pub fn pids(&self) -> Vec<u32> {
+        netns_pids(&self.name)
+    }
+
     /// A command that runs `program` inside the namespace.
     pub fn command(&self, program: impl AsRef<std::ffi::OsStr>) -> Command {
         let mut c = Command::new("ip");
@@ -119,6 +148,33 @@ impl Drop for Netns {
     }
 }
 
+/// The processes running inside the namespace `name`.
+pub fn netns_pids(name: &str) -> Vec<u32> {
+    Command::new("ip")
+        .args(["netns", "pids", name])
+        .stderr(Stdio::null())
+        .output()
+        .map(|o| {
+            String::from_utf8_lossy(&o.stdout)
+                .split_whitespace()
+                .filter_map(|p| p.parse().ok())
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+/// Whether a namespace of that name exists.
+pub fn netns_exists(name: &str) -> bool {
+    Command::new("ip")
+        .args(["netns", "list"])
+        .output()
+        .is_ok_and(|o| {
+            String::from_utf8_lossy(&o.stdout)
+                .lines()
+                .any(|l| l.split_whitespace().next() == Some(name))
+        })
+}
+
 /// A child process killed when dropped, so a failing test leaves nothing running.
 pub struct Guarded(pub Child);
 
@@ -128,6 +184,15 @@ impl Guarded {
             cmd.spawn()
                 .unwrap_or_else(|e| panic!("cannot start {cmd:?}: {e}")),
         )
+    }
+
+    pub fn pid(&self) -> u32 {
+        self.0.id()
+    }
+
+    /// The exit status, if the process has ended.
+    pub fn try_status(&mut self) -> Option<ExitStatus> {
+        self.0.try_wait().ok().flatten()
     }
 
     /// Waits up to `limit`; kills the process and panics when it is exceeded.
