@@ -1,0 +1,312 @@
+//! Bad or missing input over real DDS, each test in its own namespace with the small scenario:
+//! a hostile rclpy peer whose every message must be rejected (and the run stay bit for bit the
+//! in-process run), a node that never joins, and an agent killed in the middle of the episode.
+
+mod common;
+
+use common::{agent_bin, assert_no_orphans, small_with_cap, start_nodes, Episode, Fleet};
+use std::time::Duration;
+use system_tests::{netns_exists, read_json, ros_tests_enabled};
+use world::Case;
+
+fn no_ros_args(_: &str) -> Vec<String> {
+    Vec::new()
+}
+
+/// The rejections each node must log for the injected faults, as (node, text). Repeats (the
+/// duplicated response and move) and answers to an earlier round or tick are dropped silently
+/// by design (docs/RUNNING.md, "Logs"), so they have no line here.
+const REJECTIONS: &[(&str, &str)] = &[
+    ("organizer", "response of pursuer 0 for round 7 rejected: response for round 7, open round Some(0)"),
+    ("organizer", "response of pursuer 99 for round 0 rejected: unknown pursuer id 99"),
+    ("organizer", "response of pursuer 5 for round 0 rejected: malformed message: response of pursuer 5: confidence NaN"),
+    ("organizer", "tick 1: ignored world state: grid 7x7, expected 30x30"),
+    ("organizer", "tick 1: ignored world state: 2 pursuers and 2 evaders"),
+    ("world", "tick 0: move from pursuer 0 (publisher"),
+    ("world", "rejected: move for tick 5, expected 0"),
+    ("world", "rejected: unknown Pursuer id 99"),
+    ("world", "rejected: unknown Evader id 7"),
+    ("world", "rejected: unknown role code 7"),
+    ("world", "tick 0: move from pursuer 5 (publisher"),
+    ("world", "rejected: undefined action code 9"),
+    ("pursuer_0", "world state rejected: malformed message: world state does not fit the scenario: grid 7x7, expected 30x30"),
+    ("pursuer_0", "world state rejected: malformed message: world state does not fit the scenario: 2 pursuers and 2 evaders"),
+    ("pursuer_0", "payoff map rejected: malformed message: payoff map of group 0 has 4 values for a 3x3 window"),
+    ("pursuer_0", "assignment rejected: malformed message: unknown pursuer id 42"),
+    ("evader_1", "tick 1: world state does not fit the scenario: grid 7x7, expected 30x30"),
+];
+
+/// While pursuer 5 is held back (the peer says its hello), tick 0 and round 0 stay open and
+/// the peer sends every fault of tests/ros/inject.py; then the real pursuer 5 starts. Nothing
+/// injected may count: the episode must be the in-process episode, with no missed move.
+#[test]
+fn injected_bad_messages_are_rejected_and_change_nothing() {
+    if !ros_tests_enabled("protocol_faults::injected_bad_messages") {
+        return;
+    }
+    let episode = Episode::shipped("scenarios/small.toml", Case::SofmAgrmf, 3);
+    let (expected, expected_trace) = episode.in_process();
+    let mut f = Fleet::new("faults-inject");
+    let result_file = f.path("result.json");
+    let trace_file = f.path("trace.jsonl");
+    let held = "pursuer_5";
+    let world_extra = [
+        "--result".to_string(),
+        result_file.display().to_string(),
+        "--trace".to_string(),
+        trace_file.display().to_string(),
+    ];
+    // A long deadline: tick 0 waits for pursuer 5 while the faults go in, and must not step
+    // without it.
+    start_nodes(
+        &mut f,
+        &episode,
+        &["--deadline-ms", "60000", "--join-timeout-s", "120"],
+        &world_extra,
+        &[held],
+        &no_ros_args,
+    );
+    let s = &episode.scenario;
+    f.python(
+        "inject",
+        "inject.py",
+        &[
+            "--pursuers".to_string(),
+            s.agents.pursuers.to_string(),
+            "--evaders".to_string(),
+            s.agents.evaders.to_string(),
+            "--width".to_string(),
+            s.world.width.to_string(),
+            "--height".to_string(),
+            s.world.height.to_string(),
+            "--stand-in".to_string(),
+            "5".to_string(),
+            "--timeout".to_string(),
+            "90".to_string(),
+        ],
+    );
+    let status = f.wait("inject", Duration::from_secs(150));
+    let report = f.out_json("inject");
+    assert!(
+        status.success() && report["ok"] == true,
+        "inject.py: {report:#}\n{}",
+        f.context()
+    );
+    assert_eq!(
+        report["sent"].as_array().map(Vec::len),
+        Some(14),
+        "faults sent: {report:#}"
+    );
+
+    let (bin, id) = agent_bin(held);
+    f.node(
+        held,
+        bin,
+        &episode.args(&["--id", &id, "--deadline-ms", "60000"]),
+    );
+    let world = f.wait("world", Duration::from_secs(120));
+    assert!(world.success(), "world failed: {world}\n{}", f.context());
+    for (name, status) in f.wait_all(Duration::from_secs(60)) {
+        assert!(status.success(), "{name} exited {status}\n{}", f.context());
+    }
+    assert_no_orphans(&f);
+
+    let result = read_json(&result_file);
+    assert_eq!(
+        result["trajectory_hash"],
+        expected.trajectory_hash.as_str(),
+        "an injected message changed the episode: {result}\n{}",
+        f.context()
+    );
+    assert_eq!(result["iterations"], expected.iterations);
+    assert_eq!(result["flexibility"], expected.flexibility);
+    assert_eq!(result["rounds"], expected.rounds);
+    assert_eq!(result["missed_moves"], 0, "{result}");
+    let trace = common::read_jsonl(&trace_file);
+    assert_eq!(
+        trace, expected_trace,
+        "the trace differs from the in-process trace"
+    );
+
+    for (node, text) in REJECTIONS {
+        assert!(
+            f.log(node).contains(text),
+            "{node} did not log `{text}`:\n{}",
+            f.log(node)
+        );
+    }
+    // Every pursuer and evader that ran during the injection rejected the bad states.
+    for agent in ["pursuer_1", "pursuer_4", "evader_0"] {
+        assert!(
+            f.log(agent).contains("grid 7x7, expected 30x30"),
+            "{agent} did not reject the 7x7 state:\n{}",
+            f.log(agent)
+        );
+    }
+    // The silent drops stay silent, and the world counted exactly the five moves it logged.
+    assert!(!f.log("organizer").contains("duplicate response"));
+    assert!(!f.log("world").contains("duplicate move"));
+    assert!(
+        f.log("world").contains("5 rejected moves"),
+        "the world's summary does not count 5 rejected moves:\n{}",
+        f.log("world")
+    );
+}
+
+/// A pursuer that never starts: the world gives up at its join timeout, exits 1 and names
+/// the missing node; the nodes that did start give up too (no first state) and nothing is
+/// left running.
+#[test]
+fn a_node_that_never_joins_fails_the_start_naming_it() {
+    if !ros_tests_enabled("protocol_faults::a_node_that_never_joins") {
+        return;
+    }
+    let episode = Episode::shipped("scenarios/small.toml", Case::SofmAgrmf, 3);
+    let mut f = Fleet::new("faults-join");
+    let result_file = f.path("result.json");
+    start_nodes(
+        &mut f,
+        &episode,
+        &["--join-timeout-s", "5"],
+        &["--result".to_string(), result_file.display().to_string()],
+        &["pursuer_3"],
+        &no_ros_args,
+    );
+    let world = f.wait("world", Duration::from_secs(60));
+    assert_eq!(world.code(), Some(1), "world: {world}\n{}", f.context());
+    let log = f.log("world");
+    let error = log
+        .lines()
+        .find(|l| l.starts_with("world: "))
+        .unwrap_or_else(|| panic!("no error line from the world:\n{log}"));
+    assert!(
+        error.contains("join timeout") && error.contains("no hello from pursuer_3"),
+        "the error does not name the missing pursuer: {error}"
+    );
+    for other in [
+        "organizer",
+        "pursuer_0",
+        "pursuer_2",
+        "pursuer_4",
+        "evader_1",
+    ] {
+        assert!(
+            !error.contains(other),
+            "the error names {other}, which did join: {error}"
+        );
+    }
+    assert!(
+        !result_file.exists(),
+        "a result was written for an episode that never ran"
+    );
+    // The others waited for a first state as long as their join timeout allows, then left.
+    for (name, status) in f.wait_all(Duration::from_secs(60)) {
+        if name == "world" {
+            continue;
+        }
+        assert_eq!(status.code(), Some(1), "{name}: {status}\n{}", f.context());
+        assert!(
+            f.log(&name)
+                .contains("no world state within 5 s (join timeout)"),
+            "{name} did not give the reason:\n{}",
+            f.log(&name)
+        );
+    }
+    assert_no_orphans(&f);
+    let ns = f.ns.name().to_string();
+    drop(f);
+    assert!(!netns_exists(&ns), "namespace {ns} was not removed");
+}
+
+/// An evader killed with SIGKILL at tick 5: its moves go through an rclpy gate that keeps back
+/// everything from tick 5 on and tells the test when the run is there, so the kill lands
+/// mid-episode however fast the machine is. The world then steps at each deadline without it,
+/// the episode still ends, the result counts the missed moves, and every other process exits.
+#[test]
+fn an_agent_killed_mid_run_is_outlived_and_counted() {
+    if !ros_tests_enabled("protocol_faults::an_agent_killed_mid_run") {
+        return;
+    }
+    const KILL_AT: u64 = 5;
+    let mut f = Fleet::new("faults-kill");
+    // Bounded even if the dead evader is never caught: at most 60 ticks at the deadline.
+    let scenario = small_with_cap(&f.dir, 60);
+    let episode = Episode::new(&scenario, Case::SofmAgrmf, 3);
+    let victim = "evader_1";
+    let result_file = f.path("result.json");
+    let held_file = f.path("held");
+    let held_moves = "/held/moves";
+    // The gate first, so it is matched when the victim's first move goes out.
+    f.python(
+        "gate",
+        "relay.py",
+        &[
+            "--from",
+            held_moves,
+            "--to",
+            "/pursuit/moves",
+            "--type",
+            "Move",
+            "--hold-from-tick",
+            &KILL_AT.to_string(),
+            "--held-file",
+            held_file.to_str().unwrap(),
+            "--until-finished",
+            "/pursuit/world_state",
+            "--timeout",
+            "150",
+        ]
+        .map(String::from),
+    );
+    let ros_args = |name: &str| {
+        if name == victim {
+            vec![
+                "--ros-args".to_string(),
+                "-r".to_string(),
+                format!("pursuit/moves:={held_moves}"),
+            ]
+        } else {
+            Vec::new()
+        }
+    };
+    start_nodes(
+        &mut f,
+        &episode,
+        &["--deadline-ms", "400", "--join-timeout-s", "60"],
+        &["--result".to_string(), result_file.display().to_string()],
+        &[],
+        &ros_args,
+    );
+    f.wait_for_file(&held_file, "gate", Duration::from_secs(90));
+    assert!(
+        f.status("world").is_none(),
+        "the episode ended before tick {KILL_AT}\n{}",
+        f.context()
+    );
+    f.kill9(victim);
+    let killed = f.wait(victim, Duration::from_secs(10));
+    assert_eq!(killed.code(), None, "{victim} was not killed: {killed}");
+
+    let world = f.wait("world", Duration::from_secs(150));
+    assert!(world.success(), "world: {world}\n{}", f.context());
+    let result = read_json(&result_file);
+    let missed = result["missed_moves"].as_u64().unwrap_or(0);
+    assert!(missed > 0, "no missed moves counted: {result}");
+    assert!(
+        f.log("world")
+            .lines()
+            .any(|l| l.contains("no move after 400 ms from evader_1")),
+        "the world did not log the missing evader:\n{}",
+        f.log("world")
+    );
+    for (name, status) in f.wait_all(Duration::from_secs(60)) {
+        if name == victim {
+            continue;
+        }
+        assert!(status.success(), "{name} exited {status}\n{}", f.context());
+    }
+    assert_no_orphans(&f);
+    let ns = f.ns.name().to_string();
+    drop(f);
+    assert!(!netns_exists(&ns), "namespace {ns} was not removed");
+}
