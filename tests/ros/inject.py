@@ -2,7 +2,7 @@
 """A hostile peer: publishes bad and repeated messages into a running episode, over real DDS.
 
 It first stands in for one pursuer at the join (--stand-in ID: a Hello with that pursuer's role
-and id, until the world's first state), so the world starts tick 0 and then waits for that
+and id until the world's first state, and readers on the topics a pursuer reads), so the world starts tick 0 and then waits for that
 pursuer's move, and the organizer opens round 0 and waits for its response. While tick 0 and
 round 0 are held open that way (the test starts the real pursuer afterwards), it sends every
 fault below once, each of which the nodes must reject without changing anything:
@@ -127,6 +127,11 @@ def main(argv):
     peer.reader("coalition/response")
     peer.reader("coalition/assignment")
     peer.reader("pursuit/moves")
+    # Standing in for the pursuer also means reading where it reads, so that nodes which wait
+    # at start-up until their writers have matched every pursuer find their count.
+    peer.reader("coalition/outcome")
+    peer.reader("coalition/payoff_map")
+    peer.reader("pursuit/result")
 
     report = {"ok": False, "stand_in": args.stand_in, "sent": []}
     stop = {"now": False}
@@ -186,7 +191,7 @@ def main(argv):
         "pursuit/moves": 1 + 1,  # the world
         "coalition/response": 1 + 1,  # the organizer
         "pursuit/world_state": 1 + (args.pursuers - 1) + args.evaders + 1,
-        "coalition/payoff_map": args.pursuers - 1,
+        "coalition/payoff_map": args.pursuers - 1 + 1,
         "coalition/assignment": 1 + (args.pursuers - 1) + 1,  # the world and the pursuers
     }
     if not spin_until(lambda: all(peer.writers[n].get_subscription_count() >= k for n, k in readers.items()),
