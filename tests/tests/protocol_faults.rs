@@ -36,17 +36,17 @@ const REJECTIONS: &[(&str, &str)] = &[
     ("evader_1", "tick 1: world state does not fit the scenario: grid 7x7, expected 30x30"),
 ];
 
-/// While pursuer 5 is held back (the peer says its hello), tick 0 and round 0 stay open and
-/// the peer sends every fault of tests/ros/inject.py; then the real pursuer 5 starts. Nothing
-/// injected may count: the episode must be the in-process episode, with no missed move.
-#[test]
-fn injected_bad_messages_are_rejected_and_change_nothing() {
-    if !ros_tests_enabled("protocol_faults::injected_bad_messages") {
-        return;
-    }
-    let episode = Episode::shipped("scenarios/small.toml", Case::SofmAgrmf, 3);
-    let (expected, expected_trace) = episode.in_process();
-    let mut f = Fleet::new("faults-inject");
+/// A run of `episode` into which tests/ros/inject.py sends its faults while pursuer 5 is held
+/// back (the peer says its hello), so tick 0 and round 0 stay open; then the real pursuer 5
+/// starts. `deadline_ms` must outlast the injection, or tick 0 steps without pursuer 5.
+/// Returns the fleet (logs) and the result file's JSON.
+fn run_with_injection(
+    tag: &str,
+    episode: &Episode,
+    deadline_ms: u64,
+    inject_extra: &[&str],
+) -> (Fleet, serde_json::Value) {
+    let mut f = Fleet::new(tag);
     let result_file = f.path("result.json");
     let trace_file = f.path("trace.jsonl");
     let held = "pursuer_5";
@@ -56,35 +56,32 @@ fn injected_bad_messages_are_rejected_and_change_nothing() {
         "--trace".to_string(),
         trace_file.display().to_string(),
     ];
-    // A long deadline: tick 0 waits for pursuer 5 while the faults go in, and must not step
-    // without it.
+    let deadline = deadline_ms.to_string();
     start_nodes(
         &mut f,
-        &episode,
-        &["--deadline-ms", "60000", "--join-timeout-s", "120"],
+        episode,
+        &["--deadline-ms", &deadline, "--join-timeout-s", "120"],
         &world_extra,
         &[held],
         &no_ros_args,
     );
     let s = &episode.scenario;
-    f.python(
-        "inject",
-        "inject.py",
-        &[
-            "--pursuers".to_string(),
-            s.agents.pursuers.to_string(),
-            "--evaders".to_string(),
-            s.agents.evaders.to_string(),
-            "--width".to_string(),
-            s.world.width.to_string(),
-            "--height".to_string(),
-            s.world.height.to_string(),
-            "--stand-in".to_string(),
-            "5".to_string(),
-            "--timeout".to_string(),
-            "90".to_string(),
-        ],
-    );
+    let mut args = vec![
+        "--pursuers".to_string(),
+        s.agents.pursuers.to_string(),
+        "--evaders".to_string(),
+        s.agents.evaders.to_string(),
+        "--width".to_string(),
+        s.world.width.to_string(),
+        "--height".to_string(),
+        s.world.height.to_string(),
+        "--stand-in".to_string(),
+        "5".to_string(),
+        "--timeout".to_string(),
+        "90".to_string(),
+    ];
+    args.extend(inject_extra.iter().map(|a| a.to_string()));
+    f.python("inject", "inject.py", &args);
     let status = f.wait("inject", Duration::from_secs(150));
     let report = f.out_json("inject");
     assert!(
@@ -102,16 +99,29 @@ fn injected_bad_messages_are_rejected_and_change_nothing() {
     f.node(
         held,
         bin,
-        &episode.args(&["--id", &id, "--deadline-ms", "60000"]),
+        &episode.args(&["--id", &id, "--deadline-ms", &deadline]),
     );
-    let world = f.wait("world", Duration::from_secs(120));
+    let world = f.wait("world", Duration::from_secs(150));
     assert!(world.success(), "world failed: {world}\n{}", f.context());
     for (name, status) in f.wait_all(Duration::from_secs(60)) {
         assert!(status.success(), "{name} exited {status}\n{}", f.context());
     }
     assert_no_orphans(&f);
-
     let result = read_json(&result_file);
+    (f, result)
+}
+
+/// Nothing injected may count: the episode must be the in-process episode, with no missed
+/// move, and every rejection is logged by the node that made it.
+#[test]
+fn injected_bad_messages_are_rejected_and_change_nothing() {
+    if !ros_tests_enabled("protocol_faults::injected_bad_messages") {
+        return;
+    }
+    let episode = Episode::shipped("scenarios/small.toml", Case::SofmAgrmf, 3);
+    let (expected, expected_trace) = episode.in_process();
+    // A long deadline: tick 0 must not step without pursuer 5.
+    let (f, result) = run_with_injection("faults-inject", &episode, 60_000, &[]);
     assert_eq!(
         result["trajectory_hash"],
         expected.trajectory_hash.as_str(),
@@ -122,7 +132,7 @@ fn injected_bad_messages_are_rejected_and_change_nothing() {
     assert_eq!(result["flexibility"], expected.flexibility);
     assert_eq!(result["rounds"], expected.rounds);
     assert_eq!(result["missed_moves"], 0, "{result}");
-    let trace = common::read_jsonl(&trace_file);
+    let trace = common::read_jsonl(&f.path("trace.jsonl"));
     assert_eq!(
         trace, expected_trace,
         "the trace differs from the in-process trace"
@@ -218,21 +228,21 @@ fn a_node_that_never_joins_fails_the_start_naming_it() {
     assert!(!netns_exists(&ns), "namespace {ns} was not removed");
 }
 
-/// An evader killed with SIGKILL at tick 5: its moves go through an rclpy gate that keeps back
-/// everything from tick 5 on and tells the test when the run is there, so the kill lands
-/// mid-episode however fast the machine is. The world then steps at each deadline without it,
-/// the episode still ends, the result counts the missed moves, and every other process exits.
-#[test]
-fn an_agent_killed_mid_run_is_outlived_and_counted() {
-    if !ros_tests_enabled("protocol_faults::an_agent_killed_mid_run") {
-        return;
-    }
-    const KILL_AT: u64 = 5;
-    let mut f = Fleet::new("faults-kill");
-    // Bounded even if the dead evader is never caught: at most 60 ticks at the deadline.
-    let scenario = small_with_cap(&f.dir, 60);
+/// Where the kill tests stop the victim.
+const KILL_AT: u64 = 5;
+/// The world's per-tick deadline in the kill tests: every tick without the victim's move
+/// waits this long.
+const KILL_DEADLINE_MS: u64 = 400;
+
+/// A run of the small scenario (capped at `max_iterations`, so it ends in bounded time
+/// whatever the dead agent blocks) in which `victim` is killed with SIGKILL at tick
+/// [`KILL_AT`]. Its moves go through an rclpy gate that keeps back everything from that tick on
+/// and tells the test when the run is there, so the kill lands mid-episode however fast the
+/// machine is. Returns the fleet after every process ended, and the result file's JSON.
+fn run_with_kill(tag: &str, victim: &str, max_iterations: u64) -> (Fleet, serde_json::Value) {
+    let mut f = Fleet::new(tag);
+    let scenario = small_with_cap(&f.dir, max_iterations);
     let episode = Episode::new(&scenario, Case::SofmAgrmf, 3);
-    let victim = "evader_1";
     let result_file = f.path("result.json");
     let held_file = f.path("held");
     let held_moves = "/held/moves";
@@ -254,7 +264,7 @@ fn an_agent_killed_mid_run_is_outlived_and_counted() {
             "--until-finished",
             "/pursuit/world_state",
             "--timeout",
-            "150",
+            "300",
         ]
         .map(String::from),
     );
@@ -269,10 +279,11 @@ fn an_agent_killed_mid_run_is_outlived_and_counted() {
             Vec::new()
         }
     };
+    let deadline = KILL_DEADLINE_MS.to_string();
     start_nodes(
         &mut f,
         &episode,
-        &["--deadline-ms", "400", "--join-timeout-s", "60"],
+        &["--deadline-ms", &deadline, "--join-timeout-s", "60"],
         &["--result".to_string(), result_file.display().to_string()],
         &[],
         &ros_args,
@@ -287,18 +298,8 @@ fn an_agent_killed_mid_run_is_outlived_and_counted() {
     let killed = f.wait(victim, Duration::from_secs(10));
     assert_eq!(killed.code(), None, "{victim} was not killed: {killed}");
 
-    let world = f.wait("world", Duration::from_secs(150));
+    let world = f.wait("world", Duration::from_secs(240));
     assert!(world.success(), "world: {world}\n{}", f.context());
-    let result = read_json(&result_file);
-    let missed = result["missed_moves"].as_u64().unwrap_or(0);
-    assert!(missed > 0, "no missed moves counted: {result}");
-    assert!(
-        f.log("world")
-            .lines()
-            .any(|l| l.contains("no move after 400 ms from evader_1")),
-        "the world did not log the missing evader:\n{}",
-        f.log("world")
-    );
     for (name, status) in f.wait_all(Duration::from_secs(60)) {
         if name == victim {
             continue;
@@ -306,7 +307,76 @@ fn an_agent_killed_mid_run_is_outlived_and_counted() {
         assert!(status.success(), "{name} exited {status}\n{}", f.context());
     }
     assert_no_orphans(&f);
+    let result = read_json(&result_file);
+    (f, result)
+}
+
+/// An evader killed at tick 5: the world steps at each deadline without it, the episode still
+/// ends, the result counts the missed moves, every other process exits and the namespace goes.
+#[test]
+fn an_agent_killed_mid_run_is_outlived_and_counted() {
+    if !ros_tests_enabled("protocol_faults::an_agent_killed_mid_run") {
+        return;
+    }
+    let victim = "evader_1";
+    // At most 60 ticks at the deadline even if the dead evader were never caught.
+    let (f, result) = run_with_kill("faults-kill", victim, 60);
+    let missed = result["missed_moves"].as_u64().unwrap_or(0);
+    assert!(missed > 0, "no missed moves counted: {result}");
+    let wanted = format!("no move after {KILL_DEADLINE_MS} ms from {victim}");
+    assert!(
+        f.log("world").lines().any(|l| l.contains(&wanted)),
+        "the world did not log the missing evader:\n{}",
+        f.log("world")
+    );
     let ns = f.ns.name().to_string();
     drop(f);
     assert!(!netns_exists(&ns), "namespace {ns} was not removed");
+}
+
+/// Known bug, kept as a reproduction (run with `--ignored`): the organizer waits for every
+/// pursuer's response before it forms a round, with no deadline, and a pursuer moves only
+/// once it holds its round's assignment. So a pursuer that dies stalls the next round for
+/// everyone: from then on no pursuer moves and the world steps at the deadline with all of
+/// them missing until `max_iterations`. What should happen: only the dead pursuer's moves
+/// are missed, at most one per tick.
+#[test]
+#[ignore = "known bug: a dead pursuer stalls every later coalition round (organizer waits for its response forever)"]
+fn a_dead_pursuer_does_not_stall_the_others() {
+    if !ros_tests_enabled("protocol_faults::a_dead_pursuer_does_not_stall_the_others") {
+        return;
+    }
+    let (f, result) = run_with_kill("faults-kill-pursuer", "pursuer_2", 30);
+    let iterations = result["iterations"].as_u64().unwrap_or(0);
+    let missed = result["missed_moves"].as_u64().unwrap_or(0);
+    assert!(
+        missed <= iterations,
+        "{missed} missed moves in {iterations} ticks: the other pursuers stopped too ({result})\n{}",
+        f.context()
+    );
+}
+
+/// Known bug, kept as a reproduction (run with `--ignored`): every agent node acts on
+/// `finished = true` before its machine checks the state (and stops its hello heartbeat on
+/// any state), so a WorldState that does not fit the scenario but says `finished` ends the
+/// organizer, the pursuers and the evaders, and the world then steps alone at its deadline.
+/// What should happen: the state is rejected like the same state with `finished = false`.
+#[test]
+#[ignore = "known bug: agents exit on a finished WorldState before validating it"]
+fn a_malformed_finished_state_is_rejected() {
+    if !ros_tests_enabled("protocol_faults::a_malformed_finished_state_is_rejected") {
+        return;
+    }
+    // Three ticks, so the broken run (every tick at the deadline) still ends soon.
+    let dir = system_tests::Scratch::new("faults-finished-scenario");
+    let episode = Episode::new(&small_with_cap(&dir, 3), Case::SofmAgrmf, 3);
+    let (expected, _) = episode.in_process();
+    let (f, result) = run_with_injection("faults-finished", &episode, 8_000, &["--finished"]);
+    assert_eq!(
+        result["trajectory_hash"],
+        expected.trajectory_hash.as_str(),
+        "a malformed finished state changed the episode: {result}\n{}",
+        f.context()
+    );
+    assert_eq!(result["missed_moves"], 0, "{result}");
 }
