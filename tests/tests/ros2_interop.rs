@@ -125,6 +125,11 @@ fn rclpy_sees_the_nodes_reads_parameters_and_decodes_every_message() {
         assert!(status.success(), "{name} exited {status}\n{}", f.context());
     }
     assert_no_orphans(&f);
+    let relay = f.out_json("relay");
+    assert!(
+        relay["released"] == true && relay["relayed"].as_u64() >= Some(1),
+        "relay: {relay}"
+    );
 
     let result = read_json(&result_file);
     assert_eq!(
@@ -506,8 +511,12 @@ fn check_hellos(hellos: &[&Value], episode: &Episode) {
         assert_eq!(name, want, "hello role {role} id {id}");
         names.insert(name);
     }
+    // The held node's hellos reach the run only through the relay, which may forward its one
+    // needed hello before the recorder has matched the relay's writer.
+    names.remove(&format!("{NS}/{LAST}"));
     let mut want: BTreeSet<String> = agent_names(episode)
         .into_iter()
+        .filter(|n| n != LAST)
         .map(|n| format!("{NS}/{n}"))
         .collect();
     want.insert(format!("{NS}/organizer"));
