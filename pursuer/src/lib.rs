@@ -6,7 +6,12 @@ pub mod capability;
 pub mod capture;
 pub mod machine;
 pub mod qlearning;
+pub mod steer;
+pub mod targets;
 pub mod validate;
+
+#[cfg(test)]
+mod testkit;
 
 pub use capability::Capability;
 pub use machine::{PursuerMachine, PursuerOutput, PursuerRejection};

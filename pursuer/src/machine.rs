@@ -22,6 +22,8 @@
 use crate::capability::Capability;
 use crate::capture;
 use crate::qlearning::QTable;
+use crate::steer;
+use crate::targets;
 use crate::validate::{self, Counts};
 use organizer::schedule::{round_due, RoundClock};
 use pursuit_msgs::{
@@ -64,9 +66,10 @@ struct Seen {
     view: StateView,
 }
 
-/// A solved table and the map it was solved from.
+/// A solved table and what it was solved from.
 struct Plan {
     map: PayoffMap,
+    target: u32,
     table: QTable,
 }
 
@@ -86,6 +89,8 @@ pub struct PursuerMachine {
     plan: Option<Plan>,
     answered: Option<InquiryResponse>,
     pending: Option<CoalitionInquiry>,
+    /// The latest inquiry accepted: where the evaders stood when its round opened.
+    sightings: Option<CoalitionInquiry>,
     applied: Option<u32>,
 }
 
@@ -110,6 +115,7 @@ impl PursuerMachine {
             plan: None,
             answered: None,
             pending: None,
+            sightings: None,
             applied: None,
         }
     }
@@ -184,6 +190,7 @@ impl PursuerMachine {
             }
         }
         self.pending = Some(inquiry.clone());
+        self.sightings = Some(inquiry.clone());
         Ok(self.release_response())
     }
 
@@ -389,6 +396,13 @@ impl PursuerMachine {
     }
 
     /// The action for the latest tick; everything it needs is held.
+    ///
+    /// Within the coalition each pursuer goes for the evader the group's split gives it
+    /// ([`targets::targets`]). Within `engage_radius` of it, the joint capture step decides.
+    /// Farther away the pursuer follows the Q table of its share of the group's payoff map
+    /// (Section 4.3), as long as the map still covers where that evader is; a map whose window
+    /// the evader has left (coalitions without a life keep theirs until a capture) points to
+    /// an empty spot, so then the pursuer heads for the evader directly.
     fn choose(&mut self) -> Action {
         let (Some(seen), Some(assignment)) = (&self.latest, &self.assignment) else {
             return Action::Stay;
@@ -400,50 +414,136 @@ impl PursuerMachine {
             .coalitions
             .iter()
             .find(|c| c.pursuer_ids.contains(&self.id));
-        let target = coalition.and_then(|c| capture::nearest_evader(view, &c.evader_ids, me));
-        let (Some(c), Some((target, distance))) = (coalition, target) else {
+        let split = coalition.map(|c| (c, targets::targets(view, &c.pursuer_ids, &c.evader_ids)));
+        let target = split.as_ref().and_then(|(c, t)| {
+            let k = c.pursuer_ids.iter().position(|&p| p == self.id)?;
+            let e = view.evaders.get(t[k]? as usize)?;
+            Some((*e, e.cell.manhattan(me)))
+        });
+        let (Some((c, targets)), Some((target, distance))) = (split, target) else {
             // No coalition, or all its evaders are caught: head for the nearest free evader,
             // to be close when the next round forms.
             let all: Vec<u32> = (0..self.counts.evaders).collect();
-            return match capture::nearest_evader(view, &all, me) {
-                Some((e, _)) => capture::toward(view, me, e.cell),
-                None => capture::hold(view, me),
+            return match targets::nearest_evader(view, &all, me) {
+                Some((e, _)) => steer::toward(view, me, e.cell),
+                None => steer::hold(view, me),
             };
         };
         if distance <= cfg.engage_radius {
-            let team = capture::team(
+            let engaged: Vec<u32> = c
+                .pursuer_ids
+                .iter()
+                .zip(&targets)
+                .filter(|(p, t)| {
+                    **t == Some(target.id)
+                        && view.pursuers[**p as usize].manhattan(target.cell) <= cfg.engage_radius
+                })
+                .map(|(p, _)| *p)
+                .collect();
+            let actions = capture::plan(
                 view,
-                &c.pursuer_ids,
-                &c.evader_ids,
+                &engaged,
                 &target,
-                self.id,
-                cfg.engage_radius,
-                cfg.planner_members,
+                self.scenario.world.conflict,
+                cfg.planner_members as usize,
             );
-            let actions = capture::plan(view, &team, &target, self.scenario.world.conflict);
-            let mine = team.iter().position(|&id| id == self.id);
+            let mine = engaged.iter().position(|&id| id == self.id);
             return mine
                 .and_then(|k| actions.get(k).copied())
-                .unwrap_or_else(|| capture::hold(view, me));
+                .unwrap_or_else(|| steer::hold(view, me));
         }
         let Some(map) = &self.map else {
-            return capture::toward(view, me, target.cell);
+            return steer::toward(view, me, target.cell);
         };
-        let fresh = self.plan.as_ref().is_none_or(|p| !same_map(&p.map, map));
+        if !covers(map, target.cell) {
+            return steer::toward(view, me, target.cell);
+        }
+        let fresh = self
+            .plan
+            .as_ref()
+            .is_none_or(|p| !same_map(&p.map, map) || p.target != target.id);
         if fresh {
+            let share = share_of(map, self.sightings.as_ref(), &c.evader_ids, target.id);
+            let table = QTable::solve(&self.grid, share.as_ref().unwrap_or(map), &cfg.qlearning);
             self.plan = Some(Plan {
                 map: map.clone(),
-                table: QTable::solve(&self.grid, map, &cfg.qlearning),
+                target: target.id,
+                table,
             });
         }
-        let Some(plan) = &self.plan else {
-            return capture::toward(view, me, target.cell);
-        };
-        if plan.table.is_flat() {
-            return capture::toward(view, me, target.cell);
+        match &self.plan {
+            Some(plan) if !plan.table.is_flat() => steer::greedy_q(view, me, &plan.table),
+            _ => steer::toward(view, me, target.cell),
         }
-        capture::greedy_q(view, me, &plan.table)
     }
+}
+
+/// Whether the map's window holds `cell`.
+fn covers(map: &PayoffMap, cell: Cell) -> bool {
+    let (dx, dy) = (
+        i64::from(cell.x) - i64::from(map.origin_x),
+        i64::from(cell.y) - i64::from(map.origin_y),
+    );
+    dx >= 0 && dy >= 0 && dx < i64::from(map.width) && dy < i64::from(map.height)
+}
+
+/// The part of a group's map that belongs to `target`: the cells for which it was the
+/// nearest of the group's evaders when the round opened (ties shared). `None` when the map
+/// is all its own (one evader) or the round's sightings are unknown.
+fn share_of(
+    map: &PayoffMap,
+    sightings: Option<&CoalitionInquiry>,
+    group: &[u32],
+    target: u32,
+) -> Option<PayoffMap> {
+    let q = sightings.filter(|q| q.round == map.round)?;
+    let cells: Vec<(u32, Cell)> = q
+        .evaders
+        .iter()
+        .filter(|e| group.contains(&e.id))
+        .map(|e| (e.id, Cell::from(e.cell)))
+        .collect();
+    let own = cells.iter().find(|(id, _)| *id == target)?.1;
+    if cells.len() < 2 {
+        return None;
+    }
+    let w = map.width as usize;
+    let mine = |i: usize| {
+        let c = Cell::new(map.origin_x + (i % w) as i32, map.origin_y + (i / w) as i32);
+        let d = c.manhattan(own);
+        !cells.iter().any(|(_, other)| c.manhattan(*other) < d)
+    };
+    // Cropped to the cells kept, so that the sweeps cover the share, not the whole group.
+    let (mut c0, mut r0, mut c1, mut r1) = (usize::MAX, usize::MAX, 0, 0);
+    for i in (0..map.values.len()).filter(|&i| mine(i) && map.values[i] != 0.0) {
+        c0 = c0.min(i % w);
+        c1 = c1.max(i % w);
+        r0 = r0.min(i / w);
+        r1 = r1.max(i / w);
+    }
+    if c0 > c1 || r0 > r1 {
+        return Some(PayoffMap {
+            width: 0,
+            height: 0,
+            values: Vec::new(),
+            ..map.clone()
+        });
+    }
+    let mut values = Vec::with_capacity((c1 - c0 + 1) * (r1 - r0 + 1));
+    for r in r0..=r1 {
+        for c in c0..=c1 {
+            let i = r * w + c;
+            values.push(if mine(i) { map.values[i] } else { 0.0 });
+        }
+    }
+    Some(PayoffMap {
+        origin_x: map.origin_x + c0 as i32,
+        origin_y: map.origin_y + r0 as i32,
+        width: (c1 - c0 + 1) as u32,
+        height: (r1 - r0 + 1) as u32,
+        values,
+        ..map.clone()
+    })
 }
 
 /// The group this pursuer belongs to in the assignment.

@@ -84,7 +84,8 @@ impl QTable {
             .iter()
             .fold(0.0f64, |m, v| m.max(f64::from(*v).abs()));
         let (gw, gh) = (grid.width() as i32, grid.height() as i32);
-        let whole = grid.has_obstacles() || map.values.iter().any(|v| *v < 0.0);
+        let obstacles = grid.has_obstacles();
+        let whole = obstacles || map.values.iter().any(|v| *v < 0.0);
         let (x0, y0, x1, y1) = if max_reward == 0.0 {
             // Nothing to plan on: an empty region, every value 0.
             (0, 0, -1, -1)
@@ -119,7 +120,7 @@ impl QTable {
         if n == 0 {
             return table;
         }
-        if grid.has_obstacles() {
+        if obstacles {
             table.blocked = Some((0..n).map(|i| grid.is_obstacle(table.cell(i))).collect());
         }
         let mw = map.width as usize;
@@ -188,28 +189,48 @@ impl QTable {
     fn sweep(&mut self, cfg: &QLearningConfig) {
         let (l, alpha) = (self.discount, cfg.alpha);
         let limit = cfg.tolerance * self.max_reward;
+        let (w, h) = (self.w, self.h);
+        let n = w * h;
+        // The transitions as a table, with moves out of the region sent to a sentinel entry
+        // n whose target is so low that it never wins a max and never changes: the inner loop
+        // then needs no branch.
+        const NEVER: f64 = -1e300;
+        let mut next = vec![[0u32; 4]; n];
+        for (i, slot) in next.iter_mut().enumerate() {
+            for (k, j) in slot.iter_mut().enumerate() {
+                *j = match self.next(i, k) {
+                    Next::Cell(j) => j as u32,
+                    Next::Out => {
+                        self.q[i][k] = NEVER;
+                        n as u32
+                    }
+                };
+            }
+        }
+        let mut reward = std::mem::take(&mut self.reward);
+        reward.push(NEVER);
+        self.value.push(0.0);
         self.converged = false;
         for s in 0..cfg.max_sweeps {
             let (rows_up, cols_up) = ORDERS[s as usize % ORDERS.len()];
             let mut largest = 0.0f64;
-            for r in 0..self.h {
-                let row = if rows_up { r } else { self.h - 1 - r };
-                for c in 0..self.w {
-                    let col = if cols_up { c } else { self.w - 1 - c };
-                    let i = row * self.w + col;
-                    let mut best = f64::NEG_INFINITY;
+            for r in 0..h {
+                let row = if rows_up { r } else { h - 1 - r };
+                for c in 0..w {
+                    let col = if cols_up { c } else { w - 1 - c };
+                    let i = row * w + col;
+                    let q = &mut self.q[i];
+                    let mut best = NEVER;
                     for k in 0..4 {
-                        let Next::Cell(j) = self.next(i, k) else {
-                            continue;
-                        };
-                        let target = self.reward[j] + l * self.value[j];
-                        let old = self.q[i][k];
+                        let j = next[i][k] as usize;
+                        let target = reward[j] + l * self.value[j];
+                        let old = q[k];
                         let new = old + alpha * (target - old);
                         largest = largest.max((new - old).abs());
-                        self.q[i][k] = new;
+                        q[k] = new;
                         best = best.max(new);
                     }
-                    self.value[i] = if best.is_finite() { best } else { 0.0 };
+                    self.value[i] = best;
                 }
             }
             self.sweeps = s + 1;
@@ -218,6 +239,9 @@ impl QTable {
                 break;
             }
         }
+        reward.pop();
+        self.value.pop();
+        self.reward = reward;
     }
 
     /// The 1-D transforms behind the closed form. A cell beyond a side reaches the region

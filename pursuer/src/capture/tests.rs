@@ -1,95 +1,8 @@
 use super::*;
-use pursuit_msgs::{AgentPose, EvaderStatus, GridCell, PayoffMap, WorldState};
-use world::scenario::QLearningConfig;
-use world::{Grid, Scenario};
-
-/// A view of a `w`×`h` grid with pursuers and evaders (cell, difficulty) at the given cells.
-fn view(w: u32, h: u32, pursuers: &[(i32, i32)], evaders: &[((i32, i32), u8)]) -> StateView {
-    let mut s = Scenario::default();
-    s.world.width = w;
-    s.world.height = h;
-    s.agents.pursuers = pursuers.len() as u32;
-    s.agents.evaders = evaders.len() as u32;
-    let state = WorldState {
-        tick: 0,
-        width: w,
-        height: h,
-        pursuers: pursuers
-            .iter()
-            .enumerate()
-            .map(|(i, (x, y))| AgentPose {
-                id: i as u32,
-                cell: GridCell::new(*x, *y),
-            })
-            .collect(),
-        evaders: evaders
-            .iter()
-            .enumerate()
-            .map(|(i, ((x, y), d))| EvaderStatus {
-                id: i as u32,
-                cell: GridCell::new(*x, *y),
-                difficulty: *d,
-                captured: false,
-                captured_tick: 0,
-            })
-            .collect(),
-        finished: false,
-    };
-    StateView::new(&s, &Grid::new(w, h), &state).expect("valid test state")
-}
-
-fn ids(n: u32) -> Vec<u32> {
-    (0..n).collect()
-}
-
-#[test]
-fn nearest_evader_breaks_ties_by_id_and_skips_captured() {
-    let mut v = view(10, 10, &[(5, 5)], &[((5, 8), 2), ((8, 5), 2), ((5, 6), 2)]);
-    let (e, d) = nearest_evader(&v, &[0, 1], Cell::new(5, 5)).unwrap();
-    assert_eq!((e.id, d), (0, 3));
-    assert_eq!(
-        nearest_evader(&v, &[0, 1, 2], Cell::new(5, 5))
-            .unwrap()
-            .0
-            .id,
-        2
-    );
-    v.evaders[2].captured = true;
-    assert_eq!(nearest_evader(&v, &[2], Cell::new(5, 5)), None);
-}
-
-#[test]
-fn team_is_the_closest_members_and_always_includes_self() {
-    // Evader 0 at (10,10); pursuers at distances 1, 2, 2, 3, 3 and 9; pursuer 6 is nearer to
-    // evader 1.
-    let v = view(
-        30,
-        30,
-        &[
-            (10, 9),
-            (12, 10),
-            (10, 12),
-            (13, 10),
-            (10, 7),
-            (19, 10),
-            (4, 10),
-        ],
-        &[((10, 10), 4), ((2, 10), 2)],
-    );
-    let group = ids(7);
-    let target = v.evaders[0];
-    let t = team(&v, &group, &[0, 1], &target, 0, 3, 4);
-    assert_eq!(t, vec![0, 1, 2, 3]);
-    // Pursuer 4 ranks fifth: it plans with itself and the three closest.
-    let t = team(&v, &group, &[0, 1], &target, 4, 3, 4);
-    assert_eq!(t, vec![0, 1, 2, 4]);
-    // Out of the group's evaders, only evader 0 counts; pursuer 6 is then in range of none.
-    let t = team(&v, &group, &[0], &target, 0, 3, 6);
-    assert_eq!(t, vec![0, 1, 2, 3, 4]);
-}
+use crate::testkit::{ids, view};
 
 fn plan_for(v: &StateView, team: &[u32], target: u32, rule: ConflictRule) -> Vec<Action> {
-    plan(v, team, &v.evaders[target as usize], rule)
+    plan(v, team, &v.evaders[target as usize], rule, 4)
 }
 
 #[test]
@@ -141,69 +54,86 @@ fn corner_capture_by_one_member() {
 }
 
 #[test]
-fn every_member_computes_the_same_plan() {
+fn more_engaged_than_planned_keep_off_the_evader_and_collide_with_nobody() {
+    // Six engaged around a d=3 evader: four are planned jointly, the other two close in
+    // without stepping next to the evader.
     let v = view(
         20,
         20,
-        &[(8, 9), (11, 10), (10, 12), (7, 10), (15, 15)],
+        &[(8, 9), (11, 10), (10, 12), (7, 10), (15, 15), (9, 13)],
         &[((9, 10), 3)],
     );
-    let group = ids(5);
+    let engaged = ids(6);
     let target = v.evaders[0];
-    let teams: Vec<Vec<u32>> = (0..4)
-        .map(|me| team(&v, &group, &[0], &target, me, 3, 4))
-        .collect();
-    assert!(teams.iter().all(|t| *t == teams[0]));
-    let plans: Vec<Vec<Action>> = teams
+    let actions = plan(&v, &engaged, &target, ConflictRule::Random, 4);
+    assert_eq!(actions.len(), 6);
+    let cells: Vec<Cell> = engaged
         .iter()
-        .map(|t| plan(&v, t, &target, ConflictRule::Random))
-        .collect();
-    assert!(plans.iter().all(|p| *p == plans[0]));
-    // No two members enter the same cell.
-    let cells: Vec<Cell> = teams[0]
-        .iter()
-        .zip(&plans[0])
-        .map(|(&id, &a)| v.pursuers[id as usize].step(a))
+        .zip(&actions)
+        .map(|(&id, &a)| {
+            let from = v.pursuers[id as usize];
+            let to = from.step(a);
+            if v.grid.is_free(to) && !v.is_occupied(to) {
+                to
+            } else {
+                from
+            }
+        })
         .collect();
     for i in 0..cells.len() {
+        assert_ne!(cells[i], target.cell);
         for j in i + 1..cells.len() {
-            assert_ne!(cells[i], cells[j]);
+            assert_ne!(cells[i], cells[j], "{actions:?}");
         }
     }
+    assert!(actions.iter().all(|a| *a != Action::Stay));
+    // The same inputs give the same plan (every engaged pursuer computes it).
+    assert_eq!(
+        plan(&v, &engaged, &target, ConflictRule::Random, 4),
+        actions
+    );
 }
 
-#[test]
-fn greedy_moves_avoid_occupied_cells() {
-    let grid = Grid::new(10, 10);
-    let map = PayoffMap {
-        round: 0,
-        group_id: 0,
-        pursuer_ids: vec![0],
-        origin_x: 8,
-        origin_y: 5,
-        width: 1,
-        height: 1,
-        values: vec![1.0],
-    };
-    let table = QTable::solve(&grid, &map, &QLearningConfig::default());
-    // Pursuer 0 at (3,5) heads right toward (8,5)...
-    let v = view(10, 10, &[(3, 5), (0, 0)], &[((9, 9), 2)]);
-    assert_eq!(greedy_q(&v, Cell::new(3, 5), &table), Action::Right);
-    // ...unless (4,5) is taken; then a move that keeps the distance (up or down) wins.
-    let v = view(10, 10, &[(3, 5), (4, 5)], &[((9, 9), 2)]);
-    let a = greedy_q(&v, Cell::new(3, 5), &table);
-    assert!(a == Action::Up || a == Action::Down, "{a:?}");
-    // Boxed in by the walls and others: it holds by bumping.
-    let v = view(10, 10, &[(0, 0), (1, 0), (0, 1)], &[((9, 9), 2)]);
-    assert_eq!(greedy_q(&v, Cell::new(0, 0), &table), Action::Up);
-    assert_eq!(toward(&v, Cell::new(0, 0), Cell::new(5, 5)), Action::Up);
-}
+mod properties {
+    use super::*;
+    use proptest::prelude::*;
+    use std::collections::HashSet;
 
-#[test]
-fn toward_picks_the_closer_open_cell() {
-    let v = view(10, 10, &[(2, 2), (3, 2)], &[((7, 2), 2)]);
-    // Right is taken; up and down keep the distance, up comes first.
-    assert_eq!(toward(&v, Cell::new(2, 2), Cell::new(7, 2)), Action::Up);
-    let v = view(10, 10, &[(2, 2)], &[((7, 2), 2)]);
-    assert_eq!(toward(&v, Cell::new(2, 2), Cell::new(7, 2)), Action::Right);
+    /// Pursuer cells, evader cells, the target's difficulty.
+    type Layout = (Vec<(i32, i32)>, Vec<(i32, i32)>, u8);
+
+    /// A 9×9 grid with up to 7 pursuers and 2 evaders on distinct cells.
+    fn layout() -> impl Strategy<Value = Layout> {
+        (
+            proptest::collection::hash_set((0..9i32, 0..9i32), 3..10),
+            1u8..=4,
+        )
+            .prop_map(|(cells, d)| {
+                let cells: Vec<(i32, i32)> = cells.into_iter().collect();
+                let evaders = cells[..2].to_vec();
+                (cells[2..].to_vec(), evaders, d)
+            })
+    }
+
+    proptest! {
+        #[test]
+        fn plans_are_legal_distinct_and_repeatable((pursuers, evaders, d) in layout()) {
+            let v = view(9, 9, &pursuers, &[(evaders[0], d), (evaders[1], 2)]);
+            let engaged = ids(pursuers.len() as u32);
+            let target = v.evaders[0];
+            let actions = plan(&v, &engaged, &target, ConflictRule::Random, 4);
+            prop_assert_eq!(actions.len(), engaged.len());
+            // Stay is not allowed in the default scenario.
+            prop_assert!(actions.iter().all(|a| *a != Action::Stay));
+            let mut entered = HashSet::new();
+            for (id, a) in engaged.iter().zip(&actions) {
+                let from = v.pursuers[*id as usize];
+                let to = from.step(*a);
+                if v.grid.is_free(to) && !v.is_occupied(to) {
+                    prop_assert!(entered.insert(to), "two pursuers enter {:?}", to);
+                }
+            }
+            prop_assert_eq!(plan(&v, &engaged, &target, ConflictRule::Random, 4), actions);
+        }
+    }
 }

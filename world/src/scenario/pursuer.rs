@@ -33,10 +33,13 @@ pub struct PursuerConfig {
     /// r_n: evaders within this Euclidean distance count in P(e_i) of eq. 1.
     pub pursuit_range: f64,
     pub qlearning: QLearningConfig,
-    /// Within this Manhattan distance of a group evader a pursuer leaves the payoff map and
-    /// plans the capture jointly with its teammates (one-step look-ahead on eq. 2).
+    /// Within this Manhattan distance of the evader it goes for a pursuer leaves the payoff
+    /// map and plans the capture jointly with its teammates (one-step look-ahead on eq. 2).
+    /// 5 rather than less: the map shows where the evaders stood when the round opened, and
+    /// a random evader drifts about that far in a coalition's life.
     pub engage_radius: u32,
-    /// How many of the closest teammates the joint capture step plans for (cost grows 5^n).
+    /// How many of the engaged teammates the joint capture step plans for (cost grows 5^n):
+    /// one per side of the evader; the others wait nearby.
     pub planner_members: u32,
 }
 
@@ -45,7 +48,7 @@ impl Default for PursuerConfig {
         Self {
             pursuit_range: 20.0,
             qlearning: QLearningConfig::default(),
-            engage_radius: 3,
+            engage_radius: 5,
             planner_members: 4,
         }
     }
