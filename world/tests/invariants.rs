@@ -15,8 +15,10 @@ fn scenario(
     seed: u64,
     conflict: u8,
 ) -> Option<Scenario> {
-    let mut s = Scenario::default();
-    s.seed = seed;
+    let mut s = Scenario {
+        seed,
+        ..Scenario::default()
+    };
     s.world.width = width;
     s.world.height = height;
     s.world.obstacles = obstacles
