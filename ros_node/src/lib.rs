@@ -10,6 +10,7 @@ pub mod cli;
 pub mod env;
 pub mod heartbeat;
 pub mod launch;
+pub mod links;
 pub mod liveness;
 pub mod logging;
 pub mod names;
@@ -26,6 +27,7 @@ pub use cli::{
 pub use env::DdsEnv;
 pub use heartbeat::{Heartbeat, HELLO_PERIOD};
 pub use launch::Launch;
+pub use links::{links_limit, settle, Links};
 pub use liveness::WorldWatch;
 pub use node::{publisher_id, NodeError, RosNode};
 pub use params::{Overrides, ParamTable};

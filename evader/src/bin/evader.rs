@@ -7,7 +7,8 @@ use evader::EvaderMachine;
 use futures::StreamExt;
 use pursuit_msgs::{topics, EpisodeResult, Hello, Move, WorldState};
 use ros_node::{
-    Common, CommonArgs, Exit, Heartbeat, Launch, ParamTable, Stamps, WorldWatch, HELLO_PERIOD,
+    links_limit, settle, Common, CommonArgs, Exit, Heartbeat, Launch, Links, ParamTable, Stamps,
+    WorldWatch, HELLO_PERIOD,
 };
 use std::process::ExitCode;
 use std::time::Instant;
@@ -107,6 +108,20 @@ async fn serve(
         .map_err(fail)?;
     let move_pub = node.publisher::<Move>(&topics::MOVES).map_err(fail)?;
     let hello_pub = node.publisher::<Hello>(&topics::HELLO).map_err(fail)?;
+    let terminated = ros_node::terminated();
+    tokio::pin!(terminated);
+    {
+        let n = node.node();
+        let mut links = Links::new();
+        links.reader(n, &topics::WORLD_STATE, &state_sub, 1).writer(
+            n,
+            &topics::MOVES,
+            &move_pub,
+            1,
+        );
+        let limit = links_limit(common.join_timeout);
+        settle(&mut links, limit, terminated.as_mut(), "evader").await?;
+    }
     let mut heartbeat = Heartbeat::start(
         hello_pub,
         Hello {
@@ -119,8 +134,6 @@ async fn serve(
     let states = state_sub.async_stream();
     let results = result_sub.async_stream();
     tokio::pin!(states, results);
-    let terminated = ros_node::terminated();
-    tokio::pin!(terminated);
     let mut watch = WorldWatch::new(common.join_timeout, common.deadline, Instant::now());
     let mut stamps = Stamps::new(common.stats.clone());
     // The loop's every exit goes through here, so the stats are written whatever the ending.

@@ -15,8 +15,8 @@ use pursuit_msgs::{
 use ros_node::ros2_client::{MessageInfo, Publisher};
 use ros_node::stats::unix_ns;
 use ros_node::{
-    publisher_id, Backoff, Common, CommonArgs, Exit, Heartbeat, Launch, ParamTable, Stamps,
-    WorldWatch, HELLO_PERIOD,
+    links_limit, publisher_id, settle, Backoff, Common, CommonArgs, Exit, Heartbeat, Launch, Links,
+    ParamTable, Stamps, WorldWatch, HELLO_PERIOD,
 };
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
@@ -140,6 +140,7 @@ struct Organizer {
     resend: Duration,
     resend_max: Duration,
     stamps: Stamps,
+    pursuers: usize,
 }
 
 impl Organizer {
@@ -159,6 +160,7 @@ impl Organizer {
             machine: OrganizerMachine::new(scenario),
             node,
             stamps: Stamps::new(common.stats.clone()),
+            pursuers: scenario.agents.pursuers as usize,
             common,
             resend,
             resend_max,
@@ -180,6 +182,23 @@ impl Organizer {
             .subscription::<EpisodeResult>(&topics::RESULT)
             .map_err(fail)?;
         let hello_pub = self.node.publisher::<Hello>(&topics::HELLO).map_err(fail)?;
+        let terminated = ros_node::terminated();
+        tokio::pin!(terminated);
+        {
+            let n = self.node.node();
+            let p = self.pursuers;
+            let mut links = Links::new();
+            links
+                .reader(n, &topics::WORLD_STATE, &state_sub, 1)
+                .reader(n, &topics::RESPONSE, &response_sub, p)
+                .writer(n, &topics::OUTCOME, &self.outcome_pub, p)
+                .writer(n, &topics::INQUIRY, &self.inquiry_pub, p)
+                .writer(n, &topics::PAYOFF_MAP, &self.map_pub, p)
+                // The world counts rounds and flexibility from the assignments too.
+                .writer(n, &topics::ASSIGNMENT, &self.assignment_pub, p + 1);
+            let limit = links_limit(self.common.join_timeout);
+            settle(&mut links, limit, terminated.as_mut(), "organizer").await?;
+        }
         let mut heartbeat = Heartbeat::start(
             hello_pub,
             Hello {
@@ -193,8 +212,6 @@ impl Organizer {
         let responses = response_sub.async_stream();
         let results = result_sub.async_stream();
         tokio::pin!(states, responses, results);
-        let terminated = ros_node::terminated();
-        tokio::pin!(terminated);
 
         let mut watch = WorldWatch::new(
             self.common.join_timeout,

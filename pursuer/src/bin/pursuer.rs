@@ -13,7 +13,8 @@ use pursuit_msgs::{
 };
 use ros_node::ros2_client::{Publisher, ReadError};
 use ros_node::{
-    Common, CommonArgs, Exit, Heartbeat, Launch, ParamTable, Stamps, WorldWatch, HELLO_PERIOD,
+    links_limit, settle, Common, CommonArgs, Exit, Heartbeat, Launch, Links, ParamTable, Stamps,
+    WorldWatch, HELLO_PERIOD,
 };
 use std::process::ExitCode;
 use std::time::Instant;
@@ -183,6 +184,22 @@ async fn serve(
         stamps: Stamps::new(common.stats.clone()),
     };
     let hello_pub = node.publisher::<Hello>(&topics::HELLO).map_err(fail)?;
+    let terminated = ros_node::terminated();
+    tokio::pin!(terminated);
+    {
+        let n = node.node();
+        let mut links = Links::new();
+        links
+            .reader(n, &topics::WORLD_STATE, &state_sub, 1)
+            .reader(n, &topics::INQUIRY, &inquiry_sub, 1)
+            .reader(n, &topics::OUTCOME, &outcome_sub, 1)
+            .reader(n, &topics::ASSIGNMENT, &assignment_sub, 1)
+            .reader(n, &topics::PAYOFF_MAP, &map_sub, 1)
+            .writer(n, &topics::RESPONSE, &out.response_pub, 1)
+            .writer(n, &topics::MOVES, &out.move_pub, 1);
+        let limit = links_limit(common.join_timeout);
+        settle(&mut links, limit, terminated.as_mut(), "pursuer").await?;
+    }
     let mut heartbeat = Heartbeat::start(
         hello_pub,
         Hello {
@@ -199,8 +216,6 @@ async fn serve(
     let maps = map_sub.async_stream();
     let results = result_sub.async_stream();
     tokio::pin!(states, inquiries, outcomes, assignments, maps, results);
-    let terminated = ros_node::terminated();
-    tokio::pin!(terminated);
     let mut watch = WorldWatch::new(common.join_timeout, common.deadline, Instant::now());
     // The loop's every exit goes through here, so the stats are written whatever the ending.
     let ended = async {

@@ -10,7 +10,10 @@ use clap::Parser;
 use futures::StreamExt;
 use pursuit_msgs::{topics, CoalitionAssignment, EpisodeResult, Hello, Move, WorldState};
 use ros_node::ros2_client::{MessageInfo, Publisher};
-use ros_node::{publisher_id, Backoff, Common, CommonArgs, Exit, Launch, ParamTable, Stamps};
+use ros_node::{
+    links_limit, publisher_id, settle, Backoff, Common, CommonArgs, Exit, Launch, Links,
+    ParamTable, Stamps,
+};
 use std::collections::BTreeSet;
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -406,12 +409,25 @@ impl WorldNode {
                 }
             }
         }
+        let hellos_in = started.elapsed();
+        {
+            let n = self.node.node();
+            let agents = (self.scenario.agents.pursuers + self.scenario.agents.evaders) as usize;
+            let mut links = Links::new();
+            links
+                .writer(n, &topics::WORLD_STATE, &self.state_pub, 1 + agents)
+                .reader(n, &topics::MOVES, &move_sub, agents)
+                .reader(n, &topics::ASSIGNMENT, &assignment_sub, 1);
+            let limit = links_limit(self.settings.common.join_timeout);
+            settle(&mut links, limit, terminated.as_mut(), "world").await?;
+        }
         let joined = Instant::now();
         self.stamps.mark("joined", 0);
         tracing::info!(
-            "all {} nodes joined after {:.3} s",
+            "all {} nodes joined after {:.3} s (hellos after {:.3} s)",
             roster.expected(),
-            (joined - started).as_secs_f64()
+            (joined - started).as_secs_f64(),
+            hellos_in.as_secs_f64()
         );
         self.trace_header()?;
 
