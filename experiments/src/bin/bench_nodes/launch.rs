@@ -67,6 +67,9 @@ pub struct Launched {
     pub result: PathBuf,
     /// Launch to the last exit.
     pub wall: Duration,
+    /// CPU time the whole machine spent busy meanwhile (/proc/stat), the nodes included:
+    /// what else ran shows up as the difference.
+    pub machine_busy: Option<Duration>,
 }
 
 /// How long the agents may outlive the world (they exit on its final state).
@@ -84,6 +87,7 @@ pub fn run(plan: &Plan<'_>) -> std::io::Result<Launched> {
     let alive: Arc<Mutex<BTreeMap<i32, usize>>> = Arc::default();
     let world_done = Arc::new(AtomicBool::new(false));
     let all_done = Arc::new(AtomicBool::new(false));
+    let busy_before = machine_busy();
     let started = Instant::now();
     let launched_ns = unix_ns();
     for (i, n) in nodes.iter().enumerate() {
@@ -139,6 +143,10 @@ pub fn run(plan: &Plan<'_>) -> std::io::Result<Launched> {
         }
     }
     let wall = started.elapsed();
+    let machine_busy = match (busy_before, self::machine_busy()) {
+        (Some(a), Some(b)) => b.checked_sub(a),
+        _ => None,
+    };
     all_done.store(true, Ordering::SeqCst);
     let _ = watchdog.join();
     Ok(Launched {
@@ -150,7 +158,30 @@ pub fn run(plan: &Plan<'_>) -> std::io::Result<Launched> {
             .collect(),
         result,
         wall,
+        machine_busy,
     })
+}
+
+/// Busy CPU time of all cores since boot: the `cpu` line of /proc/stat less idle and iowait.
+fn machine_busy() -> Option<Duration> {
+    let text = std::fs::read_to_string("/proc/stat").ok()?;
+    let line = text.lines().find(|l| l.starts_with("cpu "))?;
+    let ticks: Vec<u64> = line
+        .split_whitespace()
+        .skip(1)
+        .filter_map(|v| v.parse().ok())
+        .collect();
+    // user nice system idle iowait irq softirq steal (guest time is inside user).
+    let busy: u64 = ticks
+        .iter()
+        .take(8)
+        .enumerate()
+        .filter(|(i, _)| *i != 3 && *i != 4)
+        .map(|(_, v)| v)
+        .sum();
+    // SAFETY: sysconf has no memory effects.
+    let hz = unsafe { libc::sysconf(libc::_SC_CLK_TCK) };
+    (hz > 0).then(|| Duration::from_secs_f64(busy as f64 / hz as f64))
 }
 
 /// The epoch clock the nodes stamp their events with.

@@ -264,6 +264,8 @@ pub struct Run {
     pub in_process: InProcess,
     pub nodes: Vec<(launch::Node, launch::Usage)>,
     pub wall: Duration,
+    /// Cores' worth of CPU that other processes used during the run (a noisy machine).
+    pub others_cores: Option<f64>,
 }
 
 fn measure(index: u32, l: &Launched, in_process: InProcess) -> Result<Run, String> {
@@ -289,5 +291,9 @@ fn measure(index: u32, l: &Launched, in_process: InProcess) -> Result<Run, Strin
         in_process,
         nodes: l.nodes.clone(),
         wall: l.wall,
+        others_cores: l.machine_busy.map(|busy| {
+            let ours: Duration = l.nodes.iter().map(|(_, u)| u.cpu()).sum();
+            (busy.as_secs_f64() - ours.as_secs_f64()).max(0.0) / l.wall.as_secs_f64().max(1e-9)
+        }),
     })
 }

@@ -220,6 +220,10 @@ pub fn print_run(r: &Run, runs: u32) {
     legs_table(&r.steady_rounds(), "    ");
     println!("  resources:");
     resources(&r.nodes, r.wall.as_secs_f64(), "    ");
+    println!(
+        "    other processes on the machine meanwhile: {}",
+        opt(r.others_cores, "cores", 1.0, 2)
+    );
 }
 
 pub fn print_summary(runs: &[Run]) {
@@ -244,6 +248,10 @@ pub fn print_summary(runs: &[Run]) {
             1.0,
             4
         )
+    );
+    println!(
+        "  other processes on the machine: {} (median over the runs; 0 on a quiet machine)",
+        opt(med(&|r| r.others_cores), "cores", 1.0, 2)
     );
     let same = runs.iter().filter(|r| r.same_hash()).count();
     println!(
@@ -318,6 +326,7 @@ pub fn json(scenario: &Scenario, runs: &[Run]) -> Value {
                     "ended_s": u.ended.as_secs_f64(),
                 })).collect::<Vec<_>>(),
                 "wall_s": r.wall.as_secs_f64(),
+                "other_processes_cores": r.others_cores,
             })
         })
         .collect();
