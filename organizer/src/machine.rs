@@ -209,6 +209,26 @@ impl OrganizerMachine {
         if round.missing > 0 {
             return Ok(Vec::new());
         }
+        Ok(self.form())
+    }
+
+    /// Forms the open round from the responses received so far, leaving out the pursuers not
+    /// heard from (they get no coalition and move on their own until the next round). The node
+    /// calls this when a round's responses are overdue, so that a crashed pursuer cannot stall
+    /// every later round. Returns `[Assignment, PayoffMap per group]`, or nothing when no
+    /// round is open or not a single response came in.
+    pub fn close_round(&mut self) -> Vec<OrganizerOutput> {
+        match &self.current {
+            Some(r) if r.formed.is_none() && r.responses.iter().any(Option::is_some) => self.form(),
+            _ => Vec::new(),
+        }
+    }
+
+    /// Computes the open round's coalitions and maps from its responses and closes it.
+    fn form(&mut self) -> Vec<OrganizerOutput> {
+        let Some(round) = self.current.as_mut().filter(|r| r.formed.is_none()) else {
+            return Vec::new();
+        };
         let responses: Vec<InquiryResponse> = round.responses.iter().flatten().cloned().collect();
         let plan = plan_round(
             &RoundInput {
@@ -243,7 +263,7 @@ impl OrganizerMachine {
         let mut out = Vec::with_capacity(1 + formed.maps.len());
         formed.push_to(&mut out);
         round.formed = Some(formed);
-        Ok(out)
+        out
     }
 
     /// Everything published for the current round so far (outcome, inquiry and, once formed,

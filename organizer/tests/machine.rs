@@ -485,3 +485,56 @@ proptest! {
         prop_assert_eq!(ev, (0..evaders.len() as u32).collect::<Vec<_>>());
     }
 }
+
+/// A pursuer that never answers must not stall the round: closing it forms the coalitions of
+/// the others, without the silent one, and later responses for it are rejected.
+#[test]
+fn an_overdue_round_closes_without_the_silent_pursuer() {
+    let scenario = world::Scenario::from_toml(world::scenario::SMALL_TOML).unwrap();
+    let world = world::WorldMachine::new(&scenario);
+    let mut org = organizer::OrganizerMachine::new(&scenario);
+    assert!(org.close_round().is_empty(), "nothing open yet");
+    let state = world.state();
+    let out = org.on_world_state(&state).unwrap();
+    let organizer::OrganizerOutput::Inquiry(q) = out.last().unwrap().clone() else {
+        panic!("inquiry expected")
+    };
+    assert!(
+        org.close_round().is_empty(),
+        "no response yet: nothing to form"
+    );
+    for p in 1..scenario.agents.pursuers {
+        let cell = state.pursuers[p as usize].cell;
+        let r = pursuit_msgs::InquiryResponse {
+            round: q.round,
+            pursuer_id: p,
+            cell,
+            confidence: 1.0,
+            credit: 1.0,
+            pursuit_range: 20.0,
+        };
+        assert!(org.on_response(&r).unwrap().is_empty());
+    }
+    assert_eq!(org.waiting_for(), Some((q.round, vec![0])));
+    let formed = org.close_round();
+    let organizer::OrganizerOutput::Assignment(a) = &formed[0] else {
+        panic!("assignment first")
+    };
+    assert!(a.coalitions.iter().all(|c| !c.pursuer_ids.contains(&0)));
+    let assigned: usize = a.coalitions.iter().map(|c| c.pursuer_ids.len()).sum();
+    assert_eq!(assigned, scenario.agents.pursuers as usize - 1);
+    assert_eq!(org.waiting_for(), None);
+    assert!(
+        org.close_round().is_empty(),
+        "closing twice forms nothing new"
+    );
+    let late = pursuit_msgs::InquiryResponse {
+        round: q.round,
+        pursuer_id: 0,
+        cell: state.pursuers[0].cell,
+        confidence: 1.0,
+        credit: 1.0,
+        pursuit_range: 20.0,
+    };
+    assert!(org.on_response(&late).is_err());
+}
