@@ -221,6 +221,10 @@ impl Organizer {
         let mut last_tick: Option<u64> = None;
         let mut round_tick: Option<u64> = None;
         let mut backoff = Backoff::new(self.resend, self.resend_max, Instant::now());
+        // A round whose responses are overdue is formed without the silent pursuers, well
+        // before the world's per-tick deadline, so a crashed pursuer stalls one round at most.
+        let response_deadline = self.common.deadline / 2;
+        let mut round_opened = Instant::now();
         loop {
             let waiting = self.machine.waiting_for().is_some();
             tokio::select! {
@@ -239,6 +243,12 @@ impl Organizer {
                     watch.saw_state(Instant::now());
                     heartbeat.stop();
                     if state.finished {
+                        // Only a state that fits the scenario ends the episode; a malformed
+                        // one claiming the end is rejected like any other.
+                        if let Err(e) = self.machine.on_world_state(&state) {
+                            tracing::warn!("tick {}: {e}", state.tick);
+                            continue;
+                        }
                         tracing::info!(
                             "episode finished at tick {}; flexibility {}",
                             state.tick,
@@ -267,6 +277,7 @@ impl Organizer {
                             last_tick = Some(state.tick);
                             if !out.is_empty() {
                                 round_tick = Some(state.tick);
+                                round_opened = Instant::now();
                                 backoff.reset(Instant::now());
                             }
                             if let Some(round) = inquiry_round(&out) {
@@ -300,6 +311,23 @@ impl Organizer {
                         self.publish(self.machine.resend());
                     }
                     backoff.fired(Instant::now());
+                }
+                _ = sleep_until((round_opened + response_deadline).into()), if waiting => {
+                    if let Some((round, missing)) = self.machine.waiting_for() {
+                        tracing::warn!(
+                            "round {round}: no response from pursuers {missing:?} within {} ms; forming without them",
+                            response_deadline.as_millis()
+                        );
+                        let out = self.machine.close_round();
+                        // With no response at all nothing forms; look again a deadline later
+                        // rather than spin.
+                        round_opened = Instant::now();
+                        if !out.is_empty() {
+                            self.stamps.mark("formed", u64::from(round));
+                            backoff.reset(Instant::now());
+                        }
+                        self.publish(out);
+                    }
                 }
                 _ = sleep_until(watch.gives_up_at().into()) => {
                     return Err(Exit::failure(watch.reason()));
