@@ -155,11 +155,13 @@ async fn serve(
                     stamps.mark("state", state.tick);
                     watch.saw_state(Instant::now());
                     heartbeat.stop();
-                    if state.finished {
-                        tracing::info!("episode finished at tick {}", state.tick);
-                        return Ok(());
-                    }
+                    // The machine validates first: only a state that fits the scenario may
+                    // end the episode.
                     match machine.on_world_state(&state) {
+                        Ok(_) if state.finished => {
+                            tracing::info!("episode finished at tick {}", state.tick);
+                            return Ok(());
+                        }
                         Ok(Some(m)) => {
                             if let Err(e) = move_pub.publish(m) {
                                 tracing::warn!("tick {}: move not published: {e}", state.tick);

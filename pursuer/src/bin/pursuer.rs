@@ -230,7 +230,12 @@ async fn serve(
                     out.stamps.mark("state", state.tick);
                     watch.saw_state(Instant::now());
                     heartbeat.stop();
-                    if state.finished {
+                    // The machine validates first: only a state that fits the scenario may
+                    // end the episode.
+                    let taken = machine.on_world_state(&state);
+                    let valid = taken.is_ok();
+                    out.publish(taken, "world state");
+                    if state.finished && valid {
                         let (s, t, b) = machine.counters();
                         tracing::info!(
                             "episode finished at tick {}; successes {s}, tasks {t}, abandoned {b}",
@@ -238,7 +243,6 @@ async fn serve(
                         );
                         return Ok(());
                     }
-                    out.publish(machine.on_world_state(&state), "world state");
                 }
                 Some(q) = inquiries.next() => {
                     if let Some(q) = sample(q, "inquiry") {
