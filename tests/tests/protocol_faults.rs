@@ -334,14 +334,10 @@ fn an_agent_killed_mid_run_is_outlived_and_counted() {
     assert!(!netns_exists(&ns), "namespace {ns} was not removed");
 }
 
-/// Known bug, kept as a reproduction (run with `--ignored`): the organizer waits for every
-/// pursuer's response before it forms a round, with no deadline, and a pursuer moves only
-/// once it holds its round's assignment. So a pursuer that dies stalls the next round for
-/// everyone: from then on no pursuer moves and the world steps at the deadline with all of
-/// them missing until `max_iterations`. What should happen: only the dead pursuer's moves
-/// are missed, at most one per tick.
+/// A pursuer killed mid-run: the organizer forms each later round without it once its
+/// response is overdue (half the tick deadline), so the others keep moving and only the dead
+/// pursuer's moves are missed, at most one per tick.
 #[test]
-#[ignore = "known bug: a dead pursuer stalls every later coalition round (organizer waits for its response forever)"]
 fn a_dead_pursuer_does_not_stall_the_others() {
     if !ros_tests_enabled("protocol_faults::a_dead_pursuer_does_not_stall_the_others") {
         return;
@@ -356,13 +352,10 @@ fn a_dead_pursuer_does_not_stall_the_others() {
     );
 }
 
-/// Known bug, kept as a reproduction (run with `--ignored`): every agent node acts on
-/// `finished = true` before its machine checks the state (and stops its hello heartbeat on
-/// any state), so a WorldState that does not fit the scenario but says `finished` ends the
-/// organizer, the pursuers and the evaders, and the world then steps alone at its deadline.
-/// What should happen: the state is rejected like the same state with `finished = false`.
+/// A WorldState that does not fit the scenario but says `finished`: every agent node has its
+/// machine check the state before it ends on it, so the state is rejected like the same state
+/// with `finished = false` and the episode is unchanged.
 #[test]
-#[ignore = "known bug: agents exit on a finished WorldState before validating it"]
 fn a_malformed_finished_state_is_rejected() {
     if !ros_tests_enabled("protocol_faults::a_malformed_finished_state_is_rejected") {
         return;
