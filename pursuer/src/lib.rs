@@ -5,6 +5,7 @@
 pub mod capability;
 pub mod capture;
 pub mod machine;
+pub mod qcache;
 pub mod qlearning;
 pub mod steer;
 pub mod targets;

@@ -464,7 +464,8 @@ impl PursuerMachine {
             .is_none_or(|p| !same_map(&p.map, map) || p.target != target.id);
         if fresh {
             let share = share_of(map, self.sightings.as_ref(), &c.evader_ids, target.id);
-            let table = QTable::solve(&self.grid, share.as_ref().unwrap_or(map), &cfg.qlearning);
+            let table =
+                crate::qcache::solve(&self.grid, share.as_ref().unwrap_or(map), &cfg.qlearning);
             self.plan = Some(Plan {
                 map: map.clone(),
                 target: target.id,
