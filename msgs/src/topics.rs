@@ -47,6 +47,22 @@ const STATE_QOS: Qos = Qos {
     durability: Durability::Volatile,
     depth: 8,
 };
+/// The lockstep itself, a state per tick and a move per agent and tick, is best effort: the
+/// world re-publishes a state whose moves are late and every agent answers a repeated state
+/// with the move it chose, so a lost state or move costs one re-send gap (a few ms). Reliable
+/// QoS would add an acknowledgement per sample and reader (half the datagrams of a tick) and,
+/// delivering each writer's samples in order, hold a re-sent state back behind a lost one
+/// until DDS repairs it on its next heartbeat (up to 100 ms).
+const TICK_QOS: Qos = Qos {
+    reliability: Reliability::BestEffort,
+    durability: Durability::Volatile,
+    depth: 8,
+};
+const MOVES_QOS: Qos = Qos {
+    reliability: Reliability::BestEffort,
+    durability: Durability::Volatile,
+    depth: MANY_WRITERS_DEPTH,
+};
 const MANY_QOS: Qos = Qos {
     reliability: Reliability::Reliable,
     durability: Durability::Volatile,
@@ -68,14 +84,14 @@ pub const HELLO: Topic = Topic {
 pub const WORLD_STATE: Topic = Topic {
     name: "pursuit/world_state",
     type_name: "WorldState",
-    qos: STATE_QOS,
+    qos: TICK_QOS,
     publishers: "world",
     subscribers: "organizer, pursuers, evaders",
 };
 pub const MOVES: Topic = Topic {
     name: "pursuit/moves",
     type_name: "Move",
-    qos: MANY_QOS,
+    qos: MOVES_QOS,
     publishers: "pursuers, evaders",
     subscribers: "world",
 };
