@@ -115,7 +115,12 @@ pub fn plan(
     let mut rest: Vec<usize> = order.iter().copied().skip(joint.len()).collect();
     rest.sort_by_key(|&j| engaged[j]);
     for &j in &rest {
-        let (a, to) = reserve_move(view, cells[j], e, &claimed);
+        // A side-holder beyond `joint_size` still heads for its side; only pursuers without
+        // a side wait off the evader (else too small a joint size could never box it in).
+        let (a, to) = match sides[j] {
+            Some(k) => side_move(view, cells[j], e.step(Action::MOVES[k]), &claimed),
+            None => reserve_move(view, cells[j], e, &claimed),
+        };
         actions[j] = a;
         claimed.push(to);
     }
@@ -156,6 +161,28 @@ fn assign_sides(view: &StateView, e: Cell, ids: &[u32], cells: &[Cell]) -> Vec<O
         out[j] = Some(k);
     }
     out
+}
+
+/// The move (or hold) that brings `at` closest to `side`, onto no claimed cell.
+fn side_move(view: &StateView, at: Cell, side: Cell, claimed: &[Cell]) -> (Action, Cell) {
+    let occupied = |c: Cell| view.is_occupied(c);
+    let mut best: Option<(Action, Cell, u32)> =
+        hold_action(&view.grid, at, &occupied, view.allow_stay)
+            .map(|a| (a, at, at.manhattan(side)));
+    for a in Action::MOVES {
+        let to = at.step(a);
+        if !view.grid.is_free(to) || view.is_occupied(to) || claimed.contains(&to) {
+            continue;
+        }
+        let d = to.manhattan(side);
+        if best.is_none_or(|(_, _, b)| d < b) {
+            best = Some((a, to, d));
+        }
+    }
+    best.map_or_else(
+        || reserve_move(view, at, side, claimed),
+        |(a, to, _)| (a, to),
+    )
 }
 
 /// A pursuer beyond the joint plan: closer to the evader down to [`RESERVE_DISTANCE`] (a

@@ -137,3 +137,14 @@ mod properties {
         }
     }
 }
+
+#[test]
+fn side_holders_beyond_the_joint_size_still_close_in() {
+    // Planning one member jointly: the three next to the evader hold, and the fourth, which
+    // holds the lower side, still walks up to it instead of waiting off like a reserve.
+    let v = view(11, 11, &[(5, 4), (4, 5), (6, 5), (5, 8)], &[((5, 5), 4)]);
+    let target = v.evaders[0];
+    let a = plan(&v, &ids(4), &target, ConflictRule::Random, 1);
+    assert_eq!(a[3], Action::Up, "{a:?}");
+    assert_eq!(&a[..3], &[Action::Down, Action::Right, Action::Left]);
+}
