@@ -1,6 +1,15 @@
 //! A pursuer (Sections 3.1, 4.1–4.3): confidence and credit bookkeeping, path planning by
 //! Q-learning on its group's immediate payoff map, and the collision-aware choice of the next
 //! move, including the joint capture step near an evader. Pure and deterministic.
+//!
+//! How a move is chosen ([`machine`]): within its coalition a pursuer goes for the evader the
+//! group's split gives it ([`targets`]: each evader gets the pursuers eq. 2 still needs,
+//! closest first), so a group of several evaders divides itself. Far from that evader it
+//! follows the Q table ([`qlearning`]) of its share of the group's map, the cells nearest to
+//! its evader; within `engage_radius` it joins the joint capture step ([`capture`]); the
+//! single moves in between are in [`steer`]. Every one of these is computed from the state
+//! alone, the same by every pursuer, so teammates agree without messages and a run is the
+//! same in one process and over DDS.
 
 pub mod capability;
 pub mod capture;
