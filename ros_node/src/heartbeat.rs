@@ -2,9 +2,15 @@
 //! DDS matched counts are not a reliable start signal (they lag, and are wrong for nodes that
 //! share a participant), and with volatile durability a late-matched reader misses what was
 //! sent before; a repeated Hello gets through as soon as the link exists, whenever that is.
+//!
+//! Stopping ends the repeats but keeps the writer until the heartbeat itself is dropped (at
+//! the node's end): deleting a DDS writer is announced to every participant, and ros2-client
+//! re-publishes the node's entity list to all of them too, so forty agents dropping their
+//! hello writers on the first state would flood discovery just as tick 0 runs.
 
 use pursuit_msgs::Hello;
 use ros2_client::Publisher;
+use std::sync::Arc;
 use std::time::Duration;
 use tokio::sync::oneshot;
 use tokio::task::JoinHandle;
@@ -16,12 +22,16 @@ pub const HELLO_PERIOD: Duration = Duration::from_millis(100);
 pub struct Heartbeat {
     stop: Option<oneshot::Sender<()>>,
     task: Option<JoinHandle<()>>,
+    /// Keeps the writer alive after the repeats stop.
+    _publisher: Arc<Publisher<Hello>>,
 }
 
 impl Heartbeat {
     /// Publishes `hello` at once and then every `period` on the current tokio runtime.
     pub fn start(publisher: Publisher<Hello>, hello: Hello, period: Duration) -> Self {
         let (stop, mut stopped) = oneshot::channel::<()>();
+        let publisher = Arc::new(publisher);
+        let kept = Arc::clone(&publisher);
         let task = tokio::spawn(async move {
             let mut interval = tokio::time::interval(period);
             interval.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
@@ -39,6 +49,7 @@ impl Heartbeat {
         Self {
             stop: Some(stop),
             task: Some(task),
+            _publisher: kept,
         }
     }
 
