@@ -42,11 +42,14 @@ struct Link<'a> {
     matched_any: Box<dyn Fn() -> bool + 'a>,
     seen: bool,
     count: Box<dyn Fn() -> usize + 'a>,
+    done: bool,
 }
 
 #[derive(Default)]
 pub struct Links<'a> {
     links: Vec<Link<'a>>,
+    /// The link matched last, for the log line that says what a long wait was waiting for.
+    last: Option<String>,
 }
 
 impl<'a> Links<'a> {
@@ -73,6 +76,7 @@ impl<'a> Links<'a> {
             }),
             seen: false,
             count: Box::new(move || publisher.get_subscription_count(node)),
+            done: false,
         });
         self
     }
@@ -96,6 +100,7 @@ impl<'a> Links<'a> {
             }),
             seen: false,
             count: Box::new(move || subscription.get_publisher_count(node)),
+            done: false,
         });
         self
     }
@@ -108,6 +113,9 @@ impl<'a> Links<'a> {
             let got = if l.seen { (l.count)() } else { 0 };
             if got < l.expected {
                 short.push(format!("{} ({got}/{})", l.what, l.expected));
+            } else if !l.done {
+                l.done = true;
+                self.last = Some(l.what.clone());
             }
         }
         short
@@ -127,6 +135,9 @@ impl<'a> Links<'a> {
     }
 }
 
+/// A wait for links longer than this is worth an info line (discovery is usually quicker).
+const SLOW_LINKS_MS: f64 = 1000.0;
+
 /// Waits for `links` (see [`Links::wait`]) unless the process is stopped first, and logs how
 /// it went as `who`.
 pub async fn settle<F: Future<Output = u8>>(
@@ -144,8 +155,11 @@ pub async fn settle<F: Future<Output = u8>>(
         short = links.wait(limit) => short,
     };
     let ms = since.elapsed().as_secs_f64() * 1e3;
-    if short.is_empty() {
-        tracing::debug!("{who}: every DDS link matched after {ms:.0} ms");
+    let last = links.last.as_deref().unwrap_or("none");
+    if short.is_empty() && ms < SLOW_LINKS_MS {
+        tracing::debug!("{who}: every DDS link matched after {ms:.0} ms (the last: {last})");
+    } else if short.is_empty() {
+        tracing::info!("{who}: every DDS link matched after {ms:.0} ms (the last: {last})");
     } else {
         tracing::warn!(
             "{who}: after {ms:.0} ms still short of DDS matches: {}; going on (re-sends \

@@ -226,21 +226,16 @@ impl Roster {
         1 + self.pursuers.len() + self.evaders.len()
     }
 
-    /// Records a hello; false for one that names no expected node.
-    fn mark(&mut self, h: &Hello) -> bool {
+    /// Records a hello: `None` for one that names no expected node, else whether it is the
+    /// node's first.
+    fn mark(&mut self, h: &Hello) -> Option<bool> {
         let slot = match h.role {
             Hello::ROLE_ORGANIZER => Some(&mut self.organizer),
             Hello::ROLE_PURSUER => self.pursuers.get_mut(h.id as usize),
             Hello::ROLE_EVADER => self.evaders.get_mut(h.id as usize),
             _ => None,
         };
-        match slot {
-            Some(s) => {
-                *s = true;
-                true
-            }
-            None => false,
-        }
+        slot.map(|s| !std::mem::replace(s, true))
     }
 
     fn missing(&self) -> Vec<String> {
@@ -384,19 +379,24 @@ impl WorldNode {
             roster.expected()
         );
         let join_deadline = started + self.settings.common.join_timeout;
+        let mut last_hello = String::new();
         while !roster.missing().is_empty() {
             tokio::select! {
                 code = &mut terminated => return Err(stopped(code)),
                 Some(h) = hellos.next() => match h {
-                    Ok((hello, info)) => {
-                        if !roster.mark(&hello) && roster.strangers.insert((hello.role, hello.id)) {
-                            tracing::warn!(
-                                "hello from a node this scenario does not have: role {} id {} \
-                                 `{}` (publisher {})",
-                                hello.role, hello.id, hello.node_name, publisher_id(&info)
-                            );
+                    Ok((hello, info)) => match roster.mark(&hello) {
+                        Some(true) => last_hello = hello.node_name,
+                        Some(false) => {}
+                        None => {
+                            if roster.strangers.insert((hello.role, hello.id)) {
+                                tracing::warn!(
+                                    "hello from a node this scenario does not have: role {} id \
+                                     {} `{}` (publisher {})",
+                                    hello.role, hello.id, hello.node_name, publisher_id(&info)
+                                );
+                            }
                         }
-                    }
+                    },
                     Err(e) => tracing::warn!("hello not read: {e}"),
                 },
                 Some(a) = assignments.next() => self.on_assignment(a),
@@ -410,6 +410,7 @@ impl WorldNode {
             }
         }
         let hellos_in = started.elapsed();
+        self.stamps.mark("hellos", 0);
         {
             let n = self.node.node();
             let agents = (self.scenario.agents.pursuers + self.scenario.agents.evaders) as usize;
@@ -422,12 +423,15 @@ impl WorldNode {
             settle(&mut links, limit, terminated.as_mut(), "world").await?;
         }
         let joined = Instant::now();
+        self.stamps.mark("links", 0);
         self.stamps.mark("joined", 0);
         tracing::info!(
-            "all {} nodes joined after {:.3} s (hellos after {:.3} s)",
+            "all {} nodes joined after {:.3} s (every hello after {:.3} s, the last from {}; \
+             then the world's own links)",
             roster.expected(),
             (joined - started).as_secs_f64(),
-            hellos_in.as_secs_f64()
+            hellos_in.as_secs_f64(),
+            last_hello
         );
         self.trace_header()?;
 
