@@ -70,7 +70,12 @@ pub struct Launched {
     /// CPU time the whole machine spent busy meanwhile (/proc/stat), the nodes included:
     /// what else ran shows up as the difference.
     pub machine_busy: Option<Duration>,
+    /// The nodes' CPU time together, sampled every [`SAMPLE`]: (epoch ns, CPU seconds so far).
+    pub cpu_samples: Vec<(u64, f64)>,
 }
+
+/// How often the watchdog looks at the children (and samples their CPU time).
+const SAMPLE: Duration = Duration::from_millis(50);
 
 /// How long the agents may outlive the world (they exit on its final state).
 const GRACE: Duration = Duration::from_secs(3);
@@ -115,7 +120,8 @@ pub fn run(plan: &Plan<'_>) -> std::io::Result<Launched> {
         let world_done = Arc::clone(&world_done);
         let all_done = Arc::clone(&all_done);
         let limit = plan.limit;
-        std::thread::spawn(move || watch(&alive, &world_done, &all_done, started, limit))
+        let count = nodes.len();
+        std::thread::spawn(move || watch(&alive, &world_done, &all_done, started, limit, count))
     };
 
     let mut usage: Vec<Option<Usage>> = vec![None; nodes.len()];
@@ -148,7 +154,7 @@ pub fn run(plan: &Plan<'_>) -> std::io::Result<Launched> {
         _ => None,
     };
     all_done.store(true, Ordering::SeqCst);
-    let _ = watchdog.join();
+    let cpu_samples = watchdog.join().unwrap_or_default();
     Ok(Launched {
         launched_ns,
         nodes: nodes
@@ -159,7 +165,21 @@ pub fn run(plan: &Plan<'_>) -> std::io::Result<Launched> {
         result,
         wall,
         machine_busy,
+        cpu_samples,
     })
+}
+
+/// utime + stime of a process in seconds, from /proc/<pid>/stat.
+fn process_cpu(pid: i32) -> Option<f64> {
+    let text = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    // The command name may hold spaces; the fields after its closing parenthesis are fixed.
+    let rest = &text[text.rfind(')')? + 2..];
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let utime: u64 = fields.get(11)?.parse().ok()?;
+    let stime: u64 = fields.get(12)?.parse().ok()?;
+    // SAFETY: sysconf has no memory effects.
+    let hz = unsafe { libc::sysconf(libc::_SC_CLK_TCK) };
+    (hz > 0).then(|| (utime + stime) as f64 / hz as f64)
 }
 
 /// Busy CPU time of all cores since boot: the `cpu` line of /proc/stat less idle and iowait.
@@ -284,19 +304,36 @@ fn reap_all(alive: &Mutex<BTreeMap<i32, usize>>) {
     }
 }
 
-/// Polls a few flags every 50 ms (negligible next to 44 DDS processes): after the world ends
-/// the others get [`GRACE`], and at the hard limit everyone is stopped.
+/// Every [`SAMPLE`]: samples the children's CPU time (a read of /proc/<pid>/stat each, about
+/// 1% of a core for 44 nodes) and checks a few flags: after the world ends the others get
+/// [`GRACE`], and at the hard limit everyone is stopped. Returns the CPU samples, where an
+/// ended node keeps counting with its last reading.
 fn watch(
     alive: &Mutex<BTreeMap<i32, usize>>,
     world_done: &AtomicBool,
     all_done: &AtomicBool,
     started: Instant,
     limit: Duration,
-) {
+    nodes: usize,
+) -> Vec<(u64, f64)> {
     let mut world_ended: Option<Instant> = None;
     let mut termed: Option<Instant> = None;
+    let mut last_cpu = vec![0.0f64; nodes];
+    let mut samples = Vec::new();
     while !all_done.load(Ordering::SeqCst) {
-        std::thread::sleep(Duration::from_millis(50));
+        std::thread::sleep(SAMPLE);
+        let pids: Vec<(i32, usize)> = alive
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .iter()
+            .map(|(p, i)| (*p, *i))
+            .collect();
+        for (pid, i) in pids {
+            if let Some(c) = process_cpu(pid) {
+                last_cpu[i] = c;
+            }
+        }
+        samples.push((unix_ns(), last_cpu.iter().sum()));
         let now = Instant::now();
         if world_ended.is_none() && world_done.load(Ordering::SeqCst) {
             world_ended = Some(now);
@@ -314,4 +351,5 @@ fn watch(
             _ => {}
         }
     }
+    samples
 }

@@ -253,6 +253,17 @@ fn in_process(scenario: &Scenario) -> Result<InProcess, String> {
     })
 }
 
+/// The sampled CPU total at `ns`, linearly between the samples around it.
+fn cpu_at(samples: &[(u64, f64)], ns: u64) -> Option<f64> {
+    let after = samples.iter().position(|(t, _)| *t >= ns)?;
+    let (t1, c1) = samples[after];
+    let Some(&(t0, c0)) = after.checked_sub(1).and_then(|i| samples.get(i)) else {
+        return Some(c1);
+    };
+    let f = (ns - t0) as f64 / (t1 - t0).max(1) as f64;
+    Some(c0 + f * (c1 - c0))
+}
+
 /// One run's figures.
 pub struct Run {
     pub index: u32,
@@ -266,6 +277,10 @@ pub struct Run {
     pub wall: Duration,
     /// Cores' worth of CPU that other processes used during the run (a noisy machine).
     pub others_cores: Option<f64>,
+    /// The nodes' CPU seconds from the join to the last tick (sampled, interpolated).
+    pub episode_cpu_s: Option<f64>,
+    /// The same from the end of the first tick (the rest of discovery runs into it).
+    pub steady_cpu_s: Option<f64>,
 }
 
 fn measure(index: u32, l: &Launched, in_process: InProcess) -> Result<Run, String> {
@@ -277,6 +292,11 @@ fn measure(index: u32, l: &Launched, in_process: InProcess) -> Result<Run, Strin
         ));
     }
     let timeline = timeline::build(l.launched_ns, &stamped);
+    let cpu_between = |a: Option<u64>, b: Option<u64>| {
+        Some(cpu_at(&l.cpu_samples, b?)? - cpu_at(&l.cpu_samples, a?)?)
+    };
+    let episode_cpu_s = cpu_between(timeline.joined_ns, timeline.last_tick_ns);
+    let steady_cpu_s = cpu_between(timeline.first_tick_ns, timeline.last_tick_ns);
     let result: Option<serde_json::Value> = std::fs::read_to_string(&l.result)
         .ok()
         .and_then(|t| serde_json::from_str(&t).ok());
@@ -291,6 +311,8 @@ fn measure(index: u32, l: &Launched, in_process: InProcess) -> Result<Run, Strin
         in_process,
         nodes: l.nodes.clone(),
         wall: l.wall,
+        episode_cpu_s,
+        steady_cpu_s,
         others_cores: l.machine_busy.map(|busy| {
             let ours: Duration = l.nodes.iter().map(|(_, u)| u.cpu()).sum();
             (busy.as_secs_f64() - ours.as_secs_f64()).max(0.0) / l.wall.as_secs_f64().max(1e-9)

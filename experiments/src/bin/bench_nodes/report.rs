@@ -35,6 +35,15 @@ impl Run {
         self.in_process.iterations as f64 / (self.in_process.median_ms / 1e3)
     }
 
+    /// Cores the nodes kept busy from the join to the last tick.
+    pub fn episode_cores(&self) -> Option<f64> {
+        Some(self.episode_cpu_s? / (self.timeline.episode_ms? / 1e3))
+    }
+
+    pub fn steady_cores(&self) -> Option<f64> {
+        Some(self.steady_cpu_s? / (self.timeline.after_first_ms? / 1e3))
+    }
+
     pub fn same_hash(&self) -> bool {
         self.hash.as_deref() == Some(self.in_process.hash.as_str())
     }
@@ -182,9 +191,18 @@ pub fn print_run(r: &Run, runs: u32) {
         }
     );
     println!(
-        "  start: every hello in {} after launch, first tick done {} after launch",
+        "  start (after launch): every hello {}, the world's links {}, discovery settled {}, \
+         first tick done {}, last tick done {}",
+        opt(t.hellos_ms, "s", 1e-3, 2),
+        opt(t.links_ms, "s", 1e-3, 2),
         opt(t.joined_ms, "s", 1e-3, 2),
-        opt(t.first_tick_ms, "s", 1e-3, 2)
+        opt(t.first_tick_ms, "s", 1e-3, 2),
+        opt(
+            t.joined_ms.zip(t.episode_ms).map(|(a, b)| a + b),
+            "s",
+            1e-3,
+            2
+        )
     );
     let first_round = t
         .rounds
@@ -221,6 +239,31 @@ pub fn print_run(r: &Run, runs: u32) {
     println!("  resources:");
     resources(&r.nodes, r.wall.as_secs_f64(), "    ");
     println!(
+        "    the episode (join → last tick): {} of CPU, {} on average, {} per tick",
+        opt(r.episode_cpu_s, "s", 1.0, 2),
+        opt(r.episode_cores(), "cores", 1.0, 2),
+        opt(
+            r.episode_cpu_s
+                .zip(r.iterations)
+                .map(|(c, i)| c * 1e3 / i.max(1) as f64),
+            "ms",
+            1.0,
+            1
+        )
+    );
+    println!(
+        "    after the first tick: {} on average, {} per tick",
+        opt(r.steady_cores(), "cores", 1.0, 2),
+        opt(
+            r.steady_cpu_s
+                .zip(r.iterations)
+                .map(|(c, i)| c * 1e3 / i.saturating_sub(1).max(1) as f64),
+            "ms",
+            1.0,
+            1
+        )
+    );
+    println!(
         "    other processes on the machine meanwhile: {}",
         opt(r.others_cores, "cores", 1.0, 2)
     );
@@ -237,8 +280,19 @@ pub fn print_summary(runs: &[Run]) {
     println!();
     println!("summary over {} runs (medians of the runs):", runs.len());
     println!(
-        "  launch → first tick {}; DDS {} ({} after the first tick); in-process {}; ratio {}",
+        "  launch → first tick {}, → last tick {}; DDS {} ({} after the first tick); \
+         in-process {}; ratio {}",
         opt(med(&|r| r.timeline.first_tick_ms), "s", 1e-3, 2),
+        opt(
+            med(&|r| r
+                .timeline
+                .joined_ms
+                .zip(r.timeline.episode_ms)
+                .map(|(a, b)| a + b)),
+            "s",
+            1e-3,
+            2
+        ),
         opt(med(&|r| r.dds_rate()), "it/s", 1.0, 1),
         opt(med(&|r| r.steady_rate()), "it/s", 1.0, 1),
         opt(med(&|r| Some(r.in_process_rate())), "it/s", 1.0, 0),
@@ -252,6 +306,11 @@ pub fn print_summary(runs: &[Run]) {
     println!(
         "  other processes on the machine: {} (median over the runs; 0 on a quiet machine)",
         opt(med(&|r| r.others_cores), "cores", 1.0, 2)
+    );
+    println!(
+        "  the nodes' CPU from the join to the last tick: {} on average ({} after the first tick)",
+        opt(med(&|r| r.episode_cores()), "cores", 1.0, 2),
+        opt(med(&|r| r.steady_cores()), "cores", 1.0, 2)
     );
     let same = runs.iter().filter(|r| r.same_hash()).count();
     println!(
@@ -294,6 +353,8 @@ pub fn json(scenario: &Scenario, runs: &[Run]) -> Value {
                 "missed_moves": r.missed_moves,
                 "trajectory_hash": r.hash,
                 "same_as_in_process": r.same_hash(),
+                "hellos_ms": t.hellos_ms,
+                "links_ms": t.links_ms,
                 "joined_ms": t.joined_ms,
                 "first_tick_ms": t.first_tick_ms,
                 "dds_iterations_per_s": r.dds_rate(),
@@ -327,6 +388,8 @@ pub fn json(scenario: &Scenario, runs: &[Run]) -> Value {
                 })).collect::<Vec<_>>(),
                 "wall_s": r.wall.as_secs_f64(),
                 "other_processes_cores": r.others_cores,
+                "episode_cpu_s": r.episode_cpu_s,
+                "after_first_tick_cpu_s": r.steady_cpu_s,
             })
         })
         .collect();

@@ -106,6 +106,10 @@ pub struct RoundTime {
 #[derive(Debug)]
 pub struct Timeline {
     /// Launch → the world has every hello.
+    pub hellos_ms: Option<f64>,
+    /// Launch → the world's own links are matched too.
+    pub links_ms: Option<f64>,
+    /// Launch → discovery has settled: the episode starts.
     pub joined_ms: Option<f64>,
     /// Launch → the first tick is done.
     pub first_tick_ms: Option<f64>,
@@ -117,6 +121,10 @@ pub struct Timeline {
     pub rounds: Vec<RoundTime>,
     pub republished: usize,
     pub organizer_resends: usize,
+    /// Epoch ns of the join and of the last tick's end (to cut other series to the episode).
+    pub joined_ns: Option<u64>,
+    pub first_tick_ns: Option<u64>,
+    pub last_tick_ns: Option<u64>,
 }
 
 pub fn build(launched_ns: u64, nodes: &[(Node, Stamps)]) -> Timeline {
@@ -188,7 +196,10 @@ pub fn build(launched_ns: u64, nodes: &[(Node, Stamps)]) -> Timeline {
         .collect();
 
     let since = |a: Option<u64>, b: Option<u64>| Some(ms(a?, b?));
+    let at = |event: &str| world.of(event).next().map(|l| l.ns);
     Timeline {
+        hellos_ms: since(Some(launched_ns), at("hellos")),
+        links_ms: since(Some(launched_ns), at("links")),
         joined_ms: since(Some(launched_ns), joined),
         first_tick_ms: since(Some(launched_ns), first_done),
         episode_ms: since(joined, last_done),
@@ -197,5 +208,8 @@ pub fn build(launched_ns: u64, nodes: &[(Node, Stamps)]) -> Timeline {
         rounds,
         republished: world.count("resend"),
         organizer_resends: organizer.count("resend"),
+        joined_ns: joined,
+        first_tick_ns: first_done,
+        last_tick_ns: last_done,
     }
 }
