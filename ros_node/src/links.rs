@@ -18,8 +18,10 @@ use std::future::Future;
 use std::pin::Pin;
 use std::time::{Duration, Instant};
 
-/// How often the counts are looked at while waiting.
-const POLL: Duration = Duration::from_millis(5);
+/// How often the counts are looked at while waiting. Each look at a link not matched yet
+/// registers a short-lived status listener with ros2-client (see `matched_any`), which every
+/// discovery event then visits once; discovery takes seconds, so a coarse look costs nothing.
+const POLL: Duration = Duration::from_millis(20);
 
 /// The least time the links may take; longer than any discovery measured here (3–10 s for
 /// 45 processes), shorter than the join timeout so that a node that is truly missing is
