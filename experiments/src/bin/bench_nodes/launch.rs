@@ -11,6 +11,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
+use crate::udp::{self, Udp};
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Role {
     World,
@@ -72,7 +74,14 @@ pub struct Launched {
     pub machine_busy: Option<Duration>,
     /// The nodes' CPU time together, sampled every [`SAMPLE`]: (epoch ns, CPU seconds so far).
     pub cpu_samples: Vec<(u64, f64)>,
+    /// The namespace's UDP counters, sampled with the CPU.
+    pub udp_samples: Vec<(u64, Udp)>,
+    /// The UDP counters' change from the launch to the last exit.
+    pub udp_total: Option<Udp>,
 }
+
+/// What the watchdog sampled: the nodes' CPU seconds and the UDP counters, each at an epoch ns.
+type Samples = (Vec<(u64, f64)>, Vec<(u64, Udp)>);
 
 /// How often the watchdog looks at the children (and samples their CPU time).
 const SAMPLE: Duration = Duration::from_millis(50);
@@ -93,6 +102,7 @@ pub fn run(plan: &Plan<'_>) -> std::io::Result<Launched> {
     let world_done = Arc::new(AtomicBool::new(false));
     let all_done = Arc::new(AtomicBool::new(false));
     let busy_before = machine_busy();
+    let udp_before = udp::read();
     let started = Instant::now();
     let launched_ns = unix_ns();
     for (i, n) in nodes.iter().enumerate() {
@@ -154,7 +164,11 @@ pub fn run(plan: &Plan<'_>) -> std::io::Result<Launched> {
         _ => None,
     };
     all_done.store(true, Ordering::SeqCst);
-    let cpu_samples = watchdog.join().unwrap_or_default();
+    let (cpu_samples, udp_samples) = watchdog.join().unwrap_or_default();
+    let udp_total = match (udp_before, udp::read()) {
+        (Some(a), Some(b)) => Some(b - a),
+        _ => None,
+    };
     Ok(Launched {
         launched_ns,
         nodes: nodes
@@ -166,6 +180,8 @@ pub fn run(plan: &Plan<'_>) -> std::io::Result<Launched> {
         wall,
         machine_busy,
         cpu_samples,
+        udp_samples,
+        udp_total,
     })
 }
 
@@ -307,7 +323,7 @@ fn reap_all(alive: &Mutex<BTreeMap<i32, usize>>) {
 /// Every [`SAMPLE`]: samples the children's CPU time (a read of /proc/<pid>/stat each, about
 /// 1% of a core for 44 nodes) and checks a few flags: after the world ends the others get
 /// [`GRACE`], and at the hard limit everyone is stopped. Returns the CPU samples, where an
-/// ended node keeps counting with its last reading.
+/// ended node keeps counting with its last reading, and the UDP counters sampled alongside.
 fn watch(
     alive: &Mutex<BTreeMap<i32, usize>>,
     world_done: &AtomicBool,
@@ -315,7 +331,11 @@ fn watch(
     started: Instant,
     limit: Duration,
     nodes: usize,
-) -> Vec<(u64, f64)> {
+) -> Samples {
+    let mut udp_samples = Vec::new();
+    if let Some(u) = udp::read() {
+        udp_samples.push((unix_ns(), u));
+    }
     let mut world_ended: Option<Instant> = None;
     let mut termed: Option<Instant> = None;
     let mut last_cpu = vec![0.0f64; nodes];
@@ -333,7 +353,11 @@ fn watch(
                 last_cpu[i] = c;
             }
         }
-        samples.push((unix_ns(), last_cpu.iter().sum()));
+        let now_ns = unix_ns();
+        samples.push((now_ns, last_cpu.iter().sum()));
+        if let Some(u) = udp::read() {
+            udp_samples.push((now_ns, u));
+        }
         let now = Instant::now();
         if world_ended.is_none() && world_done.load(Ordering::SeqCst) {
             world_ended = Some(now);
@@ -351,5 +375,5 @@ fn watch(
             _ => {}
         }
     }
-    samples
+    (samples, udp_samples)
 }

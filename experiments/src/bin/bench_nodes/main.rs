@@ -11,6 +11,7 @@
 mod launch;
 mod report;
 mod timeline;
+mod udp;
 
 use clap::Parser;
 use launch::{Launched, Plan};
@@ -281,6 +282,9 @@ pub struct Run {
     pub episode_cpu_s: Option<f64>,
     /// The same from the end of the first tick (the rest of discovery runs into it).
     pub steady_cpu_s: Option<f64>,
+    /// The namespace's UDP traffic over the whole run and over the episode (join → last tick).
+    pub udp_total: Option<udp::Udp>,
+    pub udp_episode: Option<udp::Udp>,
 }
 
 fn measure(index: u32, l: &Launched, in_process: InProcess) -> Result<Run, String> {
@@ -297,6 +301,10 @@ fn measure(index: u32, l: &Launched, in_process: InProcess) -> Result<Run, Strin
     };
     let episode_cpu_s = cpu_between(timeline.joined_ns, timeline.last_tick_ns);
     let steady_cpu_s = cpu_between(timeline.first_tick_ns, timeline.last_tick_ns);
+    let udp_episode = timeline
+        .joined_ns
+        .zip(timeline.last_tick_ns)
+        .and_then(|(a, b)| udp::between(&l.udp_samples, a, b));
     let result: Option<serde_json::Value> = std::fs::read_to_string(&l.result)
         .ok()
         .and_then(|t| serde_json::from_str(&t).ok());
@@ -313,6 +321,8 @@ fn measure(index: u32, l: &Launched, in_process: InProcess) -> Result<Run, Strin
         wall: l.wall,
         episode_cpu_s,
         steady_cpu_s,
+        udp_total: l.udp_total,
+        udp_episode,
         others_cores: l.machine_busy.map(|busy| {
             let ours: Duration = l.nodes.iter().map(|(_, u)| u.cpu()).sum();
             (busy.as_secs_f64() - ours.as_secs_f64()).max(0.0) / l.wall.as_secs_f64().max(1e-9)

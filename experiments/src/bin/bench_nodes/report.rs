@@ -2,6 +2,7 @@
 
 use crate::launch::{Node, Role, Usage};
 use crate::timeline::RoundTime;
+use crate::udp::Udp;
 use crate::Run;
 use serde_json::{json, Value};
 use world::Scenario;
@@ -232,6 +233,11 @@ pub fn print_run(r: &Run, runs: u32) {
         t.republished, t.organizer_resends
     );
     println!(
+        "  UDP in the namespace: whole run {}; the episode (50 ms samples around it) {}",
+        udp_line(r.udp_total),
+        udp_line(r.udp_episode)
+    );
+    println!(
         "  coalition rounds after tick 0 ({}):",
         r.steady_rounds().len()
     );
@@ -267,6 +273,26 @@ pub fn print_run(r: &Run, runs: u32) {
         "    other processes on the machine meanwhile: {}",
         opt(r.others_cores, "cores", 1.0, 2)
     );
+}
+
+fn udp_line(u: Option<Udp>) -> String {
+    u.map_or("?".to_string(), |u| {
+        format!(
+            "{} datagrams received, {} dropped for full receive buffers ({} receive errors)",
+            u.received, u.rcvbuf_drops, u.in_errors
+        )
+    })
+}
+
+fn udp_json(u: Option<Udp>) -> Value {
+    u.map_or(Value::Null, |u| {
+        json!({
+            "received": u.received,
+            "sent": u.sent,
+            "rcvbuf_drops": u.rcvbuf_drops,
+            "in_errors": u.in_errors,
+        })
+    })
 }
 
 pub fn print_summary(runs: &[Run]) {
@@ -390,6 +416,8 @@ pub fn json(scenario: &Scenario, runs: &[Run]) -> Value {
                 "other_processes_cores": r.others_cores,
                 "episode_cpu_s": r.episode_cpu_s,
                 "after_first_tick_cpu_s": r.steady_cpu_s,
+                "udp_run": udp_json(r.udp_total),
+                "udp_episode": udp_json(r.udp_episode),
             })
         })
         .collect();
