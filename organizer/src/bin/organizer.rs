@@ -86,27 +86,12 @@ fn run() -> Result<(), Exit> {
 }
 
 fn load_scenario(common: &Common) -> Result<Scenario, Exit> {
-    let mut s = match &common.scenario {
-        // A read error names the file already; a content error does not.
-        Some(path) => Scenario::load(path).map_err(|e| {
-            if e.message.starts_with("cannot read") {
-                Exit::usage(e.to_string())
-            } else {
-                Exit::usage(format!("{}: {e}", path.display()))
-            }
-        })?,
-        None => Scenario::from_toml(world::scenario::PAPER_TOML)
-            .map_err(|e| Exit::usage(e.to_string()))?,
-    };
-    if let Some(case) = &common.case {
-        s.organizer.case = case
-            .parse()
-            .map_err(|e: String| Exit::usage(format!("--case: {e}")))?;
-    }
-    if let Some(seed) = common.seed {
-        s.seed = seed;
-    }
-    Ok(s)
+    Scenario::resolve(
+        common.scenario.as_deref(),
+        common.case.as_deref(),
+        common.seed,
+    )
+    .map_err(Exit::usage)
 }
 
 fn scenario_params(common: &Common, s: &Scenario) -> ParamTable {

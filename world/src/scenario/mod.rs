@@ -80,6 +80,34 @@ impl Scenario {
         Self::from_toml(&text)
     }
 
+    /// The scenario a command line asks for: the file, or the paper's setup without one, then
+    /// the `--case` and `--seed` overrides. Every program that takes those flags resolves them
+    /// here, so they all read a scenario the same way and word its errors alike (one line:
+    /// a file that cannot be read names itself, a bad value names the file and the field).
+    pub fn resolve(
+        path: Option<&Path>,
+        case: Option<&str>,
+        seed: Option<u64>,
+    ) -> Result<Self, String> {
+        let mut s = match path {
+            Some(path) => Self::load(path).map_err(|e| {
+                if e.field == "file" && e.message.starts_with("cannot read") {
+                    e.message
+                } else {
+                    format!("{}: {e}", path.display())
+                }
+            })?,
+            None => Self::paper(),
+        };
+        if let Some(case) = case {
+            s.organizer.case = case.parse().map_err(|e: String| format!("--case: {e}"))?;
+        }
+        if let Some(seed) = seed {
+            s.seed = seed;
+        }
+        Ok(s)
+    }
+
     /// Checks every value; the error names the first field that is wrong.
     pub fn validate(&self) -> Result<(), ScenarioError> {
         self.world.validate()?;

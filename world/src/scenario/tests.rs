@@ -74,3 +74,31 @@ fn names_parse() {
     assert_eq!("flee".parse::<EvaderPolicy>().unwrap(), EvaderPolicy::Flee);
     assert!("fly".parse::<EvaderPolicy>().is_err());
 }
+
+#[test]
+fn resolve_applies_overrides_and_words_errors_in_one_line() {
+    let paper = Scenario::resolve(None, None, None).unwrap();
+    assert_eq!(paper, Scenario::paper());
+    let s = Scenario::resolve(None, Some("AGRMF"), Some(9)).unwrap();
+    assert_eq!((s.organizer.case, s.seed), (Case::Agrmf, 9));
+
+    let e = Scenario::resolve(None, Some("nope"), None).unwrap_err();
+    assert!(e.starts_with("--case: "), "{e}");
+
+    let missing = std::path::Path::new("/nonexistent/scenario.toml");
+    let e = Scenario::resolve(Some(missing), None, None).unwrap_err();
+    assert!(
+        e.starts_with("cannot read /nonexistent/scenario.toml"),
+        "{e}"
+    );
+
+    let dir = std::env::temp_dir().join(format!("scenario-resolve-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, "[world]\nwidth = 0\n").unwrap();
+    let e = Scenario::resolve(Some(&bad), None, None).unwrap_err();
+    std::fs::remove_dir_all(&dir).unwrap();
+    assert!(e.starts_with(&format!("{}: ", bad.display())), "{e}");
+    assert!(e.contains("world.width"), "{e}");
+    assert!(!e.contains('\n'));
+}

@@ -192,17 +192,7 @@ fn non_loopback_interfaces() -> Result<Vec<String>, String> {
 }
 
 fn load(cli: &Cli) -> Result<Scenario, String> {
-    let mut s = match &cli.scenario {
-        Some(p) => Scenario::load(p).map_err(|e| format!("{}: {e}", p.display()))?,
-        None => Scenario::paper(),
-    };
-    if let Some(c) = &cli.case {
-        s.organizer.case = c.parse().map_err(|e: String| format!("--case: {e}"))?;
-    }
-    if let Some(seed) = cli.seed {
-        s.seed = seed;
-    }
-    Ok(s)
+    Scenario::resolve(cli.scenario.as_deref(), cli.case.as_deref(), cli.seed)
 }
 
 fn common_flags(cli: &Cli, scenario: &Scenario) -> Vec<String> {
