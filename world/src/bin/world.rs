@@ -703,12 +703,13 @@ fn stopped(code: u8) -> Exit {
 }
 
 fn sender(m: &Move, info: &MessageInfo) -> String {
-    let role = match m.role {
-        Move::ROLE_PURSUER => "pursuer",
-        Move::ROLE_EVADER => "evader",
-        _ => "unknown role",
+    let who = match m.role {
+        Move::ROLE_PURSUER => format!("pursuer {}", m.agent_id),
+        Move::ROLE_EVADER => format!("evader {}", m.agent_id),
+        // Neither a pursuer nor an evader: say what the sample claimed, role and id apart.
+        role => format!("an agent of unknown role {role} (id {})", m.agent_id),
     };
-    format!("{role} {} (publisher {})", m.agent_id, publisher_id(info))
+    format!("{who} (publisher {})", publisher_id(info))
 }
 
 fn describe_missing(missing: &[(Side, u32)]) -> String {
