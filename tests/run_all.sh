@@ -26,5 +26,13 @@ launch_scripts/netns.sh run -- bash -c 'source launch_scripts/ros_env.sh && pyth
 export PURSUIT_CDR_FIXTURE="$PWD/target/cdr_fixture.json"
 bash tests/ros/selftest.sh
 
+step "test tools (iptables, for the lossy-network tests)"
+if ! command -v iptables >/dev/null 2>&1; then
+  [[ "$(id -u)" == 0 ]] || { echo "run_all.sh: iptables is missing and this is not root" >&2; exit 1; }
+  apt-get update -qq
+  apt-get install -y -qq --no-install-recommends iptables >/dev/null
+fi
+iptables --version
+
 step "tests"
 cargo test --release --workspace -- --test-threads=1

@@ -135,6 +135,43 @@ impl Netns {
         c.args(["netns", "exec", &self.name]).arg(program);
         c
     }
+
+    /// From now on the namespace drops each datagram it receives with probability
+    /// `probability` (an iptables `statistic` rule on INPUT; loopback traffic passes INPUT
+    /// once per datagram, so a dropped multicast sample is lost to every reader). The rule
+    /// lives and dies with the namespace. Needs iptables (tests/run_all.sh installs it).
+    pub fn drop_incoming(&self, probability: f64) {
+        let p = format!("{probability}");
+        let out = self
+            .command("iptables")
+            .args(["-A", "INPUT", "-m", "statistic", "--mode", "random"])
+            .args(["--probability", &p, "-j", "DROP"])
+            .output()
+            .unwrap_or_else(|e| {
+                panic!("cannot run iptables ({e}); tests/run_all.sh installs it (apt-get install iptables)")
+            });
+        assert!(
+            out.status.success(),
+            "iptables refused the drop rule: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+
+    /// How many datagrams the [`Netns::drop_incoming`] rule has dropped so far.
+    pub fn dropped(&self) -> u64 {
+        let out = self
+            .command("iptables")
+            .args(["-n", "-v", "-x", "-L", "INPUT"])
+            .output()
+            .expect("run iptables");
+        // Rows after the two header lines: pkts bytes target ...
+        String::from_utf8_lossy(&out.stdout)
+            .lines()
+            .skip(2)
+            .filter(|l| l.split_whitespace().nth(2) == Some("DROP"))
+            .filter_map(|l| l.split_whitespace().next()?.parse::<u64>().ok())
+            .sum()
+    }
 }
 
 impl Drop for Netns {
@@ -262,16 +299,31 @@ pub fn read_json(path: &Path) -> serde_json::Value {
 /// and returns (exit status, stdout, stderr).
 pub fn run_scenario(args: &[&str], limit: Duration) -> (ExitStatus, String, String) {
     assert_can_use_netns();
-    let out_dir = Scratch::new("launch-log");
-    let stdout = std::fs::File::create(out_dir.path("stdout")).unwrap();
-    let stderr = std::fs::File::create(out_dir.path("stderr")).unwrap();
     let mut cmd = Command::new("bash");
     cmd.arg(repo_root().join("launch_scripts/run_scenario.sh"))
         .arg("--netns")
-        .args(args)
-        .stdin(Stdio::null())
-        .stdout(stdout)
-        .stderr(stderr);
+        .args(args);
+    run_launcher(cmd, limit)
+}
+
+/// Runs `launch_scripts/run_scenario.sh` with `args` inside `netns`, a namespace the caller
+/// prepared (e.g. with a packet-drop rule), and returns (exit status, stdout, stderr).
+pub fn run_scenario_in(
+    netns: &Netns,
+    args: &[&str],
+    limit: Duration,
+) -> (ExitStatus, String, String) {
+    let mut cmd = netns.command("bash");
+    cmd.arg(repo_root().join("launch_scripts/run_scenario.sh"))
+        .args(args);
+    run_launcher(cmd, limit)
+}
+
+fn run_launcher(mut cmd: Command, limit: Duration) -> (ExitStatus, String, String) {
+    let out_dir = Scratch::new("launch-log");
+    let stdout = std::fs::File::create(out_dir.path("stdout")).unwrap();
+    let stderr = std::fs::File::create(out_dir.path("stderr")).unwrap();
+    cmd.stdin(Stdio::null()).stdout(stdout).stderr(stderr);
     let mut child = Guarded::spawn(&mut cmd);
     let status = child.wait_for(limit, "run_scenario.sh");
     let read = |f: &str| std::fs::read_to_string(out_dir.path(f)).unwrap_or_default();

@@ -1,13 +1,27 @@
 //! The same seed gives the same episode whether every agent runs in its own ROS 2 process
 //! (over DDS, in a private network namespace) or all run in one process: equal trajectory hash,
-//! iterations and flexibility, and equal traces line for line.
+//! iterations and flexibility, and equal traces line for line. Also when the namespace drops
+//! datagrams at random: every protocol message carries its tick or round and is re-sent until
+//! answered, so a loss costs time, never a different episode.
 
 use experiments::run_episode;
 use std::time::Duration;
-use system_tests::{read_json, repo_root, run_scenario, Scratch};
+use system_tests::{read_json, repo_root, run_scenario, run_scenario_in, Netns, Scratch};
 use world::{Case, Scenario};
 
+/// The network the processes run on.
+enum Network {
+    /// A private namespace as it is.
+    Clean,
+    /// A private namespace that drops each incoming datagram with this probability.
+    Lossy(f64),
+}
+
 fn compare(scenario_file: &str, case: Case, seed: u64, limit: Duration) {
+    compare_on(scenario_file, case, seed, limit, Network::Clean);
+}
+
+fn compare_on(scenario_file: &str, case: Case, seed: u64, limit: Duration, network: Network) {
     let path = repo_root().join(scenario_file);
     let mut scenario = Scenario::load(&path).expect("shipped scenario");
     scenario.organizer.case = case;
@@ -19,21 +33,34 @@ fn compare(scenario_file: &str, case: Case, seed: u64, limit: Duration) {
     let result = dir.path("result.json");
     let trace = dir.path("trace.jsonl");
     let seed_text = seed.to_string();
-    let (status, stdout, stderr) = run_scenario(
-        &[
-            "--scenario",
-            path.to_str().unwrap(),
-            "--case",
-            case.name(),
-            "--seed",
-            &seed_text,
-            "--result",
-            result.to_str().unwrap(),
-            "--trace",
-            trace.to_str().unwrap(),
-        ],
-        limit,
-    );
+    let mut args = vec![
+        "--scenario",
+        path.to_str().unwrap(),
+        "--case",
+        case.name(),
+        "--seed",
+        &seed_text,
+        "--result",
+        result.to_str().unwrap(),
+        "--trace",
+        trace.to_str().unwrap(),
+    ];
+    let (status, stdout, stderr) = match network {
+        Network::Clean => run_scenario(&args, limit),
+        Network::Lossy(p) => {
+            let netns = Netns::create();
+            netns.drop_incoming(p);
+            // DDS's own repair of a lost reliable sample waits for the writer's next
+            // heartbeat (up to a second); a deadline far beyond that keeps this test about
+            // repair, not about what a missed deadline does (protocol_faults covers that).
+            args.extend(["--deadline-ms", "10000", "--join-timeout-s", "120"]);
+            let ran = run_scenario_in(&netns, &args, limit);
+            let dropped = netns.dropped();
+            assert!(dropped > 0, "the drop rule dropped nothing");
+            eprintln!("{dropped} datagrams dropped at {p}");
+            ran
+        }
+    };
     assert!(
         status.success(),
         "run_scenario.sh failed ({status}).\nstdout:\n{stdout}\nstderr:\n{stderr}"
@@ -103,5 +130,30 @@ fn paper_scenario_44_processes_matches_in_process() {
         Case::SofmAgrmf,
         1,
         Duration::from_secs(900),
+    );
+}
+
+/// Three datagrams in a hundred lost, every one: states, moves, inquiries, responses, maps
+/// and discovery alike. The run takes longer and ends the same.
+#[test]
+fn small_scenario_is_identical_over_a_lossy_network() {
+    compare_on(
+        "scenarios/small.toml",
+        Case::SofmAgrmf,
+        3,
+        Duration::from_secs(300),
+        Network::Lossy(0.03),
+    );
+}
+
+/// The paper's 44 processes with one datagram in a hundred lost.
+#[test]
+fn paper_scenario_is_identical_over_a_lossy_network() {
+    compare_on(
+        "scenarios/paper.toml",
+        Case::SofmAgrmf,
+        1,
+        Duration::from_secs(900),
+        Network::Lossy(0.01),
     );
 }

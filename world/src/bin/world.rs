@@ -287,7 +287,7 @@ struct WorldNode {
     flexibility: u32,
     rounds: BTreeSet<u32>,
     stats: Stats,
-    /// A moving average of recent tick times, for the first re-send.
+    /// A moving average of the recent ticks that needed no re-send, for the first re-send.
     typical_tick: Option<Duration>,
     stamps: Stamps,
 }
@@ -477,10 +477,15 @@ impl WorldNode {
             self.stamps.mark("tick", state.tick);
             let took = tick_start.elapsed();
             self.stats.tick_ms.push(took.as_secs_f64() * 1e3);
-            self.typical_tick = Some(match self.typical_tick {
-                None => took,
-                Some(t) => t.mul_f64(1.0 - TYPICAL_WEIGHT) + took.mul_f64(TYPICAL_WEIGHT),
-            });
+            // A late tick's time is the repair's, not the round trip's: averaging it in would
+            // delay the next repair, slowing the next tick further (at 1% loss this fed back
+            // to a median tick of over 100 ms in the paper's setup).
+            if !late {
+                self.typical_tick = Some(match self.typical_tick {
+                    None => took,
+                    Some(t) => t.mul_f64(1.0 - TYPICAL_WEIGHT) + took.mul_f64(TYPICAL_WEIGHT),
+                });
+            }
             let report = self.machine.step(&book);
             if first_tick.is_none() {
                 let d = joined.elapsed();
