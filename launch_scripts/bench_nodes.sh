@@ -13,6 +13,8 @@
 #   --json OUT.json      also write every figure as JSON
 #   --keep DIR           keep every node's log and event stamps in DIR
 #   --world-flags "..."  extra flags for the world (e.g. "--resend-ms 5")
+#   --drop P             the namespace drops each incoming datagram with probability P
+#                        (iptables; measures what loss costs)
 #   -h, --help           bench_nodes' own help
 #
 # Builds the release binaries first (cargo build --release). Needs root (ip netns); the

@@ -54,6 +54,10 @@ struct Cli {
     /// Passed to every node [default: 30].
     #[arg(long, value_name = "S", default_value_t = 30.0)]
     join_timeout_s: f64,
+    /// Drop each datagram the namespace receives with this probability (an iptables rule on
+    /// INPUT, added before the first run), to measure what loss costs.
+    #[arg(long, value_name = "P", value_parser = probability)]
+    drop: Option<f64>,
     /// Extra flags for the world, e.g. "--resend-ms 5" (split on spaces).
     #[arg(long, value_name = "FLAGS", allow_hyphen_values = true)]
     world_flags: Option<String>,
@@ -72,6 +76,9 @@ fn main() -> ExitCode {
 
 fn run(cli: &Cli) -> Result<(), String> {
     in_private_netns()?;
+    if let Some(p) = cli.drop {
+        drop_incoming(p)?;
+    }
     let scenario = load(cli)?;
     let bin_dir = match &cli.bin_dir {
         Some(d) => d.clone(),
@@ -112,6 +119,9 @@ fn run(cli: &Cli) -> Result<(), String> {
         cli.runs,
         std::thread::available_parallelism().map_or(0, |n| n.get())
     );
+    if let Some(p) = cli.drop {
+        println!("the namespace drops each datagram it receives with probability {p}");
+    }
     let mut runs = Vec::new();
     for i in 0..cli.runs {
         let dir = scratch.join(format!("run-{}", i + 1));
@@ -145,6 +155,28 @@ fn run(cli: &Cli) -> Result<(), String> {
         println!("logs and stamps in {}", scratch.display());
     }
     Ok(())
+}
+
+fn probability(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(p) if (0.0..1.0).contains(&p) => Ok(p),
+        _ => Err(format!("`{text}` is not a probability in [0, 1)")),
+    }
+}
+
+/// Only ever called inside the private namespace ([`in_private_netns`] checked), which is
+/// deleted with the rule when the benchmark ends.
+fn drop_incoming(p: f64) -> Result<(), String> {
+    let status = std::process::Command::new("iptables")
+        .args(["-A", "INPUT", "-m", "statistic", "--mode", "random"])
+        .args(["--probability", &p.to_string(), "-j", "DROP"])
+        .status()
+        .map_err(|e| format!("--drop needs iptables (apt-get install iptables): {e}"))?;
+    if status.success() {
+        Ok(())
+    } else {
+        Err(format!("iptables refused the drop rule ({status})"))
+    }
 }
 
 /// DDS multicasts on, and sends to, every interface it finds: only a namespace with nothing
