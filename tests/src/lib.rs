@@ -14,8 +14,13 @@ pub fn repo_root() -> PathBuf {
 }
 
 /// A release binary of the workspace; `tests/run_all.sh` builds them before the tests run.
+/// Looked up where cargo put them: `CARGO_TARGET_DIR` when set (as the launch scripts do),
+/// else `target/`.
 pub fn release_bin(name: &str) -> PathBuf {
-    let p = repo_root().join("target/release").join(name);
+    let target = std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .map_or_else(|| repo_root().join("target"), |d| repo_root().join(d));
+    let p = target.join("release").join(name);
     assert!(
         p.exists(),
         "{} is missing: run `cargo build --release --workspace --bins` first",
