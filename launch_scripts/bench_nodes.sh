@@ -15,6 +15,7 @@
 #   --world-flags "..."  extra flags for the world (e.g. "--resend-ms 5")
 #   --drop P             the namespace drops each incoming datagram with probability P
 #                        (iptables; measures what loss costs)
+#   --stagger-ms MS      pause between two process starts (default 0: all at once)
 #   -h, --help           bench_nodes' own help
 #
 # Builds the release binaries first (cargo build --release). Needs root (ip netns); the

@@ -16,7 +16,9 @@ pub mod payoff;
 pub mod points;
 pub mod priority;
 pub mod round;
-pub mod schedule;
+/// The round schedule lives in `world` (the world node applies it too); re-exported here
+/// where the organizer's users have always found it.
+pub use world::schedule;
 pub mod sofm;
 
 pub use machine::{OrganizerMachine, OrganizerOutput, OrganizerRejection};

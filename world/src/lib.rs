@@ -1,6 +1,7 @@
 //! The grid world of the pursuit: geometry, the rules of one iteration (simultaneous moves,
-//! capture by eq. 2), the world's state machine, per-agent seeding, the trajectory hash and
-//! the scenario files every node and the runner share. Pure: no I/O besides reading a
+//! capture by eq. 2), the world's state machine, per-agent seeding, the trajectory hash, the
+//! rule of when a coalition round opens, and the scenario files every node and the runner
+//! share. Pure: no I/O besides reading a
 //! scenario file on request, no clocks.
 
 pub mod grid;
@@ -8,6 +9,7 @@ pub mod machine;
 pub mod moves;
 pub mod rules;
 pub mod scenario;
+pub mod schedule;
 pub mod seeding;
 pub mod trajectory;
 pub mod view;

@@ -21,6 +21,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 use tokio::time::sleep_until;
+use world::schedule::RoundLedger;
 use world::{MoveBook, MoveRejection, Scenario, Side, WorldMachine};
 
 #[derive(Debug, Parser)]
@@ -284,8 +285,8 @@ struct WorldNode {
     state_pub: Publisher<WorldState>,
     result_pub: Publisher<EpisodeResult>,
     trace: Option<BufWriter<File>>,
-    flexibility: u32,
-    rounds: BTreeSet<u32>,
+    /// The assignments seen, and which round the current tick waits for.
+    rounds: RoundLedger,
     stats: Stats,
     /// A moving average of the recent ticks that needed no re-send, for the first re-send.
     typical_tick: Option<Duration>,
@@ -317,6 +318,7 @@ impl WorldNode {
         };
         let machine = WorldMachine::new(&scenario);
         let stamps = Stamps::new(settings.common.stats.clone());
+        let rounds = RoundLedger::new(scenario.organizer.reorganize_on_capture);
         Ok(Self {
             node,
             scenario,
@@ -325,8 +327,7 @@ impl WorldNode {
             state_pub,
             result_pub,
             trace,
-            flexibility: 0,
-            rounds: BTreeSet::new(),
+            rounds,
             stats: Stats::default(),
             typical_tick: None,
             stamps,
@@ -434,7 +435,11 @@ impl WorldNode {
                 Backoff::new(self.first_resend(), self.settings.resend_max, tick_start);
             let deadline = tick_start + self.settings.common.deadline;
             let mut late = false;
-            while !book.is_complete() {
+            // A tick that opens a coalition round is done only with the round's assignment
+            // in: the pursuers cannot move without it anyway, and a lost one is asked for
+            // again like a lost move, by re-publishing the state.
+            let mut awaited = self.rounds.awaited(&state);
+            while !book.is_complete() || awaited.is_some() {
                 let wake = tokio::select! {
                     code = &mut terminated => return Err(stopped(code)),
                     Some(m) = moves.next() => match m {
@@ -446,6 +451,7 @@ impl WorldNode {
                     },
                     Some(a) = assignments.next() => {
                         self.on_assignment(a);
+                        awaited = self.rounds.awaited(&state);
                         Wake::Other
                     }
                     Some(_) = hellos.next() => Wake::Other,
@@ -462,12 +468,23 @@ impl WorldNode {
                         backoff.fired(Instant::now());
                     }
                     Wake::Deadline => {
-                        tracing::warn!(
-                            "tick {}: no move after {} ms from {}; they stay in place",
-                            state.tick,
-                            self.settings.common.deadline.as_millis(),
-                            describe_missing(&book.missing())
-                        );
+                        if !book.is_complete() {
+                            tracing::warn!(
+                                "tick {}: no move after {} ms from {}; they stay in place",
+                                state.tick,
+                                self.settings.common.deadline.as_millis(),
+                                describe_missing(&book.missing())
+                            );
+                        }
+                        if let Some(round) = awaited {
+                            tracing::warn!(
+                                "tick {}: no assignment of round {round} after {} ms; the \
+                                 result's flexibility and rounds may miss it",
+                                state.tick,
+                                self.settings.common.deadline.as_millis()
+                            );
+                            self.rounds.give_up(round);
+                        }
                         break;
                     }
                     Wake::Other => {}
@@ -547,8 +564,7 @@ impl WorldNode {
     ) {
         match a {
             Ok((a, _)) => {
-                self.flexibility = self.flexibility.max(a.flexibility);
-                self.rounds.insert(a.round);
+                self.rounds.record(&a);
             }
             Err(e) => tracing::warn!("assignment not read: {e}"),
         }
@@ -571,7 +587,7 @@ impl WorldNode {
             "tick {tick}: {captured}/{} evaders captured, flexibility {}, {} missed moves, \
              {:.1} ticks/s",
             self.machine.evaders().len(),
-            self.flexibility,
+            self.rounds.flexibility(),
             self.machine.outcome().missed_moves,
             tick as f64 / secs.max(1e-9)
         );
@@ -638,7 +654,7 @@ impl WorldNode {
             iterations: outcome.iterations,
             captured_all: outcome.captured_all,
             evaders_captured: outcome.evaders_captured,
-            flexibility: self.flexibility,
+            flexibility: self.rounds.flexibility(),
             trajectory_hash: outcome.trajectory_hash.clone(),
             missed_moves: outcome.missed_moves,
         };
@@ -658,10 +674,10 @@ impl WorldNode {
             iterations: outcome.iterations,
             captured_all: outcome.captured_all,
             evaders_captured: outcome.evaders_captured,
-            flexibility: self.flexibility,
+            flexibility: self.rounds.flexibility(),
             trajectory_hash: outcome.trajectory_hash.clone(),
             missed_moves: outcome.missed_moves,
-            rounds: self.rounds.len() as u32,
+            rounds: self.rounds.rounds() as u32,
         };
         if let Some(path) = &self.settings.result {
             let text = serde_json::to_string_pretty(&file).unwrap_or_default();
@@ -684,7 +700,7 @@ impl WorldNode {
             outcome.iterations,
             outcome.evaders_captured,
             self.machine.evaders().len(),
-            self.flexibility,
+            self.rounds.flexibility(),
             outcome.missed_moves,
             (joined - started).as_secs_f64(),
             first_tick.unwrap_or_default().as_secs_f64() * 1e3,

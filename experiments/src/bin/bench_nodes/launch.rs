@@ -60,6 +60,8 @@ pub struct Plan<'a> {
     pub dir: &'a Path,
     /// Everything still running this long after the launch is stopped.
     pub limit: Duration,
+    /// Pause between two process starts (0: all at once).
+    pub stagger: Duration,
 }
 
 pub struct Launched {
@@ -106,6 +108,9 @@ pub fn run(plan: &Plan<'_>) -> std::io::Result<Launched> {
     let started = Instant::now();
     let launched_ns = unix_ns();
     for (i, n) in nodes.iter().enumerate() {
+        if i > 0 && !plan.stagger.is_zero() {
+            std::thread::sleep(plan.stagger);
+        }
         // The reaper starts once every node runs, so no pid can end before it is known.
         match command(plan, n, &result).and_then(|mut c| c.spawn()) {
             Ok(child) => {

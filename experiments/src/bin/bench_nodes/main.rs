@@ -58,6 +58,9 @@ struct Cli {
     /// INPUT, added before the first run), to measure what loss costs.
     #[arg(long, value_name = "P", value_parser = probability)]
     drop: Option<f64>,
+    /// Pause between two process starts, in ms (0: start all at once, as run_scenario.sh does).
+    #[arg(long, value_name = "MS", default_value_t = 0)]
+    stagger_ms: u64,
     /// Extra flags for the world, e.g. "--resend-ms 5" (split on spaces).
     #[arg(long, value_name = "FLAGS", allow_hyphen_values = true)]
     world_flags: Option<String>,
@@ -134,6 +137,7 @@ fn run(cli: &Cli) -> Result<(), String> {
             evaders: scenario.agents.evaders,
             dir: &dir,
             limit: Duration::from_secs_f64(cli.join_timeout_s) + Duration::from_secs(120),
+            stagger: Duration::from_millis(cli.stagger_ms),
         };
         let launched = launch::run(&plan).map_err(|e| e.to_string())?;
         let in_process = in_process(&scenario)?;
