@@ -29,7 +29,7 @@ pub use heartbeat::{Heartbeat, HELLO_PERIOD};
 pub use launch::Launch;
 pub use links::{links_limit, settle, Links};
 pub use liveness::WorldWatch;
-pub use node::{publisher_id, NodeError, RosNode};
+pub use node::{publisher_id, sample, NodeError, RosNode};
 pub use params::{Overrides, ParamTable};
 pub use resend::Backoff;
 pub use ros_args::{split_ros_args, RosArgs, RosArgsError};

@@ -241,6 +241,22 @@ impl RosNode {
     }
 }
 
+/// A received sample without its metadata, or None after logging why it could not be read
+/// (`what` names it in the log line). Every node reads its inputs this way: a sample that does
+/// not decode is dropped with a warning, never fatal.
+pub fn sample<T>(
+    read: Result<(T, ros2_client::MessageInfo), ros2_client::ReadError>,
+    what: &str,
+) -> Option<T> {
+    match read {
+        Ok((m, _)) => Some(m),
+        Err(e) => {
+            tracing::warn!("{what} not read: {e}");
+            None
+        }
+    }
+}
+
 /// The publishing writer of a sample, as hex, for log lines that must say who sent what.
 pub fn publisher_id(info: &ros2_client::MessageInfo) -> String {
     info.publisher_gid()

@@ -218,13 +218,7 @@ impl Organizer {
                     return Err(Exit::quiet(code));
                 }
                 Some(s) = states.next() => {
-                    let state = match s {
-                        Ok((s, _)) => s,
-                        Err(e) => {
-                            tracing::warn!("world state not read: {e}");
-                            continue;
-                        }
-                    };
+                    let Some(state) = ros_node::sample(s, "world state") else { continue };
                     watch.saw_state(Instant::now());
                     heartbeat.stop();
                     if state.finished {

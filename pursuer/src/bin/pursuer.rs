@@ -11,10 +11,10 @@ use pursuit_msgs::{
     topics, CoalitionAssignment, CoalitionInquiry, CoalitionOutcome, EpisodeResult, Hello,
     InquiryResponse, Move, PayoffMap, WorldState,
 };
-use ros_node::ros2_client::{Publisher, ReadError};
+use ros_node::ros2_client::Publisher;
 use ros_node::{
-    links_limit, settle, Common, CommonArgs, Exit, Heartbeat, Launch, Links, ParamTable, Stamps,
-    WorldWatch, HELLO_PERIOD,
+    links_limit, sample, settle, Common, CommonArgs, Exit, Heartbeat, Launch, Links, ParamTable,
+    Stamps, WorldWatch, HELLO_PERIOD,
 };
 use std::process::ExitCode;
 use std::time::Instant;
@@ -121,20 +121,6 @@ impl Outputs {
             // Older inputs are what re-sending and reordering produce; not worth a warning.
             Err(PursuerRejection::Stale(why)) => tracing::debug!("{what} ignored: {why}"),
             Err(e) => tracing::warn!("{what} rejected: {e}"),
-        }
-    }
-}
-
-/// A received sample, or why not (logged, then dropped).
-fn sample<T>(
-    r: Result<(T, ros_node::ros2_client::MessageInfo), ReadError>,
-    what: &str,
-) -> Option<T> {
-    match r {
-        Ok((m, _)) => Some(m),
-        Err(e) => {
-            tracing::warn!("{what} not read: {e}");
-            None
         }
     }
 }
