@@ -18,7 +18,9 @@ pub mod qcache;
 pub mod qlearning;
 pub mod steer;
 pub mod targets;
-pub mod validate;
+/// The checks on the organizer's messages live in `world` (the world node checks the
+/// assignments too); re-exported under the name the pursuer has always used.
+pub use world::coalition_checks as validate;
 
 #[cfg(test)]
 mod testkit;

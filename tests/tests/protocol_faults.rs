@@ -29,6 +29,7 @@ const REJECTIONS: &[(&str, &str)] = &[
     ("world", "rejected: unknown role code 7"),
     ("world", "tick 0: move from pursuer 5 (publisher"),
     ("world", "rejected: undefined action code 9"),
+    ("world", "assignment of round 0 rejected: unknown pursuer id 42"),
     ("pursuer_0", "world state rejected: malformed message: world state does not fit the scenario: grid 7x7, expected 30x30"),
     ("pursuer_0", "world state rejected: malformed message: world state does not fit the scenario: 2 pursuers and 2 evaders"),
     ("pursuer_0", "payoff map rejected: malformed message: payoff map of group 0 has 4 values for a 3x3 window"),

@@ -93,11 +93,23 @@ impl RoundLedger {
         }
     }
 
-    /// Records an assignment. The first copy of a round counts; repeats change nothing.
-    pub fn record(&mut self, a: &CoalitionAssignment) {
+    /// Records an assignment. The first copy of a round counts; repeats change nothing. A
+    /// round ahead of the next one the schedule can open is refused (false): the organizer
+    /// forms round `r + 1` only after the tick of round `r` is done, so such a sample is
+    /// hostile or broken, and refusing it keeps the record bounded by the rounds played.
+    pub fn record(&mut self, a: &CoalitionAssignment) -> bool {
+        if a.round > self.next_round() {
+            return false;
+        }
         self.seen
             .entry(a.round)
             .or_insert((a.tick, a.expires_tick, a.flexibility));
+        true
+    }
+
+    /// The round the schedule opens next.
+    pub fn next_round(&self) -> u32 {
+        self.clock.map_or(0, |c| c.round.saturating_add(1))
     }
 
     /// The round that opens on `state` and has no assignment recorded for this tick yet, if
@@ -105,7 +117,7 @@ impl RoundLedger {
     /// states in tick order, and after recording.
     pub fn awaited(&mut self, state: &WorldState) -> Option<u32> {
         round_due(self.clock.as_ref(), state, self.reorganize_on_capture)?;
-        let round = self.clock.map_or(0, |c| c.round + 1);
+        let round = self.next_round();
         if self.given_up == Some(round) {
             return None;
         }
@@ -218,9 +230,12 @@ mod tests {
         assert_eq!(l.awaited(&capture), Some(1));
         l.record(&assignment(0, 0, 10, 0));
         assert_eq!(l.awaited(&capture), Some(1));
-        // An assignment of round 1 formed at another tick does not settle this one.
-        l.record(&assignment(1, 7, 16, 3));
+        // A round beyond the next is refused; one formed at another tick does not settle
+        // this one.
+        assert!(!l.record(&assignment(5, 6, 16, u32::MAX)));
+        assert!(l.record(&assignment(1, 7, 16, 3)));
         assert_eq!(l.awaited(&capture), Some(1));
+        assert_eq!(l.flexibility(), 3);
         let mut l2 = RoundLedger::new(true);
         l2.record(&assignment(0, 0, 10, 0));
         assert_eq!(l2.awaited(&state(0, &[false, false])), None);

@@ -21,6 +21,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 use tokio::time::sleep_until;
+use world::coalition_checks::{self, Counts};
 use world::schedule::RoundLedger;
 use world::{MoveBook, MoveRejection, Scenario, Side, WorldMachine};
 
@@ -563,8 +564,26 @@ impl WorldNode {
         a: Result<(CoalitionAssignment, MessageInfo), ros_node::ros2_client::ReadError>,
     ) {
         match a {
-            Ok((a, _)) => {
-                self.rounds.record(&a);
+            Ok((a, info)) => {
+                let counts = Counts {
+                    pursuers: self.scenario.agents.pursuers,
+                    evaders: self.scenario.agents.evaders,
+                };
+                if let Err(e) = coalition_checks::assignment(counts, &a) {
+                    tracing::warn!(
+                        "assignment of round {} rejected: {e} (publisher {})",
+                        a.round,
+                        publisher_id(&info)
+                    );
+                } else if !self.rounds.record(&a) {
+                    tracing::warn!(
+                        "assignment of round {} ignored: the next round to open is {} \
+                         (publisher {})",
+                        a.round,
+                        self.rounds.next_round(),
+                        publisher_id(&info)
+                    );
+                }
             }
             Err(e) => tracing::warn!("assignment not read: {e}"),
         }

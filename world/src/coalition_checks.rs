@@ -1,9 +1,10 @@
-//! Checks on the organizer's messages before a pursuer lets them change anything. A message
-//! that fails is reported as malformed and dropped; the checks are the ones the protocol lists
-//! (unknown ids, map size not `width*height`, window off the grid, non-finite values).
+//! Checks on the organizer's messages before a node lets them change anything: the pursuers
+//! check all four, the world node the assignments it records. A message that fails is
+//! reported as malformed and dropped; the checks are the ones the protocol lists (unknown
+//! ids, map size not `width*height`, window off the grid, non-finite values).
 
+use crate::{Cell, Grid};
 use pursuit_msgs::{CoalitionAssignment, CoalitionInquiry, CoalitionOutcome, PayoffMap};
-use world::{Cell, Grid};
 
 /// The sizes every id is checked against.
 #[derive(Debug, Clone, Copy)]
