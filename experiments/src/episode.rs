@@ -23,6 +23,10 @@ pub struct EpisodeResult {
     pub captured_all: bool,
     pub evaders_captured: u32,
     pub flexibility: u32,
+    /// The flexibility degree by the paper's wording: coalitions in which a pursuer changed
+    /// its target evader, summed over rounds (`organizer::flexibility`).
+    #[serde(default)]
+    pub flexibility_retargets: u32,
     pub trajectory_hash: String,
     pub missed_moves: u32,
     /// The reference bound (see `bound`); `None` when no assignment exists.
@@ -264,6 +268,7 @@ pub fn run_episode_profiled(
         captured_all: outcome.captured_all,
         evaders_captured: outcome.evaders_captured,
         flexibility: flexibility.max(organizer.flexibility()),
+        flexibility_retargets: organizer.flexibility_retargets(),
         trajectory_hash: outcome.trajectory_hash,
         missed_moves: outcome.missed_moves,
         lower_bound,

@@ -5,7 +5,7 @@
 //! and builds each group's payoff map. It never reads a clock or a socket: the node binary and
 //! the in-process runner feed it messages and publish what it returns.
 
-use crate::flexibility::Flexibility;
+use crate::flexibility::{Flexibility, RetargetFlexibility, Targets};
 use crate::outcome::round_outcome;
 use crate::priority::sightings;
 use crate::round::{plan_round, RoundInput};
@@ -73,6 +73,7 @@ pub struct OrganizerMachine {
     /// what the next round's flexibility is measured against.
     last_coalitions: Vec<Coalition>,
     flexibility: Flexibility,
+    retargets: RetargetFlexibility,
 }
 
 /// The round in progress.
@@ -92,6 +93,31 @@ struct Formed {
     maps: Vec<PayoffMap>,
 }
 
+/// Each pursuer's target evader in a formed round: the evader of its coalition with its
+/// highest membership (ties: the lowest evader id).
+fn round_targets(plan: &crate::round::RoundPlan) -> Targets {
+    let m = &plan.matrix;
+    let mut targets = Targets::new();
+    for c in &plan.coalitions {
+        for &p in &c.pursuer_ids {
+            let Ok(col) = m.pursuer_ids().binary_search(&p) else {
+                continue;
+            };
+            let best = c
+                .evader_ids
+                .iter()
+                .filter_map(|e| m.evader_ids().binary_search(e).ok().map(|row| (*e, row)))
+                .max_by(|(ea, ra), (eb, rb)| {
+                    m.get(*ra, col).total_cmp(&m.get(*rb, col)).then(eb.cmp(ea))
+                });
+            if let Some((e, _)) = best {
+                targets.insert(p, e);
+            }
+        }
+    }
+    targets
+}
+
 /// Confidence and credit live in [0.1, 1] (Section 3.1); this slack only absorbs rounding.
 const UNIT_SLACK: f64 = 1e-9;
 
@@ -108,6 +134,7 @@ impl OrganizerMachine {
             current: None,
             last_coalitions: Vec::new(),
             flexibility: Flexibility::default(),
+            retargets: RetargetFlexibility::default(),
             scenario: scenario.clone(),
         }
     }
@@ -243,11 +270,12 @@ impl OrganizerMachine {
             &mut self.sofm,
             &mut self.rng,
         );
-        let sets = plan
+        let sets: Vec<Vec<u32>> = plan
             .coalitions
             .iter()
             .map(|c| c.pursuer_ids.clone())
             .collect();
+        self.retargets.record(round_targets(&plan), &sets);
         let assignment = CoalitionAssignment {
             round: round.clock.round,
             tick: round.clock.start_tick,
@@ -290,6 +318,12 @@ impl OrganizerMachine {
     /// Reorganizations so far (the flexibility degree).
     pub fn flexibility(&self) -> u32 {
         self.flexibility.total()
+    }
+
+    /// Reorganizations so far by the paper's wording: coalitions in which a pursuer changed
+    /// its target evader (see [`crate::flexibility::retarget_reorganizations`]).
+    pub fn flexibility_retargets(&self) -> u32 {
+        self.retargets.total()
     }
 
     /// The clock of the current round (opened, formed or not).
