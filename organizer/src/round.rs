@@ -11,7 +11,7 @@ use crate::payoff::{payoff_map, MapLabel, PayoffSource};
 use crate::sofm::Sofm;
 use pursuit_msgs::{Coalition, EvaderSighting, InquiryResponse, PayoffMap};
 use rand::Rng;
-use world::scenario::{OrganizerConfig, PayoffConfig};
+use world::scenario::{AgrMembership, OrganizerConfig, PayoffConfig};
 use world::{Case, Cell, Grid};
 
 /// Everything a round is computed from.
@@ -58,6 +58,11 @@ pub fn plan_round<R: Rng + ?Sized>(input: &RoundInput, sofm: &mut Sofm, rng: &mu
         })
         .collect();
     let matrix = MembershipMatrix::build(&params, &evader_cells, &reports);
+    let matrix = if case == Case::Agr {
+        agr_ranking(matrix, input.organizer.agr_membership, rng)
+    } else {
+        matrix
+    };
     let difficulties: Vec<u8> = evaders.iter().map(|e| e.difficulty).collect();
     let priorities: Vec<f64> = evaders.iter().map(|e| e.priority).collect();
     let groups = group_rows(case, input.organizer, &matrix, sofm, rng);
@@ -106,6 +111,29 @@ pub fn plan_round<R: Rng + ?Sized>(input: &RoundInput, sofm: &mut Sofm, rng: &mu
         coalitions,
         maps,
     }
+}
+
+/// Case AGR's ranking of the pursuers. `closeness` keeps the matrix (eq. 3's distance term);
+/// the literal readings of "without any mechanism" replace every value: all equal
+/// (`id_order`: the formation's ties then take the lowest ids first) or a fresh uniform draw
+/// per pair (`random`).
+fn agr_ranking<R: Rng + ?Sized>(
+    matrix: MembershipMatrix,
+    how: AgrMembership,
+    rng: &mut R,
+) -> MembershipMatrix {
+    let n = matrix.evader_ids().len() * matrix.pursuer_ids().len();
+    let values: Vec<f64> = match how {
+        AgrMembership::Closeness => return matrix,
+        AgrMembership::IdOrder => vec![1.0; n],
+        AgrMembership::Random => (0..n).map(|_| rng.random::<f64>()).collect(),
+    };
+    MembershipMatrix::from_values(
+        matrix.evader_ids().to_vec(),
+        matrix.pursuer_ids().to_vec(),
+        values,
+    )
+    .expect("same shape and ids as the matrix it replaces")
 }
 
 /// Per group, the pursuer columns of the previous coalitions that pursued any of its evaders.
@@ -246,6 +274,53 @@ mod tests {
                 "{case}"
             );
         }
+    }
+
+    #[test]
+    fn literal_agr_ignores_distance() {
+        let organizer = |how| OrganizerConfig {
+            case: Case::Agr,
+            agr_membership: how,
+            ..OrganizerConfig::default()
+        };
+        let payoff = PayoffConfig::default();
+        let grid = Grid::new(40, 40);
+        // One d = 2 evader next to pursuers 5 and 6; pursuers 0 and 1 are across the grid.
+        let evaders = [sighting(0, 30, 30, 2, 1.0)];
+        let responses: Vec<InquiryResponse> = (0..7)
+            .map(|id| {
+                if id < 5 {
+                    response(id, id as i32, 0)
+                } else {
+                    response(id, 30, 25 + id as i32)
+                }
+            })
+            .collect();
+        let run = |how| {
+            let o = organizer(how);
+            let input = RoundInput {
+                organizer: &o,
+                payoff: &payoff,
+                grid: &grid,
+                round: 0,
+                evaders: &evaders,
+                responses: &responses,
+                previous: &[],
+            };
+            let mut sofm = Sofm::new(&o.sofm);
+            let mut rng = ChaCha8Rng::seed_from_u64(3);
+            plan_round(&input, &mut sofm, &mut rng)
+        };
+        // Every value is equal: the matrix says nothing about distance.
+        let p = run(AgrMembership::IdOrder);
+        assert!(p.matrix.row(0).iter().all(|&v| v == 1.0));
+        let c = run(AgrMembership::Closeness);
+        assert!(c.matrix.get(0, 6) > c.matrix.get(0, 0));
+        // A random ranking is a draw per pair, the same for the same generator.
+        let r = run(AgrMembership::Random);
+        assert_eq!(r, run(AgrMembership::Random));
+        assert!(r.matrix.row(0).iter().all(|v| (0.0..1.0).contains(v)));
+        assert_ne!(r.matrix.row(0), p.matrix.row(0));
     }
 
     #[test]

@@ -30,6 +30,7 @@ use pursuit_msgs::{
     CoalitionAssignment, CoalitionInquiry, CoalitionOutcome, InquiryResponse, Move, PayoffMap,
     WorldState,
 };
+use world::scenario::{CaptureStep, MapUse};
 use world::{Action, Cell, Grid, Scenario, StateView};
 
 /// A message the pursuer wants published.
@@ -397,12 +398,14 @@ impl PursuerMachine {
 
     /// The action for the latest tick; everything it needs is held.
     ///
-    /// Within the coalition each pursuer goes for the evader the group's split gives it
-    /// ([`targets::targets`]). Within `engage_radius` of it, the joint capture step decides.
-    /// Farther away the pursuer follows the Q table of its share of the group's payoff map
-    /// (Section 4.3), as long as the map still covers where that evader is; a map whose window
-    /// the evader has left (coalitions without a life keep theirs until a capture) points to
-    /// an empty spot, so then the pursuer heads for the evader directly.
+    /// Within the coalition each pursuer has a target evader: with `map_use = "split"` the
+    /// one the group's split gives it ([`targets::targets`]), with `"whole"` its nearest group
+    /// evader. With `capture_step = "lookahead"`, within `engage_radius` of the target the
+    /// joint capture step decides. Otherwise the pursuer follows the Q table (Section 4.3) of
+    /// its share of the group's map (`split`) or of the whole map (`whole`), as long as the
+    /// map still covers where its evaders are; a map whose window the evaders have left
+    /// (coalitions without a life keep theirs until a capture) points to an empty spot, so
+    /// then the pursuer heads for its target directly.
     fn choose(&mut self) -> Action {
         let (Some(seen), Some(assignment)) = (&self.latest, &self.assignment) else {
             return Action::Stay;
@@ -410,11 +413,19 @@ impl PursuerMachine {
         let view = &seen.view;
         let me = view.pursuers[self.id as usize];
         let cfg = &self.scenario.pursuer;
+        let whole = cfg.map_use == MapUse::Whole;
         let coalition = assignment
             .coalitions
             .iter()
             .find(|c| c.pursuer_ids.contains(&self.id));
-        let split = coalition.map(|c| (c, targets::targets(view, &c.pursuer_ids, &c.evader_ids)));
+        let split = coalition.map(|c| {
+            let t = if whole {
+                targets::nearest_targets(view, &c.pursuer_ids, &c.evader_ids)
+            } else {
+                targets::targets(view, &c.pursuer_ids, &c.evader_ids)
+            };
+            (c, t)
+        });
         let target = split.as_ref().and_then(|(c, t)| {
             let k = c.pursuer_ids.iter().position(|&p| p == self.id)?;
             let e = view.evaders.get(t[k]? as usize)?;
@@ -429,7 +440,8 @@ impl PursuerMachine {
                 None => steer::hold(view, me),
             };
         };
-        if distance <= cfg.engage_radius {
+        let lookahead = cfg.capture_step == CaptureStep::Lookahead;
+        if lookahead && distance <= cfg.engage_radius {
             let engaged: Vec<u32> = c
                 .pursuer_ids
                 .iter()
@@ -455,29 +467,53 @@ impl PursuerMachine {
         let Some(map) = &self.map else {
             return steer::toward(view, me, target.cell);
         };
-        if !covers(map, target.cell) {
+        let covered = if whole {
+            c.evader_ids.iter().any(|&e| {
+                view.evaders
+                    .get(e as usize)
+                    .is_some_and(|e| !e.captured && covers(map, e.cell))
+            })
+        } else {
+            covers(map, target.cell)
+        };
+        if !covered {
             return steer::toward(view, me, target.cell);
         }
+        // The whole map's table does not depend on the target.
+        let planned_for = if whole { WHOLE_MAP } else { target.id };
         let fresh = self
             .plan
             .as_ref()
-            .is_none_or(|p| !same_map(&p.map, map) || p.target != target.id);
+            .is_none_or(|p| !same_map(&p.map, map) || p.target != planned_for);
         if fresh {
-            let share = share_of(map, self.sightings.as_ref(), &c.evader_ids, target.id);
+            let share = if whole {
+                None
+            } else {
+                share_of(map, self.sightings.as_ref(), &c.evader_ids, target.id)
+            };
             let table =
                 crate::qcache::solve(&self.grid, share.as_ref().unwrap_or(map), &cfg.qlearning);
             self.plan = Some(Plan {
                 map: map.clone(),
-                target: target.id,
+                target: planned_for,
                 table,
             });
         }
         match &self.plan {
-            Some(plan) if !plan.table.is_flat() => steer::greedy_q(view, me, &plan.table),
+            Some(plan) if !plan.table.is_flat() => {
+                if lookahead {
+                    steer::greedy_q(view, me, &plan.table)
+                } else {
+                    steer::follow_q(view, me, &plan.table, cfg.qlearning.discount)
+                }
+            }
             _ => steer::toward(view, me, target.cell),
         }
     }
 }
+
+/// The plan's target when it was solved on the whole group map.
+const WHOLE_MAP: u32 = u32::MAX;
 
 /// Whether the map's window holds `cell`.
 fn covers(map: &PayoffMap, cell: Cell) -> bool {

@@ -14,6 +14,21 @@ pub fn nearest_evader(view: &StateView, evaders: &[u32], from: Cell) -> Option<(
         .min_by_key(|(e, d)| (*d, e.id))
 }
 
+/// Each pursuer's nearest live group evader, in `pursuers` order: the target of a member
+/// that plans on the whole group map (`map_use = "whole"`), where the map, not a split,
+/// decides where it goes.
+pub fn nearest_targets(view: &StateView, pursuers: &[u32], evaders: &[u32]) -> Vec<Option<u32>> {
+    pursuers
+        .iter()
+        .map(|&p| {
+            view.pursuers
+                .get(p as usize)
+                .and_then(|c| nearest_evader(view, evaders, *c))
+                .map(|(e, _)| e.id)
+        })
+        .collect()
+}
+
 /// Which group evader each group pursuer goes for, in `pursuers` order.
 ///
 /// Each evader is owed the pursuers eq. 2 still needs next to it (walls and obstacles

@@ -398,3 +398,100 @@ fn two_machines_given_the_same_inputs_agree() {
     };
     assert_eq!(run(), run());
 }
+
+/// One pursuer at (5,6) in a group of two evaders: a weak one two cells to its left at (3,6)
+/// and a strong one (three times the payoff) four cells to its right at (9,6). It moves
+/// `map_use` decides: the split gives it its nearest evader's share, the whole map its peak.
+fn first_move_in_a_two_evader_group(map_use: MapUse) -> Action {
+    let mut s = Scenario::default();
+    s.world.width = W;
+    s.world.height = W;
+    s.agents.pursuers = 1;
+    s.agents.evaders = 2;
+    s.pursuer.map_use = map_use;
+    s.pursuer.capture_step = CaptureStep::None;
+    let evaders = [((3, 6), 1.0), ((9, 6), 3.0)];
+    let state = WorldState {
+        tick: 0,
+        width: W,
+        height: W,
+        pursuers: vec![AgentPose {
+            id: 0,
+            cell: GridCell::new(5, 6),
+        }],
+        evaders: evaders
+            .iter()
+            .enumerate()
+            .map(|(i, ((x, y), _))| EvaderStatus {
+                id: i as u32,
+                cell: GridCell::new(*x, *y),
+                difficulty: 2,
+                captured: false,
+                captured_tick: 0,
+            })
+            .collect(),
+        finished: false,
+    };
+    let inquiry = CoalitionInquiry {
+        round: 0,
+        tick: 0,
+        evaders: evaders
+            .iter()
+            .enumerate()
+            .map(|(i, ((x, y), reward))| EvaderSighting {
+                id: i as u32,
+                cell: GridCell::new(*x, *y),
+                difficulty: 2,
+                reward: *reward,
+                priority: 1.0,
+            })
+            .collect(),
+    };
+    let assignment = CoalitionAssignment {
+        round: 0,
+        tick: 0,
+        expires_tick: 5,
+        flexibility: 0,
+        coalitions: vec![Coalition {
+            group_id: 0,
+            evader_ids: vec![0, 1],
+            pursuer_ids: vec![0],
+        }],
+    };
+    // Eq. 4 over the whole grid.
+    let values = (0..W * W)
+        .map(|i| {
+            let (x, y) = ((i % W) as i32, (i / W) as i32);
+            evaders
+                .iter()
+                .map(|((ex, ey), r)| {
+                    let d2 = f64::from((x - ex).pow(2) + (y - ey).pow(2));
+                    r * (-0.5 * d2).exp()
+                })
+                .sum::<f64>() as f32
+        })
+        .collect();
+    let map = PayoffMap {
+        round: 0,
+        group_id: 0,
+        pursuer_ids: vec![0],
+        origin_x: 0,
+        origin_y: 0,
+        width: W,
+        height: W,
+        values,
+    };
+    let mut p = PursuerMachine::new(&s, 0);
+    assert!(p.on_world_state(&state).unwrap().is_empty());
+    assert_eq!(responses(&p.on_inquiry(&inquiry).unwrap()).len(), 1);
+    assert!(p.on_assignment(&assignment).unwrap().is_empty());
+    let m = moves(&p.on_payoff_map(&map).unwrap());
+    assert_eq!(m.len(), 1);
+    Action::from_code(m[0].action).unwrap()
+}
+
+#[test]
+fn the_whole_group_map_draws_to_its_strongest_peak_and_the_split_to_the_nearest_evader() {
+    assert_eq!(first_move_in_a_two_evader_group(MapUse::Split), Action::Left);
+    assert_eq!(first_move_in_a_two_evader_group(MapUse::Whole), Action::Right);
+}

@@ -13,8 +13,10 @@ mod world;
 pub use agents::AgentsConfig;
 pub use error::ScenarioError;
 pub use evader::{EvaderConfig, EvaderPolicy};
-pub use organizer::{Case, DbscanConfig, KmeansConfig, OrganizerConfig, PayoffConfig, SofmConfig};
-pub use pursuer::{PursuerConfig, QLearningConfig};
+pub use organizer::{
+    AgrMembership, Case, DbscanConfig, KmeansConfig, OrganizerConfig, PayoffConfig, SofmConfig,
+};
+pub use pursuer::{CaptureStep, MapUse, PursuerConfig, QLearningConfig};
 pub use world::{ConflictRule, WorldConfig};
 
 use serde::{Deserialize, Serialize};

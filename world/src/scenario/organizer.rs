@@ -164,6 +164,20 @@ impl Default for DbscanConfig {
     }
 }
 
+/// How case AGR ranks the pursuers when it staffs a group.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AgrMembership {
+    /// Engineered: by closeness to the evader (the distance term of eq. 3 alone).
+    Closeness,
+    /// The paper's "without any mechanism integration", read literally: no membership at all,
+    /// every pursuer ranks the same, so groups take the free pursuers in id order.
+    IdOrder,
+    /// No membership either, but the free pursuers in a random order (a fresh draw from the
+    /// organizer's generator every round).
+    Random,
+}
+
 /// `[organizer]`: coalition formation.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -180,6 +194,9 @@ pub struct OrganizerConfig {
     pub distance_scale: f64,
     /// Whether a capture ends the round for everyone (freed pursuers join other groups).
     pub reorganize_on_capture: bool,
+    /// Case AGR only: how pursuers are ranked without AGRMF (`closeness`, engineered;
+    /// `id_order` or `random`, the paper's "without any mechanism").
+    pub agr_membership: AgrMembership,
     pub sofm: SofmConfig,
     pub kmeans: KmeansConfig,
     pub dbscan: DbscanConfig,
@@ -195,6 +212,7 @@ impl Default for OrganizerConfig {
             coef_credit: 0.2,
             distance_scale: 0.0,
             reorganize_on_capture: true,
+            agr_membership: AgrMembership::Closeness,
             sofm: SofmConfig::default(),
             kmeans: KmeansConfig::default(),
             dbscan: DbscanConfig::default(),

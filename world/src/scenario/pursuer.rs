@@ -26,6 +26,32 @@ impl Default for QLearningConfig {
     }
 }
 
+/// How a coalition's members use the group's pushed payoff map (eq. 4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MapUse {
+    /// Engineered: the group's evaders are divided among its members (each evader gets the
+    /// pursuers eq. 2 still needs, closest first) and each member plans on its evader's share
+    /// of the map (the cells nearest to it).
+    Split,
+    /// The paper: every member plans Q-learning on the whole group map, "sum of Re of evaders
+    /// of same group", so overlapping Gaussians draw it to where the evaders are close.
+    Whole,
+}
+
+/// What a pursuer does next to an evader.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CaptureStep {
+    /// Engineered: within `engage_radius` the members plan the capture jointly (a one-step
+    /// look-ahead on eq. 2 against the evader's possible moves).
+    Lookahead,
+    /// The paper: pursuers follow their Q-learning strategy to the end. Each tick a pursuer
+    /// takes the move with the best Q among those that can succeed, or holds (a blocked move)
+    /// when staying is worth more, r(s) + λ·V(s).
+    None,
+}
+
 /// `[pursuer]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -41,6 +67,10 @@ pub struct PursuerConfig {
     /// How many of the engaged teammates the joint capture step plans for (cost grows 5^n):
     /// one per side of the evader; the others wait nearby.
     pub planner_members: u32,
+    /// How members use the group map (`split`, engineered; `whole`, the paper).
+    pub map_use: MapUse,
+    /// The step next to an evader (`lookahead`, engineered; `none`, the paper).
+    pub capture_step: CaptureStep,
 }
 
 impl Default for PursuerConfig {
@@ -50,6 +80,8 @@ impl Default for PursuerConfig {
             qlearning: QLearningConfig::default(),
             engage_radius: 5,
             planner_members: 4,
+            map_use: MapUse::Split,
+            capture_step: CaptureStep::Lookahead,
         }
     }
 }
