@@ -129,6 +129,7 @@ fn kernels(scenario: &Scenario) -> Result<(), EpisodeError> {
             organizer: &cfg,
             payoff: &s.payoff,
             grid: &grid,
+            capture: world::CaptureRule::of(&s.world),
             round: 0,
             evaders: &inquiry.evaders,
             responses: &p.first_responses,

@@ -100,12 +100,54 @@ pub fn form_coalitions(input: &FormationInput) -> Vec<Vec<usize>> {
             members[g].push(p);
         }
     }
-    if !groups.is_empty() {
+    join_leftovers(&mu, groups.len(), &mut owner, &mut members);
+    members
+}
+
+/// The coalitions when each pursuer column's group is already decided (`assigned`, e.g. by
+/// the bottleneck assignment); pursuers without one join as leftovers do in the greedy
+/// formation, by their highest μ_g.
+pub fn form_from_assignment(
+    matrix: &MembershipMatrix,
+    groups: &[Vec<usize>],
+    assigned: &[Option<usize>],
+) -> Vec<Vec<usize>> {
+    let mu = group_memberships(matrix, groups);
+    let m = matrix.pursuer_ids().len();
+    let mut owner: Vec<Option<usize>> = (0..m)
+        .map(|p| {
+            assigned
+                .get(p)
+                .copied()
+                .flatten()
+                .filter(|&g| g < groups.len())
+        })
+        .collect();
+    let mut members: Vec<Vec<usize>> = vec![Vec::new(); groups.len()];
+    for (p, g) in owner.iter().enumerate() {
+        if let Some(g) = g {
+            members[*g].push(p);
+        }
+    }
+    join_leftovers(&mu, groups.len(), &mut owner, &mut members);
+    members
+}
+
+/// Every pursuer not yet in a coalition joins the group with its highest μ_g (ties: the
+/// lowest group), so nobody idles; then each member list is sorted.
+fn join_leftovers(
+    mu: &[f64],
+    groups: usize,
+    owner: &mut [Option<usize>],
+    members: &mut [Vec<usize>],
+) {
+    let m = owner.len();
+    if groups > 0 {
         for p in 0..m {
             if owner[p].is_some() {
                 continue;
             }
-            let best = (0..groups.len())
+            let best = (0..groups)
                 .max_by(|&a, &b| match mu[a * m + p].total_cmp(&mu[b * m + p]) {
                     Ordering::Equal => b.cmp(&a),
                     other => other,
@@ -115,10 +157,9 @@ pub fn form_coalitions(input: &FormationInput) -> Vec<Vec<usize>> {
             members[best].push(p);
         }
     }
-    for set in &mut members {
+    for set in members.iter_mut() {
         set.sort_unstable();
     }
-    members
 }
 
 #[cfg(test)]
@@ -234,6 +275,18 @@ mod tests {
         let c = form(&m, &[vec![0], vec![1]], &[1, 1], &[1.0, 0.5], &kept);
         assert_eq!(c.concat().len(), 5);
         assert!(c[0].contains(&1) && !c[1].contains(&1));
+    }
+
+    #[test]
+    fn an_assignment_decides_and_leftovers_join_by_membership() {
+        let m = matrix();
+        // Pursuers 0 and 4 are assigned to groups 1 and 0; the rest join their best group.
+        let c = form_from_assignment(
+            &m,
+            &[vec![0], vec![1]],
+            &[Some(1), None, None, None, Some(0)],
+        );
+        assert_eq!(c, vec![vec![1, 2, 4], vec![0, 3]]);
     }
 
     #[test]

@@ -17,7 +17,7 @@ use pursuit_msgs::{
 };
 use rand_chacha::ChaCha8Rng;
 use world::seeding::{agent_rng, Role};
-use world::{Case, Cell, EvaderView, Grid, Scenario};
+use world::{CaptureRule, Case, Cell, EvaderView, Grid, Scenario};
 
 /// A message the organizer wants published.
 #[derive(Debug, Clone, PartialEq)]
@@ -262,6 +262,7 @@ impl OrganizerMachine {
                 organizer: &self.scenario.organizer,
                 payoff: &self.scenario.payoff,
                 grid: &self.grid,
+                capture: CaptureRule::of(&self.scenario.world),
                 round: round.clock.round,
                 evaders: &round.inquiry.evaders,
                 responses: &responses,

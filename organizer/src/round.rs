@@ -4,15 +4,16 @@
 //! function of its inputs and the organizer's map and generator, so it is tested without the
 //! machine and gives the same result in-process and over DDS.
 
-use crate::coalition::{form_coalitions, FormationInput};
+use crate::coalition::{form_coalitions, form_from_assignment, FormationInput};
 use crate::grouping::group_rows;
 use crate::membership::{MembershipMatrix, MembershipParams, PursuerReport};
 use crate::payoff::{payoff_map, MapLabel, PayoffSource};
 use crate::sofm::Sofm;
 use pursuit_msgs::{Coalition, EvaderSighting, InquiryResponse, PayoffMap};
 use rand::Rng;
-use world::scenario::{AgrMembership, OrganizerConfig, PayoffConfig};
-use world::{Case, Cell, Grid};
+use world::assignment::{bottleneck_assignment, Demand};
+use world::scenario::{AgrMembership, Formation, OrganizerConfig, PayoffConfig};
+use world::{CaptureRule, Case, Cell, Grid, Surroundings};
 
 /// Everything a round is computed from.
 #[derive(Debug, Clone, Copy)]
@@ -20,6 +21,8 @@ pub struct RoundInput<'a> {
     pub organizer: &'a OrganizerConfig,
     pub payoff: &'a PayoffConfig,
     pub grid: &'a Grid,
+    /// How eq. 2 is applied (the bottleneck formation staffs each evader with what it needs).
+    pub capture: CaptureRule,
     pub round: u32,
     /// The inquiry's evaders, any order.
     pub evaders: &'a [EvaderSighting],
@@ -71,13 +74,18 @@ pub fn plan_round<R: Rng + ?Sized>(input: &RoundInput, sofm: &mut Sofm, rng: &mu
     } else {
         Vec::new()
     };
-    let columns = form_coalitions(&FormationInput {
-        matrix: &matrix,
-        groups: &groups,
-        difficulties: &difficulties,
-        priorities: &priorities,
-        retained: &retained,
-    });
+    let columns = if input.organizer.formation == Formation::Bottleneck && case != Case::Agr {
+        let assigned = bottleneck_groups(input, &evaders, &reports, &groups);
+        form_from_assignment(&matrix, &groups, &assigned)
+    } else {
+        form_coalitions(&FormationInput {
+            matrix: &matrix,
+            groups: &groups,
+            difficulties: &difficulties,
+            priorities: &priorities,
+            retained: &retained,
+        })
+    };
     let mut coalitions = Vec::with_capacity(groups.len());
     let mut maps = Vec::with_capacity(groups.len());
     let mut sources = Vec::new();
@@ -111,6 +119,48 @@ pub fn plan_round<R: Rng + ?Sized>(input: &RoundInput, sofm: &mut Sofm, rng: &mu
         coalitions,
         maps,
     }
+}
+
+/// Per pursuer column (ascending id), the group the bottleneck assignment gives it: every
+/// evader is owed the pursuers eq. 2 still needs next to it, the most urgent (highest
+/// priority, then lowest id) first when pursuers are short.
+fn bottleneck_groups(
+    input: &RoundInput,
+    evaders: &[&EvaderSighting],
+    reports: &[PursuerReport],
+    groups: &[Vec<usize>],
+) -> Vec<Option<usize>> {
+    let mut rows: Vec<usize> = (0..evaders.len()).collect();
+    rows.sort_by(|&a, &b| {
+        evaders[b]
+            .priority
+            .total_cmp(&evaders[a].priority)
+            .then(evaders[a].id.cmp(&evaders[b].id))
+    });
+    let demands: Vec<Demand> = rows
+        .iter()
+        .map(|&r| {
+            let cell: Cell = evaders[r].cell.into();
+            Demand {
+                cell,
+                need: Surroundings::pursuers_needed(
+                    input.grid,
+                    cell,
+                    evaders[r].difficulty,
+                    input.capture,
+                ),
+            }
+        })
+        .collect();
+    let mut sorted: Vec<&PursuerReport> = reports.iter().collect();
+    sorted.sort_by_key(|p| p.id);
+    sorted.dedup_by_key(|p| p.id);
+    let cells: Vec<Cell> = sorted.iter().map(|p| p.cell).collect();
+    let group_of_row = |row: usize| groups.iter().position(|g| g.contains(&row));
+    bottleneck_assignment(&cells, &demands)
+        .into_iter()
+        .map(|k| k.and_then(|k| group_of_row(rows[k])))
+        .collect()
 }
 
 /// Case AGR's ranking of the pursuers. `closeness` keeps the matrix (eq. 3's distance term);
@@ -191,6 +241,11 @@ mod tests {
         }
     }
 
+    const CAPTURE: CaptureRule = CaptureRule {
+        walls_block: true,
+        requires_pursuer: true,
+    };
+
     fn plan(case: Case, responses: &[InquiryResponse], previous: &[Coalition]) -> RoundPlan {
         let organizer = OrganizerConfig {
             case,
@@ -208,6 +263,7 @@ mod tests {
             organizer: &organizer,
             payoff: &payoff,
             grid: &grid,
+            capture: CAPTURE,
             round: 0,
             evaders: &evaders,
             responses,
@@ -277,6 +333,49 @@ mod tests {
     }
 
     #[test]
+    fn the_bottleneck_formation_staffs_every_evader_with_its_need() {
+        let organizer = OrganizerConfig {
+            case: Case::Agrmf,
+            formation: Formation::Bottleneck,
+            ..OrganizerConfig::default()
+        };
+        let payoff = PayoffConfig::default();
+        let grid = Grid::new(40, 40);
+        let evaders = [
+            sighting(0, 2, 2, 2, 1.5),
+            sighting(1, 4, 3, 2, 1.0),
+            sighting(2, 35, 35, 2, 1.0),
+        ];
+        let responses = responses();
+        let input = RoundInput {
+            organizer: &organizer,
+            payoff: &payoff,
+            grid: &grid,
+            capture: CAPTURE,
+            round: 0,
+            evaders: &evaders,
+            responses: &responses,
+            previous: &[],
+        };
+        let mut sofm = Sofm::new(&organizer.sofm);
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let p = plan_round(&input, &mut sofm, &mut rng);
+        // Each evader gets at least its two; the far corner's are the two there (4 and 5),
+        // and pursuer 6 in the middle joins as a leftover.
+        for c in &p.coalitions {
+            assert!(c.pursuer_ids.len() >= 2, "{c:?}");
+        }
+        assert!(p.coalitions[2].pursuer_ids.starts_with(&[4, 5]));
+        let mut all: Vec<u32> = p
+            .coalitions
+            .iter()
+            .flat_map(|c| c.pursuer_ids.clone())
+            .collect();
+        all.sort_unstable();
+        assert_eq!(all, (0..7).collect::<Vec<_>>());
+    }
+
+    #[test]
     fn literal_agr_ignores_distance() {
         let organizer = |how| OrganizerConfig {
             case: Case::Agr,
@@ -302,6 +401,7 @@ mod tests {
                 organizer: &o,
                 payoff: &payoff,
                 grid: &grid,
+                capture: CAPTURE,
                 round: 0,
                 evaders: &evaders,
                 responses: &responses,

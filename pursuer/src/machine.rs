@@ -30,7 +30,7 @@ use pursuit_msgs::{
     CoalitionAssignment, CoalitionInquiry, CoalitionOutcome, InquiryResponse, Move, PayoffMap,
     WorldState,
 };
-use world::scenario::{CaptureStep, MapUse};
+use world::scenario::{CaptureStep, MapUse, Split};
 use world::{Action, Cell, Grid, Scenario, StateView};
 
 /// A message the pursuer wants published.
@@ -419,10 +419,14 @@ impl PursuerMachine {
             .iter()
             .find(|c| c.pursuer_ids.contains(&self.id));
         let split = coalition.map(|c| {
-            let t = if whole {
-                targets::nearest_targets(view, &c.pursuer_ids, &c.evader_ids)
-            } else {
-                targets::targets(view, &c.pursuer_ids, &c.evader_ids)
+            let t = match (cfg.map_use, cfg.split) {
+                (MapUse::Whole, _) => targets::nearest_targets(view, &c.pursuer_ids, &c.evader_ids),
+                (MapUse::Split, Split::ClosestPairs) => {
+                    targets::targets(view, &c.pursuer_ids, &c.evader_ids)
+                }
+                (MapUse::Split, Split::Bottleneck) => {
+                    targets::bottleneck_targets(view, &c.pursuer_ids, &c.evader_ids)
+                }
             };
             (c, t)
         });

@@ -2,6 +2,7 @@
 //! pursuers; the pursuers divide the evaders among themselves, each by the same rule on the
 //! same state, so they agree without a message.
 
+use world::assignment::{bottleneck_assignment, Demand};
 use world::{Cell, EvaderView, StateView, Surroundings};
 
 /// The group's live evader nearest to `from` (Manhattan), ties to the lowest id.
@@ -27,6 +28,45 @@ pub fn nearest_targets(view: &StateView, pursuers: &[u32], evaders: &[u32]) -> V
                 .map(|(e, _)| e.id)
         })
         .collect()
+}
+
+/// The split by the bottleneck assignment (`pursuer.split = "bottleneck"`): each live group
+/// evader is owed what eq. 2 still needs, in id order when members are short; members left
+/// over take their nearest evader. Every member computes the same split from the same state.
+pub fn bottleneck_targets(view: &StateView, pursuers: &[u32], evaders: &[u32]) -> Vec<Option<u32>> {
+    let mut out = nearest_targets(view, pursuers, evaders);
+    let live: Vec<EvaderView> = evaders
+        .iter()
+        .filter_map(|&id| view.evaders.get(id as usize))
+        .filter(|e| !e.captured)
+        .copied()
+        .collect();
+    if live.len() < 2 {
+        return out;
+    }
+    let known: Vec<usize> = (0..pursuers.len())
+        .filter(|&j| view.pursuers.get(pursuers[j] as usize).is_some())
+        .collect();
+    let cells: Vec<Cell> = known
+        .iter()
+        .map(|&j| view.pursuers[pursuers[j] as usize])
+        .collect();
+    let demands: Vec<Demand> = live
+        .iter()
+        .map(|e| Demand {
+            cell: e.cell,
+            need: Surroundings::pursuers_needed(&view.grid, e.cell, e.difficulty, view.capture),
+        })
+        .collect();
+    for (k, served) in bottleneck_assignment(&cells, &demands)
+        .into_iter()
+        .enumerate()
+    {
+        if let Some(e) = served {
+            out[known[k]] = Some(live[e].id);
+        }
+    }
+    out
 }
 
 /// Which group evader each group pursuer goes for, in `pursuers` order.
@@ -118,6 +158,10 @@ mod tests {
         assert_eq!(split, vec![Some(0), Some(0), Some(1), Some(1), Some(1)]);
         // One evader: everyone on it.
         assert_eq!(targets(&v, &group, &[1]), vec![Some(1); 5]);
+        // The bottleneck split: evader 1 needs 3 of the five; the longest walk is smallest
+        // when 3, 4 and one of evader 0's pursuers go to it. Here that equals the closest
+        // pairs' split.
+        assert_eq!(bottleneck_targets(&v, &group, &[0, 1]), split);
         // Once evader 0 is caught, everyone goes for evader 1.
         let mut v = v;
         v.evaders[0].captured = true;

@@ -4,6 +4,7 @@
 //! share. Pure: no I/O besides reading a
 //! scenario file on request, no clocks.
 
+pub mod assignment;
 pub mod coalition_checks;
 pub mod grid;
 pub mod machine;

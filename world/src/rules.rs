@@ -119,6 +119,16 @@ pub struct CaptureRule {
     pub requires_pursuer: bool,
 }
 
+impl CaptureRule {
+    /// The rule a scenario's `[world]` section sets.
+    pub fn of(world: &crate::scenario::WorldConfig) -> Self {
+        Self {
+            walls_block: world.walls_block,
+            requires_pursuer: world.capture_requires_pursuer,
+        }
+    }
+}
+
 /// What surrounds a cell: blocked neighbours by kind.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Surroundings {

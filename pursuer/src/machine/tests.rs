@@ -492,6 +492,12 @@ fn first_move_in_a_two_evader_group(map_use: MapUse) -> Action {
 
 #[test]
 fn the_whole_group_map_draws_to_its_strongest_peak_and_the_split_to_the_nearest_evader() {
-    assert_eq!(first_move_in_a_two_evader_group(MapUse::Split), Action::Left);
-    assert_eq!(first_move_in_a_two_evader_group(MapUse::Whole), Action::Right);
+    assert_eq!(
+        first_move_in_a_two_evader_group(MapUse::Split),
+        Action::Left
+    );
+    assert_eq!(
+        first_move_in_a_two_evader_group(MapUse::Whole),
+        Action::Right
+    );
 }

@@ -14,9 +14,10 @@ pub use agents::AgentsConfig;
 pub use error::ScenarioError;
 pub use evader::{EvaderConfig, EvaderPolicy};
 pub use organizer::{
-    AgrMembership, Case, DbscanConfig, KmeansConfig, OrganizerConfig, PayoffConfig, SofmConfig,
+    AgrMembership, Case, DbscanConfig, Formation, KmeansConfig, OrganizerConfig, PayoffConfig,
+    SofmConfig,
 };
-pub use pursuer::{CaptureStep, MapUse, PursuerConfig, QLearningConfig};
+pub use pursuer::{CaptureStep, MapUse, PursuerConfig, QLearningConfig, Split};
 pub use world::{ConflictRule, WorldConfig};
 
 use serde::{Deserialize, Serialize};

@@ -178,6 +178,18 @@ pub enum AgrMembership {
     Random,
 }
 
+/// How the organizer staffs the groups.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Formation {
+    /// The paper: groups in priority order greedily take the pursuers of highest μ.
+    Greedy,
+    /// Engineered: the bottleneck assignment of pursuers to evaders (the slowest walk as
+    /// short as possible, then the least walking), `world::assignment`; leftovers join by μ.
+    /// Case AGR keeps the greedy formation (it has no mechanism to speak of).
+    Bottleneck,
+}
+
 /// `[organizer]`: coalition formation.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -197,6 +209,8 @@ pub struct OrganizerConfig {
     /// Case AGR only: how pursuers are ranked without AGRMF (`closeness`, engineered;
     /// `id_order` or `random`, the paper's "without any mechanism").
     pub agr_membership: AgrMembership,
+    /// `greedy` (the paper) or `bottleneck` (engineered).
+    pub formation: Formation,
     pub sofm: SofmConfig,
     pub kmeans: KmeansConfig,
     pub dbscan: DbscanConfig,
@@ -213,6 +227,7 @@ impl Default for OrganizerConfig {
             distance_scale: 0.0,
             reorganize_on_capture: true,
             agr_membership: AgrMembership::Closeness,
+            formation: Formation::Greedy,
             sofm: SofmConfig::default(),
             kmeans: KmeansConfig::default(),
             dbscan: DbscanConfig::default(),

@@ -39,6 +39,17 @@ pub enum MapUse {
     Whole,
 }
 
+/// How the members of a group of several evaders divide them (`map_use = "split"`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Split {
+    /// The closest (pursuer, evader) pairs first, until every evader has its share.
+    ClosestPairs,
+    /// The bottleneck assignment (`world::assignment`): the slowest member's walk as short
+    /// as possible.
+    Bottleneck,
+}
+
 /// What a pursuer does next to an evader.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -71,6 +82,8 @@ pub struct PursuerConfig {
     pub map_use: MapUse,
     /// The step next to an evader (`lookahead`, engineered; `none`, the paper).
     pub capture_step: CaptureStep,
+    /// How a group's evaders are divided among its members with `map_use = "split"`.
+    pub split: Split,
 }
 
 impl Default for PursuerConfig {
@@ -82,6 +95,7 @@ impl Default for PursuerConfig {
             planner_members: 4,
             map_use: MapUse::Split,
             capture_step: CaptureStep::Lookahead,
+            split: Split::ClosestPairs,
         }
     }
 }
