@@ -1,18 +1,21 @@
 //! The evader as a sans-I/O state machine: one move per tick, the same move again for a
 //! repeated state (so re-sending is safe and the generator is drawn once per tick).
 
+use crate::learning::Planner;
 use crate::policy;
 use pursuit_msgs::{Move, WorldState};
 use rand_chacha::ChaCha8Rng;
+use world::scenario::EvaderConfig;
 use world::seeding::{agent_rng, Role};
-use world::{Cell, EvaderPolicy, Grid, Scenario, StateMismatch, StateView};
+use world::{Cell, Grid, Scenario, StateMismatch, StateView};
 
 pub struct EvaderMachine {
     id: u32,
     scenario: Scenario,
     grid: Grid,
-    policy: EvaderPolicy,
-    flee_radius: u32,
+    config: EvaderConfig,
+    /// The `learning` policy's buffers, kept so that a tick does not allocate.
+    planner: Planner,
     rng: ChaCha8Rng,
     /// The newest tick answered and its answer: a repeat of that tick gets the same answer
     /// without touching the generator, so the stream depends only on the ticks seen.
@@ -27,8 +30,8 @@ impl EvaderMachine {
             id,
             scenario: scenario.clone(),
             grid: Grid::with_obstacles(w.width, w.height, &obstacles),
-            policy: scenario.evader.policy,
-            flee_radius: scenario.evader.flee_radius,
+            config: scenario.evader.clone(),
+            planner: Planner::new(),
             rng: agent_rng(scenario.seed, Role::Evader, id),
             last: None,
         }
@@ -54,8 +57,13 @@ impl EvaderMachine {
         let answer = if state.finished || me.captured {
             None
         } else {
-            let action =
-                policy::choose(self.policy, self.flee_radius, &view, me.cell, &mut self.rng);
+            let action = policy::choose(
+                &self.config,
+                &mut self.planner,
+                &view,
+                me.cell,
+                &mut self.rng,
+            );
             Some(Move {
                 tick: state.tick,
                 role: Move::ROLE_EVADER,

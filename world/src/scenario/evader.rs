@@ -13,13 +13,16 @@ pub enum EvaderPolicy {
     Flee,
     /// Never moves.
     Static,
+    /// Plans on a danger map around itself by Q-learning (see `[evader.learning]`).
+    Learning,
 }
 
 impl EvaderPolicy {
-    pub const ALL: [EvaderPolicy; 3] = [
+    pub const ALL: [EvaderPolicy; 4] = [
         EvaderPolicy::Random,
         EvaderPolicy::Flee,
         EvaderPolicy::Static,
+        EvaderPolicy::Learning,
     ];
 
     pub fn name(self) -> &'static str {
@@ -27,6 +30,7 @@ impl EvaderPolicy {
             EvaderPolicy::Random => "random",
             EvaderPolicy::Flee => "flee",
             EvaderPolicy::Static => "static",
+            EvaderPolicy::Learning => "learning",
         }
     }
 }
@@ -43,7 +47,71 @@ impl FromStr for EvaderPolicy {
         EvaderPolicy::ALL
             .into_iter()
             .find(|p| p.name() == s.trim().to_ascii_lowercase())
-            .ok_or_else(|| format!("unknown evader policy `{s}` (expected random, flee or static)"))
+            .ok_or_else(|| {
+                format!("unknown evader policy `{s}` (expected random, flee, static or learning)")
+            })
+    }
+}
+
+/// `[evader.learning]`: the `learning` policy's danger map and its Q-learning solve.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LearningConfig {
+    /// Half-width of the square window (clipped to the grid) the evader plans on; pursuers
+    /// in it (Chebyshev distance ≤ radius) are the ones it fears. Bounded so that one solve
+    /// stays small: at most 129×129 cells.
+    pub radius: u32,
+    /// σ of each pursuer's Gaussian in the danger map, in cells.
+    pub sigma: f64,
+    /// λ of the evader's Q-learning, as the pursuers' `discount`.
+    pub discount: f64,
+    /// Upper bound on Gauss–Seidel sweeps over the window.
+    pub max_sweeps: u32,
+}
+
+impl Default for LearningConfig {
+    fn default() -> Self {
+        Self {
+            radius: 10,
+            sigma: 2.0,
+            discount: 0.8,
+            max_sweeps: 50,
+        }
+    }
+}
+
+impl LearningConfig {
+    /// The largest `radius` accepted.
+    pub const MAX_RADIUS: u32 = 64;
+    /// The smallest `sigma` accepted: below it the Gaussian is one spike on the pursuer's own
+    /// cell (its neighbours get exp(−50) and less), so the map stops telling cells apart.
+    pub const MIN_SIGMA: f64 = 0.1;
+
+    fn validate(&self) -> Result<(), ScenarioError> {
+        check(
+            (1..=Self::MAX_RADIUS).contains(&self.radius),
+            "evader.learning.radius",
+            || format!("must be in 1..={} (got {})", Self::MAX_RADIUS, self.radius),
+        )?;
+        check(
+            self.sigma.is_finite() && self.sigma >= Self::MIN_SIGMA,
+            "evader.learning.sigma",
+            || {
+                format!(
+                    "must be finite and ≥ {} (got {})",
+                    Self::MIN_SIGMA,
+                    self.sigma
+                )
+            },
+        )?;
+        check(
+            self.discount > 0.0 && self.discount < 1.0,
+            "evader.learning.discount",
+            || format!("must be in (0, 1) (got {})", self.discount),
+        )?;
+        check(self.max_sweeps >= 1, "evader.learning.max_sweeps", || {
+            "must be at least 1".into()
+        })
     }
 }
 
@@ -55,6 +123,7 @@ pub struct EvaderConfig {
     /// `flee`: pursuers farther than this (Manhattan) are ignored; with none in range the
     /// evader moves at random.
     pub flee_radius: u32,
+    pub learning: LearningConfig,
 }
 
 impl Default for EvaderConfig {
@@ -62,6 +131,7 @@ impl Default for EvaderConfig {
         Self {
             policy: EvaderPolicy::Random,
             flee_radius: 10,
+            learning: LearningConfig::default(),
         }
     }
 }
@@ -70,6 +140,7 @@ impl EvaderConfig {
     pub(crate) fn validate(&self) -> Result<(), ScenarioError> {
         check(self.flee_radius >= 1, "evader.flee_radius", || {
             "must be at least 1".into()
-        })
+        })?;
+        self.learning.validate()
     }
 }

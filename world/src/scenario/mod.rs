@@ -12,7 +12,7 @@ mod world;
 
 pub use agents::AgentsConfig;
 pub use error::ScenarioError;
-pub use evader::{EvaderConfig, EvaderPolicy};
+pub use evader::{EvaderConfig, EvaderPolicy, LearningConfig};
 pub use organizer::{Case, DbscanConfig, KmeansConfig, OrganizerConfig, PayoffConfig, SofmConfig};
 pub use pursuer::{PursuerConfig, QLearningConfig};
 pub use world::{ConflictRule, WorldConfig};

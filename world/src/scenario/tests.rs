@@ -102,3 +102,49 @@ fn resolve_applies_overrides_and_words_errors_in_one_line() {
     assert!(e.contains("world.width"), "{e}");
     assert!(!e.contains('\n'));
 }
+
+#[test]
+fn learning_policy_parses_and_its_keys_are_checked() {
+    assert_eq!(
+        "learning".parse::<EvaderPolicy>().unwrap(),
+        EvaderPolicy::Learning
+    );
+    assert!(EvaderPolicy::ALL.contains(&EvaderPolicy::Learning));
+    assert_eq!(EvaderPolicy::Learning.name(), "learning");
+    let unknown = "fly".parse::<EvaderPolicy>().unwrap_err();
+    assert!(unknown.contains("learning"), "{unknown}");
+
+    let s = Scenario::from_toml(
+        "[evader]\npolicy = \"learning\"\n[evader.learning]\nradius = 5\nsigma = 1.5",
+    )
+    .unwrap();
+    assert_eq!(s.evader.policy, EvaderPolicy::Learning);
+    assert_eq!(
+        (s.evader.learning.radius, s.evader.learning.sigma),
+        (5, 1.5)
+    );
+    assert_eq!(
+        s.evader.learning.discount, 0.8,
+        "unnamed keys keep defaults"
+    );
+    assert_eq!(Scenario::from_toml(&s.to_toml()).unwrap(), s);
+
+    for (text, field) in [
+        ("radius = 0", "evader.learning.radius"),
+        ("radius = 65", "evader.learning.radius"),
+        ("sigma = 0.0", "evader.learning.sigma"),
+        ("sigma = 0.05", "evader.learning.sigma"),
+        ("sigma = -2.0", "evader.learning.sigma"),
+        ("sigma = inf", "evader.learning.sigma"),
+        ("sigma = nan", "evader.learning.sigma"),
+        ("discount = 0.0", "evader.learning.discount"),
+        ("discount = 1.0", "evader.learning.discount"),
+        ("discount = nan", "evader.learning.discount"),
+        ("max_sweeps = 0", "evader.learning.max_sweeps"),
+        ("radious = 3", "evader.learning.radious"),
+    ] {
+        let e = err(&format!("[evader.learning]\n{text}"));
+        assert_eq!(e.field, field, "{text}: {e}");
+        assert!(e.to_string().contains(field), "{e}");
+    }
+}
