@@ -76,7 +76,17 @@ fn scenario_params(t: &mut ParamTable, common: &Common, s: &Scenario) {
         .double("join_timeout_s", common.join_timeout.as_secs_f64())
         .string("stats", &common.stats_param())
         .string("evader.policy", s.evader.policy.name())
-        .int("evader.flee_radius", i64::from(s.evader.flee_radius));
+        .int("evader.flee_radius", i64::from(s.evader.flee_radius))
+        .int(
+            "evader.learning.radius",
+            i64::from(s.evader.learning.radius),
+        )
+        .double("evader.learning.sigma", s.evader.learning.sigma)
+        .double("evader.learning.discount", s.evader.learning.discount)
+        .int(
+            "evader.learning.max_sweeps",
+            i64::from(s.evader.learning.max_sweeps),
+        );
 }
 
 async fn serve(
