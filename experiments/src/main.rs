@@ -26,7 +26,7 @@ struct ScenarioArgs {
     /// Scenario file (TOML); default: the paper's setup (scenarios/paper.toml).
     #[arg(long)]
     scenario: Option<PathBuf>,
-    /// Override the evader policy: random, flee or static.
+    /// Override the evader policy: random, flee, static or learning.
     #[arg(long, value_parser = parse_policy)]
     evader_policy: Option<EvaderPolicy>,
 }

@@ -227,6 +227,9 @@ fn bad_input_exits_2_naming_the_field() {
         &["paper", "--evader-policy", "fly"],
         "unknown evader policy",
     );
+    assert_usage_error(&["run", "--evader-policy", "fly"], "learning");
+    let help = experiments(&["run", "--help"]);
+    assert!(String::from_utf8_lossy(&help.stdout).contains("static or learning"));
     assert_usage_error(&["run", "--scenario", "/nonexistent/x.toml"], "cannot read");
     assert_usage_error(&["paper", "--runs", "0"], "--runs");
     std::fs::remove_dir_all(dir).ok();
