@@ -330,3 +330,71 @@ impl WorldMachine {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    /// Drives a world with moves drawn from a generator of its own (every live agent moves
+    /// every tick, as without `stay`), so a test can pin the whole trajectory.
+    fn scripted(scenario: &Scenario, ticks: u64) -> Outcome {
+        let mut w = WorldMachine::new(scenario);
+        let mut script = ChaCha8Rng::seed_from_u64(scenario.seed ^ 0x5eed);
+        while !w.is_finished() && w.tick() < ticks {
+            let mut book = w.move_book();
+            for id in 0..w.pursuers().len() as u32 {
+                book.set(Side::Pursuer, id, Action::MOVES[script.random_range(0..4)]);
+            }
+            for id in 0..w.evaders().len() as u32 {
+                if w.evaders()[id as usize].captured_at.is_none() {
+                    book.set(Side::Evader, id, Action::MOVES[script.random_range(0..4)]);
+                }
+            }
+            w.step(&book);
+        }
+        w.outcome()
+    }
+
+    fn distinct_start(scenario: &Scenario) -> bool {
+        let w = WorldMachine::new(scenario);
+        let mut cells: Vec<Cell> = w.pursuers().to_vec();
+        cells.extend(w.evaders().iter().map(|e| e.cell));
+        let n = cells.len();
+        cells.sort_by_key(|c| (c.y, c.x));
+        cells.dedup();
+        cells.len() == n
+    }
+
+    /// Pinned before the turn rules and the placement keys existed: their defaults must not
+    /// change a single trajectory.
+    #[test]
+    fn default_rules_keep_their_trajectories() {
+        let mut paper = Scenario::paper();
+        paper.seed = 3;
+        let small = Scenario::from_toml(crate::scenario::SMALL_TOML).unwrap();
+        // Crowded: contests, blocked moves and captures every few ticks.
+        let mut crowded = small.clone();
+        crowded.world.width = 8;
+        crowded.world.height = 8;
+        crowded.world.obstacles = vec![[3, 3], [4, 3], [0, 7]];
+        crowded.agents.pursuers = 20;
+        crowded.agents.evaders = 6;
+        crowded.agents.difficulty_min = 2;
+        crowded.agents.difficulty_max = 4;
+        // Fixed evaders, random pursuers, on a seed where no pursuer was drawn onto them.
+        let mut fixed = Scenario::paper();
+        fixed.agents.evader_cells = Some((1..=9).map(|i| [10 * i, 10 * i]).collect());
+        assert!(distinct_start(&fixed));
+        let hashes = [paper, small, crowded, fixed].map(|s| scripted(&s, 300).trajectory_hash);
+        assert_eq!(
+            hashes,
+            [
+                "d8f137c3f061833e04fe354badde187757a5ddb5d39a6d722707621d34c7497f",
+                "a96e06763f9b2068c11c6da67f1e3c4f504c876f11d4ac762b2f8fff5546a4f4",
+                "7e571929587efa23c3fb106f05c491168bb80d5d32fddb85191213cd58dfcd7b",
+                "fb38eaccdefa1009fd6153fa8797993de7f622f58ad2e6e8e564445645367cb7",
+            ]
+        );
+    }
+}
