@@ -1,8 +1,7 @@
-//! The grid world of the pursuit: geometry, the rules of one iteration (simultaneous moves,
-//! capture by eq. 2), the world's state machine, per-agent seeding, the trajectory hash, the
-//! rule of when a coalition round opens, and the scenario files every node and the runner
-//! share. Pure: no I/O besides reading a
-//! scenario file on request, no clocks.
+//! The grid world of the pursuit: geometry, the rules of one iteration (moves in phases by the
+//! turn order, capture by eq. 2), the world's state machine, per-agent seeding, the trajectory
+//! hash, the rule of when a coalition round opens, and the scenario files every node and the
+//! runner share. Pure: no I/O besides reading a scenario file on request, no clocks.
 
 pub mod coalition_checks;
 pub mod grid;
@@ -13,6 +12,7 @@ pub mod scenario;
 pub mod schedule;
 pub mod seeding;
 pub mod trajectory;
+pub mod turns;
 pub mod view;
 
 pub use grid::{Action, Cell, Grid};
@@ -20,4 +20,5 @@ pub use machine::{Outcome, StepReport, WorldMachine};
 pub use moves::{MoveBook, MoveRejection};
 pub use rules::{CaptureRule, Side, Surroundings};
 pub use scenario::{Case, EvaderPolicy, Scenario, ScenarioError};
+pub use turns::TurnRules;
 pub use view::{EvaderView, StateMismatch, StateView};

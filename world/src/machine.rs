@@ -8,6 +8,7 @@ use crate::rules::{resolve_moves, CaptureRule, Intent, Side, Surroundings};
 use crate::scenario::Scenario;
 use crate::seeding::{agent_rng, Role};
 use crate::trajectory::TrajectoryHasher;
+use crate::turns::TurnRules;
 use pursuit_msgs::{AgentPose, EvaderStatus, WorldState};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -43,7 +44,7 @@ pub struct Outcome {
 pub struct WorldMachine {
     grid: Grid,
     capture: CaptureRule,
-    conflict: crate::scenario::ConflictRule,
+    turns: TurnRules,
     allow_stay: bool,
     evaders_may_stay: bool,
     max_iterations: u64,
@@ -113,7 +114,7 @@ impl WorldMachine {
                 walls_block: w.walls_block,
                 requires_pursuer: w.capture_requires_pursuer,
             },
-            conflict: w.conflict,
+            turns: TurnRules::of(w),
             allow_stay: w.allow_stay,
             evaders_may_stay: w.allow_stay
                 || scenario.evader.policy == crate::scenario::EvaderPolicy::Static,
@@ -144,6 +145,10 @@ impl WorldMachine {
 
     pub fn capture_rule(&self) -> CaptureRule {
         self.capture
+    }
+
+    pub fn turn_rules(&self) -> TurnRules {
+        self.turns
     }
 
     pub fn tick(&self) -> u64 {
@@ -216,7 +221,9 @@ impl WorldMachine {
         }
     }
 
-    /// Applies one tick's moves (missing ones are `stay`) and checks captures. Does nothing
+    /// Applies one tick's moves (missing ones are `stay`) phase by phase in the turn order,
+    /// checking captures as `capture_check` says; an evader captured after a phase does not
+    /// move in a later one, and every capture of the step is dated `tick + 1`. Does nothing
     /// once the episode is finished.
     pub fn step(&mut self, book: &MoveBook) -> StepReport {
         let mut report = StepReport {
@@ -228,60 +235,100 @@ impl WorldMachine {
         }
         report.missing = book.missing();
         self.missed_moves += report.missing.len() as u32;
-        let mut intents = Vec::with_capacity(self.pursuers.len() + self.evaders.len());
-        for (id, c) in self.pursuers.iter().enumerate() {
-            let action = book
-                .action(Side::Pursuer, id as u32)
-                .unwrap_or(Action::Stay);
-            intents.push(Intent {
-                side: Side::Pursuer,
-                id: id as u32,
-                from: *c,
-                action,
-            });
+        let intents = self.intents(book);
+        let captured_at = self.tick + 1;
+        for (phase, sides) in self.turns.phases().iter().enumerate() {
+            // An evader captured after an earlier phase has left the grid and does not move.
+            let moving: Vec<Intent> = intents
+                .iter()
+                .filter(|i| sides.contains(&i.side) && self.is_on_grid(i))
+                .copied()
+                .collect();
+            self.apply_phase(&moving);
+            if self.turns.checks_capture_after(phase) {
+                report.captured.extend(self.capture(captured_at));
+            }
         }
-        let live: Vec<usize> = (0..self.evaders.len())
-            .filter(|&i| self.evaders[i].captured_at.is_none())
-            .collect();
-        for &id in &live {
-            let action = book.action(Side::Evader, id as u32).unwrap_or(Action::Stay);
-            intents.push(Intent {
+        report.captured.sort_unstable();
+        self.tick = captured_at;
+        self.hash_state();
+        report
+    }
+
+    /// Every agent on the grid with its move for the tick (missing ones stay): pursuers by id,
+    /// then live evaders by id.
+    fn intents(&self, book: &MoveBook) -> Vec<Intent> {
+        let pursuers = self.pursuers.iter().enumerate().map(|(id, c)| Intent {
+            side: Side::Pursuer,
+            id: id as u32,
+            from: *c,
+            action: book
+                .action(Side::Pursuer, id as u32)
+                .unwrap_or(Action::Stay),
+        });
+        let evaders = self
+            .evaders
+            .iter()
+            .enumerate()
+            .filter(|(_, e)| e.captured_at.is_none())
+            .map(|(id, e)| Intent {
                 side: Side::Evader,
                 id: id as u32,
-                from: self.evaders[id].cell,
-                action,
+                from: e.cell,
+                action: book.action(Side::Evader, id as u32).unwrap_or(Action::Stay),
             });
-        }
+        pursuers.chain(evaders).collect()
+    }
+
+    fn is_on_grid(&self, intent: &Intent) -> bool {
+        intent.side == Side::Pursuer || self.evaders[intent.id as usize].captured_at.is_none()
+    }
+
+    /// Resolves one phase's moves against where everybody stands now and applies them.
+    fn apply_phase(&mut self, moving: &[Intent]) {
         let mut occupied = vec![false; self.grid.cell_count()];
-        for i in &intents {
-            occupied[self.grid.index(i.from).expect("agents are on the grid")] = true;
+        let live = self.evaders.iter().filter(|e| e.captured_at.is_none());
+        for c in self.pursuers.iter().chain(live.map(|e| &e.cell)) {
+            occupied[self.grid.index(*c).expect("agents are on the grid")] = true;
         }
         let grid = &self.grid;
         let is_occupied = |c: Cell| grid.index(c).is_some_and(|i| occupied[i]);
-        let result = resolve_moves(grid, &is_occupied, &intents, self.conflict, &mut self.rng);
-        let n = self.pursuers.len();
-        self.pursuers.copy_from_slice(&result[..n]);
-        for (k, &id) in live.iter().enumerate() {
-            self.evaders[id].cell = result[n + k];
+        let rules = self.turns;
+        let result = resolve_moves(
+            grid,
+            &is_occupied,
+            moving,
+            rules.conflict,
+            rules.follow,
+            &mut self.rng,
+        );
+        for (intent, cell) in moving.iter().zip(result) {
+            match intent.side {
+                Side::Pursuer => self.pursuers[intent.id as usize] = cell,
+                Side::Evader => self.evaders[intent.id as usize].cell = cell,
+            }
         }
-        self.tick += 1;
+    }
+
+    /// Applies eq. 2 to every live evader where the agents stand now; marks and returns the
+    /// captured ones (they leave the grid).
+    fn capture(&mut self, tick: u64) -> Vec<u32> {
         let mut pursuer_at = vec![false; self.grid.cell_count()];
         for c in &self.pursuers {
             pursuer_at[self.grid.index(*c).expect("on grid")] = true;
         }
         let grid = &self.grid;
         let is_pursuer = |c: Cell| grid.index(c).is_some_and(|i| pursuer_at[i]);
-        for &id in &live {
-            let e = &self.evaders[id];
-            if Surroundings::of(grid, e.cell, &is_pursuer).captures(e.difficulty, self.capture) {
-                report.captured.push(id as u32);
+        let mut captured = Vec::new();
+        for (id, e) in self.evaders.iter_mut().enumerate() {
+            let surrounded =
+                || Surroundings::of(grid, e.cell, &is_pursuer).captures(e.difficulty, self.capture);
+            if e.captured_at.is_none() && surrounded() {
+                e.captured_at = Some(tick);
+                captured.push(id as u32);
             }
         }
-        for &id in &report.captured {
-            self.evaders[id as usize].captured_at = Some(self.tick);
-        }
-        self.hash_state();
-        report
+        captured
     }
 
     pub fn outcome(&self) -> Outcome {
@@ -395,6 +442,150 @@ mod tests {
                 "7e571929587efa23c3fb106f05c491168bb80d5d32fddb85191213cd58dfcd7b",
                 "fb38eaccdefa1009fd6153fa8797993de7f622f58ad2e6e8e564445645367cb7",
             ]
+        );
+    }
+
+    use crate::scenario::{CaptureCheck, TurnOrder};
+
+    /// A world with fixed agents (pursuers `p`, evaders `e` with difficulty `d`) on an open
+    /// `w`×`h` grid, under the given turn rules.
+    fn world(
+        size: (u32, u32),
+        p: &[[i32; 2]],
+        e: &[[i32; 2]],
+        d: u8,
+        order: TurnOrder,
+        check: CaptureCheck,
+    ) -> WorldMachine {
+        let mut s = Scenario::default();
+        (s.world.width, s.world.height) = size;
+        s.world.turn_order = order;
+        s.world.capture_check = check;
+        s.world.conflict = crate::scenario::ConflictRule::Random;
+        s.agents.pursuers = p.len() as u32;
+        s.agents.evaders = e.len() as u32;
+        s.agents.pursuer_cells = Some(p.to_vec());
+        s.agents.evader_cells = Some(e.to_vec());
+        s.agents.evader_difficulties = Some(vec![d; e.len()]);
+        s.validate().unwrap();
+        WorldMachine::new(&s)
+    }
+
+    /// One step with the pursuers' and the evaders' actions by id.
+    fn step(w: &mut WorldMachine, p: &[Action], e: &[Action]) -> StepReport {
+        let mut book = w.move_book();
+        for (id, a) in p.iter().enumerate() {
+            book.set(Side::Pursuer, id as u32, *a);
+        }
+        for (id, a) in e.iter().enumerate() {
+            book.set(Side::Evader, id as u32, *a);
+        }
+        w.step(&book)
+    }
+
+    const END: CaptureCheck = CaptureCheck::EndOfIteration;
+    const EACH: CaptureCheck = CaptureCheck::AfterEachPhase;
+
+    #[test]
+    fn the_first_side_takes_a_contested_cell() {
+        // Pursuer (1,2) and evader (3,2) both step into (2,2).
+        for (order, pursuer, evader) in [
+            (TurnOrder::PursuersFirst, [2, 2], [3, 2]),
+            (TurnOrder::EvadersFirst, [1, 2], [2, 2]),
+        ] {
+            let mut w = world((5, 5), &[[1, 2]], &[[3, 2]], 4, order, END);
+            step(&mut w, &[Action::Right], &[Action::Left]);
+            assert_eq!(
+                w.pursuers()[0],
+                Cell::new(pursuer[0], pursuer[1]),
+                "{order:?}"
+            );
+            assert_eq!(
+                w.evaders()[0].cell,
+                Cell::new(evader[0], evader[1]),
+                "{order:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_second_side_may_enter_a_cell_the_first_vacated() {
+        // The pursuer leaves (2,2) to the right; the evader behind it steps into (2,2).
+        for (order, evader_moved) in [
+            (TurnOrder::Simultaneous, false),
+            (TurnOrder::PursuersFirst, true),
+            (TurnOrder::EvadersFirst, false),
+        ] {
+            let mut w = world((5, 5), &[[2, 2]], &[[1, 2]], 4, order, END);
+            step(&mut w, &[Action::Right], &[Action::Right]);
+            assert_eq!(w.pursuers()[0], Cell::new(3, 2), "{order:?}");
+            let expected = if evader_moved { 2 } else { 1 };
+            assert_eq!(w.evaders()[0].cell, Cell::new(expected, 2), "{order:?}");
+        }
+        // And the other way round: a pursuer follows an evader that moved first.
+        let mut w = world(
+            (5, 5),
+            &[[1, 2]],
+            &[[2, 2]],
+            4,
+            TurnOrder::EvadersFirst,
+            END,
+        );
+        step(&mut w, &[Action::Right], &[Action::Right]);
+        assert_eq!(
+            (w.pursuers()[0], w.evaders()[0].cell),
+            (Cell::new(2, 2), Cell::new(3, 2))
+        );
+    }
+
+    #[test]
+    fn a_capture_after_the_pursuers_phase_stops_the_evader() {
+        // A d=2 evader in the corner; a pursuer steps next to it while it tries to leave.
+        let run = |order, check| {
+            let mut w = world((5, 5), &[[2, 0]], &[[0, 0]], 2, order, check);
+            let report = step(&mut w, &[Action::Left], &[Action::Down]);
+            (report.captured, w.evaders()[0].clone())
+        };
+        let (captured, e) = run(TurnOrder::PursuersFirst, EACH);
+        assert_eq!(captured, vec![0]);
+        assert_eq!((e.cell, e.captured_at), (Cell::new(0, 0), Some(1)));
+        // Checked only at the end, or with everybody moving at once, the evader got away.
+        for (order, check) in [
+            (TurnOrder::PursuersFirst, END),
+            (TurnOrder::Simultaneous, END),
+            (TurnOrder::Simultaneous, EACH),
+        ] {
+            let (captured, e) = run(order, check);
+            assert!(captured.is_empty(), "{order:?} {check:?}");
+            assert_eq!((e.cell, e.captured_at), (Cell::new(0, 1), None));
+        }
+    }
+
+    #[test]
+    fn a_capture_after_the_evaders_phase_counts_before_the_pursuers_move() {
+        // The evader steps to the top edge beside a pursuer, which then steps away.
+        let run = |check| {
+            let mut w = world(
+                (5, 5),
+                &[[2, 0]],
+                &[[1, 1]],
+                2,
+                TurnOrder::EvadersFirst,
+                check,
+            );
+            let report = step(&mut w, &[Action::Down], &[Action::Up]);
+            assert_eq!(w.pursuers()[0], Cell::new(2, 1));
+            (report.captured, w.evaders()[0].clone())
+        };
+        let (captured, e) = run(EACH);
+        assert_eq!(
+            (captured, e.cell, e.captured_at),
+            (vec![0], Cell::new(1, 0), Some(1))
+        );
+        let (captured, e) = run(END);
+        assert_eq!(
+            (captured, e.cell, e.captured_at),
+            (vec![], Cell::new(1, 0), None)
         );
     }
 }

@@ -1,15 +1,18 @@
-//! The rules of one iteration: simultaneous moves and capture (eq. 2).
+//! The rules of one phase of moves, and capture (eq. 2). Which agents move in which phase,
+//! and when eq. 2 is checked, is [`crate::turns`].
 //!
-//! Move rule (documented in docs/REPRODUCTION.md): every agent picks an action at the same
-//! time. A move succeeds only into a cell that is in the grid, not an obstacle and empty at
-//! the start of the iteration; so nobody follows into a cell being vacated, which rules out
-//! swaps and chains without further cases. When several agents pick the same empty cell, one
-//! of them gets it (by [`ConflictRule`]) and the others stay. An agent whose move fails stays.
+//! Move rule (documented in docs/REPRODUCTION.md): the agents of a phase act at the same time.
+//! A move succeeds only into a cell that is in the grid and not an obstacle, and that is empty
+//! at the start of the phase — or, with `world.follow`, vacated by a move of the same phase.
+//! Without `follow` nobody follows into a cell being vacated, which rules out swaps and
+//! chains without further cases; with it chains resolve and swaps and cycles still never do.
+//! When several agents pick the same cell, one of them gets it (by [`ConflictRule`]) and the
+//! others stay. An agent whose move fails stays.
 
 use crate::grid::{Action, Cell, Grid};
 use crate::scenario::ConflictRule;
 use rand::Rng;
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
 /// Which side an agent is on; matters for conflict resolution and capture.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -27,28 +30,67 @@ pub struct Intent {
     pub action: Action,
 }
 
-/// Resolves simultaneous moves. `occupied` must hold the cell of every agent on the grid
-/// (including those not moving). Returns each intent's resulting cell, in input order.
-/// Draws from `rng` only for contested cells, in increasing order of the contested cell, so
-/// the result depends on the intents and the generator alone, not on arrival order.
+/// Resolves the moves of one phase (with `simultaneous` turns, the whole iteration).
+/// `occupied` must hold the cell of every agent on the grid, in this phase or not. Returns
+/// each intent's resulting cell, in input order.
+///
+/// A move aims at the neighbouring cell; it fails at once if that is outside the grid or an
+/// obstacle. Each cell that can be entered goes to one contender by the conflict rule. The
+/// winner gets it if it was empty at the phase's start, or — with `follow` — if its occupant
+/// moves out in this phase. That is a fixpoint: moves into empty cells succeed, which frees
+/// the cells they left, whose winners then succeed, and so on; a chain ending in an empty
+/// cell resolves, while a cycle (a swap is a 2-cycle) has no member that can start, so none
+/// of it moves. Draws from `rng` only for contested cells, in increasing order of the cell,
+/// so the result depends on the intents and the generator alone, not on arrival order.
 pub fn resolve_moves<R: Rng>(
     grid: &Grid,
     occupied: &dyn Fn(Cell) -> bool,
     intents: &[Intent],
     rule: ConflictRule,
+    follow: bool,
     rng: &mut R,
 ) -> Vec<Cell> {
-    let mut result: Vec<Cell> = intents.iter().map(|i| i.from).collect();
+    let targets: Vec<Option<Cell>> = intents.iter().map(|i| target(grid, i)).collect();
+    // The cells this phase's movers try to leave: with `follow` they may be entered.
+    let leaving: HashSet<Cell> = if follow {
+        intents
+            .iter()
+            .zip(&targets)
+            .filter(|(_, t)| t.is_some())
+            .map(|(i, _)| i.from)
+            .collect()
+    } else {
+        HashSet::new()
+    };
+    let enterable = |c: Cell| !occupied(c) || leaving.contains(&c);
+    let winners = contest_winners(intents, &targets, &enterable, rule, rng);
+    settle(intents, &winners, occupied)
+}
+
+/// Where an intent's move leads, if it is a move at all and the cell is terrain one may
+/// stand on.
+fn target(grid: &Grid, intent: &Intent) -> Option<Cell> {
+    let to = intent.from.step(intent.action);
+    (to != intent.from && grid.is_free(to)).then_some(to)
+}
+
+/// One winner per enterable target cell, by the conflict rule.
+fn contest_winners<R: Rng>(
+    intents: &[Intent],
+    targets: &[Option<Cell>],
+    enterable: &dyn Fn(Cell) -> bool,
+    rule: ConflictRule,
+    rng: &mut R,
+) -> HashMap<Cell, usize> {
     let mut wanted: HashMap<Cell, Vec<usize>> = HashMap::new();
-    for (k, intent) in intents.iter().enumerate() {
-        let to = intent.from.step(intent.action);
-        if to == intent.from || !grid.is_free(to) || occupied(to) {
-            continue;
+    for (k, to) in targets.iter().enumerate() {
+        if let Some(to) = to.filter(|c| enterable(*c)) {
+            wanted.entry(to).or_default().push(k);
         }
-        wanted.entry(to).or_default().push(k);
     }
     let mut contested: Vec<(Cell, Vec<usize>)> = wanted.into_iter().collect();
     contested.sort_by_key(|(c, _)| (c.y, c.x));
+    let mut winners = HashMap::with_capacity(contested.len());
     for (cell, mut who) in contested {
         // Canonical order of contenders, independent of the order intents arrived in.
         who.sort_by_key(|&k| (intents[k].side, intents[k].id));
@@ -62,7 +104,31 @@ pub fn resolve_moves<R: Rng>(
             };
             preferred[rng.random_range(0..preferred.len())]
         };
-        result[winner] = cell;
+        winners.insert(cell, winner);
+    }
+    winners
+}
+
+/// The fixpoint of successful moves: start from the winners of cells empty at the phase's
+/// start; each success frees the cell it left for that cell's winner. Every cell has one
+/// winner and every agent leaves one cell, so this visits each intent at most once, and the
+/// set reached does not depend on the visiting order.
+fn settle(
+    intents: &[Intent],
+    winners: &HashMap<Cell, usize>,
+    occupied: &dyn Fn(Cell) -> bool,
+) -> Vec<Cell> {
+    let mut result: Vec<Cell> = intents.iter().map(|i| i.from).collect();
+    let mut ready: Vec<(Cell, usize)> = winners
+        .iter()
+        .filter(|(c, _)| !occupied(**c))
+        .map(|(c, k)| (*c, *k))
+        .collect();
+    while let Some((cell, k)) = ready.pop() {
+        result[k] = cell;
+        if let Some(&next) = winners.get(&intents[k].from) {
+            ready.push((intents[k].from, next));
+        }
     }
     result
 }
@@ -81,8 +147,9 @@ fn filter_side(who: &[usize], intents: &[Intent], side: Side) -> Vec<usize> {
 }
 
 /// The action that keeps an agent in place: `Stay` where allowed, else a move into a wall,
-/// obstacle or occupied cell (which the move rule turns into staying). `None` when stay is
-/// not allowed and every neighbour is free: the agent must move.
+/// obstacle or occupied cell (which the default move rule turns into staying; with `follow`
+/// or a sequential turn order the occupant may leave first and let the agent in). `None`
+/// when stay is not allowed and every neighbour is free: the agent must move.
 pub fn hold_action(
     grid: &Grid,
     at: Cell,
@@ -99,7 +166,8 @@ pub fn hold_action(
 }
 
 /// The moves that can succeed from `at`: into free cells not occupied at the start of the
-/// iteration (the evaders' "legal moves").
+/// iteration (the evaders' "legal moves"; `follow` and sequential turn orders may let a few
+/// more succeed).
 pub fn open_moves(grid: &Grid, at: Cell, occupied: &dyn Fn(Cell) -> bool) -> Vec<Action> {
     Action::MOVES
         .into_iter()
@@ -268,6 +336,7 @@ mod tests {
             &|c| occ.contains(&c),
             &intents,
             ConflictRule::Random,
+            false,
             &mut rng,
         );
         assert_eq!(out, vec![Cell::new(0, 0), Cell::new(1, 1), Cell::new(1, 2)]);
@@ -289,6 +358,7 @@ mod tests {
                 &|c| occ.contains(&c),
                 &intents,
                 ConflictRule::Random,
+                false,
                 &mut rng,
             );
             assert_eq!(out[0], Cell::new(0, 0));
@@ -300,6 +370,7 @@ mod tests {
                 &|c| occ.contains(&c),
                 &intents,
                 ConflictRule::PursuersFirst,
+                false,
                 &mut rng,
             );
             assert_eq!(out[1], Cell::new(2, 0));
@@ -309,6 +380,7 @@ mod tests {
                 &|c| occ.contains(&c),
                 &intents,
                 ConflictRule::EvadersFirst,
+                false,
                 &mut rng,
             );
             assert_eq!(out[2], Cell::new(2, 0));
@@ -326,8 +398,157 @@ mod tests {
             &|c| occ.contains(&c),
             &swap,
             ConflictRule::Random,
+            false,
             &mut rng,
         );
         assert_eq!(out, vec![Cell::new(0, 0), Cell::new(1, 0)]);
+    }
+
+    /// Resolves `intents` with every intent's start cell occupied (and `extra` cells too).
+    fn resolve(
+        grid: &Grid,
+        intents: &[Intent],
+        extra: &[Cell],
+        rule: ConflictRule,
+        follow: bool,
+        seed: u64,
+    ) -> Vec<Cell> {
+        let occ: Vec<Cell> = intents
+            .iter()
+            .map(|i| i.from)
+            .chain(extra.iter().copied())
+            .collect();
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        resolve_moves(grid, &|c| occ.contains(&c), intents, rule, follow, &mut rng)
+    }
+
+    fn cells(xy: &[(i32, i32)]) -> Vec<Cell> {
+        xy.iter().map(|&(x, y)| Cell::new(x, y)).collect()
+    }
+
+    #[test]
+    fn follow_resolves_chains_into_a_free_cell() {
+        // A → B's cell → C's cell → (3,0), empty.
+        let g = Grid::new(4, 1);
+        let chain: Vec<Intent> = (0..3)
+            .map(|x| intent(Side::Pursuer, x as u32, Cell::new(x, 0), Action::Right))
+            .collect();
+        let r = ConflictRule::Random;
+        assert_eq!(
+            resolve(&g, &chain, &[], r, true, 0),
+            cells(&[(1, 0), (2, 0), (3, 0)])
+        );
+        // Without follow only the head moves.
+        assert_eq!(
+            resolve(&g, &chain, &[], r, false, 0),
+            cells(&[(0, 0), (1, 0), (3, 0)])
+        );
+        // A chain that ends in an occupied cell whose occupant stays does not move at all.
+        let g = Grid::new(5, 1);
+        let blocked = resolve(&g, &chain, &[Cell::new(3, 0)], r, true, 0);
+        assert_eq!(blocked, cells(&[(0, 0), (1, 0), (2, 0)]));
+        // Nor one whose head runs into a wall or an obstacle.
+        let g = Grid::new(3, 1);
+        assert_eq!(
+            resolve(&g, &chain, &[], r, true, 0),
+            cells(&[(0, 0), (1, 0), (2, 0)])
+        );
+    }
+
+    #[test]
+    fn follow_never_resolves_swaps_or_cycles() {
+        let r = ConflictRule::Random;
+        let g = Grid::new(2, 1);
+        let swap = [
+            intent(Side::Pursuer, 0, Cell::new(0, 0), Action::Right),
+            intent(Side::Evader, 0, Cell::new(1, 0), Action::Left),
+        ];
+        assert_eq!(
+            resolve(&g, &swap, &[], r, true, 0),
+            cells(&[(0, 0), (1, 0)])
+        );
+        // The grid is bipartite, so the shortest cycle beyond a swap is a 2×2 rotation.
+        let g = Grid::new(3, 2);
+        let mut rotation = vec![
+            intent(Side::Pursuer, 0, Cell::new(0, 0), Action::Right),
+            intent(Side::Pursuer, 1, Cell::new(1, 0), Action::Down),
+            intent(Side::Pursuer, 2, Cell::new(1, 1), Action::Left),
+            intent(Side::Evader, 0, Cell::new(0, 1), Action::Up),
+        ];
+        let still: Vec<Cell> = rotation.iter().map(|i| i.from).collect();
+        assert_eq!(resolve(&g, &rotation, &[], r, true, 0), still);
+        // A follower queued behind the cycle does not move either, whoever wins its cell.
+        rotation.push(intent(Side::Evader, 1, Cell::new(2, 1), Action::Left));
+        for seed in 0..10 {
+            let mut still = still.clone();
+            still.push(Cell::new(2, 1));
+            assert_eq!(resolve(&g, &rotation, &[], r, true, seed), still);
+        }
+    }
+
+    #[test]
+    fn follow_keeps_one_winner_per_cell() {
+        // A (pursuer) and C (evader) both want B's cell while B moves on into a free cell.
+        let g = Grid::new(3, 2);
+        let intents = [
+            intent(Side::Pursuer, 0, Cell::new(0, 0), Action::Right),
+            intent(Side::Pursuer, 1, Cell::new(1, 0), Action::Right),
+            intent(Side::Evader, 0, Cell::new(1, 1), Action::Up),
+        ];
+        let pf = resolve(&g, &intents, &[], ConflictRule::PursuersFirst, true, 0);
+        assert_eq!(pf, cells(&[(1, 0), (2, 0), (1, 1)]));
+        let ef = resolve(&g, &intents, &[], ConflictRule::EvadersFirst, true, 0);
+        assert_eq!(ef, cells(&[(0, 0), (2, 0), (1, 0)]));
+        // If B loses its own contest, nobody follows it.
+        let mut lost = intents.to_vec();
+        lost.push(intent(Side::Evader, 1, Cell::new(2, 1), Action::Up));
+        let out = resolve(&g, &lost, &[], ConflictRule::EvadersFirst, true, 0);
+        assert_eq!(out, cells(&[(0, 0), (1, 0), (1, 1), (2, 0)]));
+    }
+
+    #[test]
+    fn results_do_not_depend_on_intent_order() {
+        use rand::seq::SliceRandom;
+        let g = Grid::with_obstacles(6, 5, &[Cell::new(2, 2), Cell::new(4, 1)]);
+        for seed in 0..200u64 {
+            let mut gen = ChaCha8Rng::seed_from_u64(seed);
+            // A crowded grid: about two thirds of the free cells hold an agent.
+            let mut free: Vec<Cell> = (0..g.cell_count())
+                .map(|i| g.cell_at(i))
+                .filter(|c| g.is_free(*c))
+                .collect();
+            free.shuffle(&mut gen);
+            let intents: Vec<Intent> = free[..18]
+                .iter()
+                .enumerate()
+                .map(|(k, c)| {
+                    let side = if k % 3 == 0 {
+                        Side::Evader
+                    } else {
+                        Side::Pursuer
+                    };
+                    intent(side, k as u32, *c, Action::ALL[gen.random_range(0..5)])
+                })
+                .collect();
+            for rule in [
+                ConflictRule::Random,
+                ConflictRule::PursuersFirst,
+                ConflictRule::EvadersFirst,
+            ] {
+                for follow in [false, true] {
+                    let base = resolve(&g, &intents, &[], rule, follow, seed);
+                    let mut shuffled: Vec<(Intent, Cell)> =
+                        intents.iter().copied().zip(base.iter().copied()).collect();
+                    shuffled.shuffle(&mut gen);
+                    let (order, expected): (Vec<Intent>, Vec<Cell>) = shuffled.into_iter().unzip();
+                    assert_eq!(resolve(&g, &order, &[], rule, follow, seed), expected);
+                    let mut ends = base.clone();
+                    ends.sort_by_key(|c| (c.y, c.x));
+                    ends.dedup();
+                    assert_eq!(ends.len(), base.len(), "two agents share a cell");
+                    assert!(base.iter().all(|c| g.is_free(*c)));
+                }
+            }
+        }
     }
 }

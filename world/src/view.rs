@@ -4,6 +4,7 @@
 use crate::grid::{Cell, Grid};
 use crate::rules::CaptureRule;
 use crate::scenario::Scenario;
+use crate::turns::TurnRules;
 use pursuit_msgs::WorldState;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -21,6 +22,9 @@ pub struct StateView {
     pub grid: Grid,
     pub capture: CaptureRule,
     pub allow_stay: bool,
+    /// How the moves chosen from this state will take effect (turn order, following, when
+    /// eq. 2 is checked): the state is the same for every agent whatever the order.
+    pub turns: TurnRules,
     /// Pursuer cells by id.
     pub pursuers: Vec<Cell>,
     pub evaders: Vec<EvaderView>,
@@ -96,6 +100,7 @@ impl StateView {
                 requires_pursuer: scenario.world.capture_requires_pursuer,
             },
             allow_stay: scenario.world.allow_stay,
+            turns: TurnRules::of(&scenario.world),
             pursuers,
             evaders,
             occupancy,

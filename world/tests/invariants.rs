@@ -1,9 +1,11 @@
 //! Properties of the world's rules that hold whatever the agents do: every agent moves at most
 //! one cell per iteration, no two agents ever share a cell, nobody stands on an obstacle or off
-//! the grid, and a captured evader never moves again.
+//! the grid, and a captured evader never moves again — under every combination of the turn
+//! rules.
 
 use proptest::prelude::*;
 use pursuit_msgs::Move;
+use world::scenario::{CaptureCheck, TurnOrder};
 use world::{Action, Cell, Scenario, Side, WorldMachine};
 
 fn scenario(
@@ -36,6 +38,21 @@ fn scenario(
     s.validate().ok().map(|_| s)
 }
 
+/// One of the twelve combinations of turn order, following and capture check.
+fn set_turn_rules(s: &mut Scenario, rules: u8) {
+    s.world.turn_order = match rules % 3 {
+        0 => TurnOrder::Simultaneous,
+        1 => TurnOrder::PursuersFirst,
+        _ => TurnOrder::EvadersFirst,
+    };
+    s.world.follow = rules / 3 % 2 == 1;
+    s.world.capture_check = if rules / 6 % 2 == 1 {
+        CaptureCheck::AfterEachPhase
+    } else {
+        CaptureCheck::EndOfIteration
+    };
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(200))]
 
@@ -43,10 +60,11 @@ proptest! {
     fn moves_keep_the_world_consistent(
         width in 2u32..9, height in 2u32..9, pursuers in 1u32..10, evaders in 1u32..5,
         obstacles in proptest::collection::vec([0i32..9, 0i32..9], 0..6),
-        seed in any::<u64>(), conflict in any::<u8>(),
+        seed in any::<u64>(), conflict in any::<u8>(), rules in 0u8..12,
         actions in proptest::collection::vec(0u8..5, 60 * 14),
     ) {
-        let Some(s) = scenario(width, height, pursuers, evaders, obstacles, seed, conflict) else { return Ok(()) };
+        let Some(mut s) = scenario(width, height, pursuers, evaders, obstacles, seed, conflict) else { return Ok(()) };
+        set_turn_rules(&mut s, rules);
         let mut w = WorldMachine::new(&s);
         let mut next = actions.into_iter().cycle();
         let mut captured_cells: Vec<Option<Cell>> = vec![None; evaders as usize];

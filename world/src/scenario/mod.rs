@@ -15,7 +15,7 @@ pub use error::ScenarioError;
 pub use evader::{EvaderConfig, EvaderPolicy};
 pub use organizer::{Case, DbscanConfig, KmeansConfig, OrganizerConfig, PayoffConfig, SofmConfig};
 pub use pursuer::{PursuerConfig, QLearningConfig};
-pub use world::{ConflictRule, WorldConfig};
+pub use world::{CaptureCheck, ConflictRule, TurnOrder, WorldConfig};
 
 use serde::{Deserialize, Serialize};
 use std::path::Path;

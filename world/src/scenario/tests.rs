@@ -102,3 +102,29 @@ fn resolve_applies_overrides_and_words_errors_in_one_line() {
     assert!(e.contains("world.width"), "{e}");
     assert!(!e.contains('\n'));
 }
+
+#[test]
+fn turn_rules_parse_and_name_their_field() {
+    let s = Scenario::from_toml(
+        "[world]\nturn_order = \"evaders_first\"\nfollow = true\ncapture_check = \"after_each_phase\"",
+    )
+    .unwrap();
+    assert_eq!(s.world.turn_order, TurnOrder::EvadersFirst);
+    assert!(s.world.follow);
+    assert_eq!(s.world.capture_check, CaptureCheck::AfterEachPhase);
+    assert_eq!(Scenario::from_toml(&s.to_toml()).unwrap(), s);
+    let p = Scenario::paper();
+    assert_eq!(p.world.turn_order, TurnOrder::Simultaneous);
+    assert!(!p.world.follow);
+    assert_eq!(p.world.capture_check, CaptureCheck::EndOfIteration);
+    assert_eq!(p, Scenario::default(), "paper.toml spells out the defaults");
+    for (text, field) in [
+        ("[world]\nturn_order = \"round_robin\"", "world.turn_order"),
+        ("[world]\nfollow = \"yes\"", "world.follow"),
+        ("[world]\ncapture_check = \"never\"", "world.capture_check"),
+    ] {
+        let e = err(text);
+        assert_eq!(e.field, field, "{text}: {e}");
+        assert!(!e.to_string().contains('\n'), "{e}");
+    }
+}

@@ -13,6 +13,36 @@ pub enum ConflictRule {
     EvadersFirst,
 }
 
+/// In what order the two sides' moves take effect within one iteration (the paper does not
+/// say). Every agent still decides from the state published for the tick — the lockstep
+/// protocol has no other state to offer — so a sequential order changes only how the chosen
+/// moves are resolved, in two phases: the first side's against the occupancy at the
+/// iteration's start, the second side's against the occupancy after the first phase.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TurnOrder {
+    /// One phase: everybody moves at once (the default, and the historical rule).
+    #[default]
+    Simultaneous,
+    /// The pursuers' moves take effect first, then the evaders'.
+    PursuersFirst,
+    /// The evaders' moves take effect first, then the pursuers'.
+    EvadersFirst,
+}
+
+/// When eq. 2 is checked within an iteration.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CaptureCheck {
+    /// Once, after every phase has moved (the default).
+    #[default]
+    EndOfIteration,
+    /// After each phase of a sequential turn order: an evader captured after the first
+    /// phase does not move in the second. With `simultaneous` there is one phase, so this is
+    /// the same as `end_of_iteration`.
+    AfterEachPhase,
+}
+
 /// `[world]`: the grid and the movement and capture rules.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -31,6 +61,13 @@ pub struct WorldConfig {
     pub capture_requires_pursuer: bool,
     /// Whether agents may choose `stay` (off in the paper: A = {up, down, left, right}).
     pub allow_stay: bool,
+    /// The order the sides' moves take effect in (see [`TurnOrder`]).
+    pub turn_order: TurnOrder,
+    /// Whether, within one phase, a move into a cell vacated in that same phase succeeds
+    /// (chains of followers resolve; swaps and cycles never do). Off: a move succeeds only
+    /// into a cell empty at the phase's start.
+    pub follow: bool,
+    pub capture_check: CaptureCheck,
 }
 
 impl Default for WorldConfig {
@@ -44,6 +81,9 @@ impl Default for WorldConfig {
             walls_block: true,
             capture_requires_pursuer: true,
             allow_stay: false,
+            turn_order: TurnOrder::Simultaneous,
+            follow: false,
+            capture_check: CaptureCheck::EndOfIteration,
         }
     }
 }
