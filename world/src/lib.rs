@@ -7,6 +7,7 @@ pub mod coalition_checks;
 pub mod grid;
 pub mod machine;
 pub mod moves;
+pub mod placement;
 pub mod rules;
 pub mod scenario;
 pub mod schedule;

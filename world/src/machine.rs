@@ -4,6 +4,7 @@
 
 use crate::grid::{Action, Cell, Grid};
 use crate::moves::MoveBook;
+use crate::placement::{place, Start};
 use crate::rules::{resolve_moves, CaptureRule, Intent, Side, Surroundings};
 use crate::scenario::Scenario;
 use crate::seeding::{agent_rng, Role};
@@ -57,49 +58,23 @@ pub struct WorldMachine {
 }
 
 impl WorldMachine {
-    /// Places the agents (fixed cells from the scenario, or distinct free cells drawn from the
-    /// world's generator: pursuers first, then evaders, then the evaders' difficulties).
+    /// Places the agents (see [`crate::placement`]: fixed cells from the scenario, or distinct
+    /// free cells drawn from the world's generator, pursuers first, then evaders), then draws
+    /// the evaders' difficulties.
     pub fn new(scenario: &Scenario) -> Self {
         let w = &scenario.world;
         let obstacles: Vec<Cell> = w.obstacles.iter().map(|[x, y]| Cell::new(*x, *y)).collect();
         let grid = Grid::with_obstacles(w.width, w.height, &obstacles);
         let mut rng = agent_rng(scenario.seed, Role::World, 0);
         let a = &scenario.agents;
-        let mut taken = vec![false; grid.cell_count()];
-        for c in &obstacles {
-            taken[grid.index(*c).expect("validated")] = true;
-        }
-        let mut place =
-            |fixed: &Option<Vec<[i32; 2]>>, n: u32, rng: &mut ChaCha8Rng| -> Vec<Cell> {
-                match fixed {
-                    Some(cells) => cells
-                        .iter()
-                        .map(|[x, y]| {
-                            let c = Cell::new(*x, *y);
-                            taken[grid.index(c).expect("validated")] = true;
-                            c
-                        })
-                        .collect(),
-                    None => (0..n)
-                        .map(|_| loop {
-                            let i = rng.random_range(0..grid.cell_count());
-                            if !taken[i] {
-                                taken[i] = true;
-                                break grid.cell_at(i);
-                            }
-                        })
-                        .collect(),
-                }
-            };
-        let pursuers = place(&a.pursuer_cells, a.pursuers, &mut rng);
-        let evader_cells = place(&a.evader_cells, a.evaders, &mut rng);
+        let Start { pursuers, evaders } = place(&grid, a, &mut rng);
         let difficulties: Vec<u8> = match &a.evader_difficulties {
             Some(ds) => ds.clone(),
             None => (0..a.evaders)
                 .map(|_| rng.random_range(a.difficulty_min..=a.difficulty_max))
                 .collect(),
         };
-        let evaders = evader_cells
+        let evaders = evaders
             .into_iter()
             .zip(difficulties)
             .map(|(cell, difficulty)| EvaderSlot {
@@ -446,6 +421,22 @@ mod tests {
     }
 
     use crate::scenario::{CaptureCheck, TurnOrder};
+
+    #[test]
+    fn random_pursuers_never_start_on_fixed_evaders() {
+        // Seed 6 once drew pursuer 18 onto evader 4's (50,50): the fixed evader cells were
+        // only marked taken after the random pursuers had been drawn.
+        let mut s = Scenario::paper();
+        s.seed = 6;
+        s.agents.evader_cells = Some((1..=9).map(|i| [10 * i, 10 * i]).collect());
+        assert!(distinct_start(&s));
+        let w = WorldMachine::new(&s);
+        assert_eq!(w.evaders()[4].cell, Cell::new(50, 50));
+        for seed in 0..50 {
+            s.seed = seed;
+            assert!(distinct_start(&s), "seed {seed}");
+        }
+    }
 
     /// A world with fixed agents (pursuers `p`, evaders `e` with difficulty `d`) on an open
     /// `w`×`h` grid, under the given turn rules.
