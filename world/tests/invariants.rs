@@ -1,11 +1,11 @@
 //! Properties of the world's rules that hold whatever the agents do: every agent moves at most
 //! one cell per iteration, no two agents ever share a cell, nobody stands on an obstacle or off
 //! the grid, and a captured evader never moves again — under every combination of the turn
-//! rules.
+//! rules, with uniform and clustered evaders.
 
 use proptest::prelude::*;
 use pursuit_msgs::Move;
-use world::scenario::{CaptureCheck, TurnOrder};
+use world::scenario::{CaptureCheck, EvaderPlacement, TurnOrder};
 use world::{Action, Cell, Scenario, Side, WorldMachine};
 
 fn scenario(
@@ -38,8 +38,9 @@ fn scenario(
     s.validate().ok().map(|_| s)
 }
 
-/// One of the twelve combinations of turn order, following and capture check.
-fn set_turn_rules(s: &mut Scenario, rules: u8) {
+/// One of the twelve combinations of turn order, following and capture check, with uniform
+/// or clustered evaders.
+fn set_rules(s: &mut Scenario, rules: u8) {
     s.world.turn_order = match rules % 3 {
         0 => TurnOrder::Simultaneous,
         1 => TurnOrder::PursuersFirst,
@@ -51,6 +52,11 @@ fn set_turn_rules(s: &mut Scenario, rules: u8) {
     } else {
         CaptureCheck::EndOfIteration
     };
+    if rules / 12 % 2 == 1 {
+        s.agents.evader_placement = EvaderPlacement::Clustered;
+        s.agents.evader_clusters = 2;
+        s.agents.cluster_spread = 1.5;
+    }
 }
 
 proptest! {
@@ -60,12 +66,16 @@ proptest! {
     fn moves_keep_the_world_consistent(
         width in 2u32..9, height in 2u32..9, pursuers in 1u32..10, evaders in 1u32..5,
         obstacles in proptest::collection::vec([0i32..9, 0i32..9], 0..6),
-        seed in any::<u64>(), conflict in any::<u8>(), rules in 0u8..12,
+        seed in any::<u64>(), conflict in any::<u8>(), rules in 0u8..24,
         actions in proptest::collection::vec(0u8..5, 60 * 14),
     ) {
         let Some(mut s) = scenario(width, height, pursuers, evaders, obstacles, seed, conflict) else { return Ok(()) };
-        set_turn_rules(&mut s, rules);
+        set_rules(&mut s, rules);
         let mut w = WorldMachine::new(&s);
+        let start: std::collections::HashSet<Cell> =
+            w.pursuers().iter().copied().chain(w.evaders().iter().map(|e| e.cell)).collect();
+        prop_assert_eq!(start.len(), (pursuers + evaders) as usize, "agents share a start cell");
+        prop_assert!(start.iter().all(|c| w.grid().is_free(*c)));
         let mut next = actions.into_iter().cycle();
         let mut captured_cells: Vec<Option<Cell>> = vec![None; evaders as usize];
         while !w.is_finished() {

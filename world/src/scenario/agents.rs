@@ -2,7 +2,21 @@ use super::error::{check, ScenarioError};
 use super::world::WorldConfig;
 use serde::{Deserialize, Serialize};
 
-/// `[agents]`: how many of each, their difficulties, and optionally fixed start cells.
+/// How the world draws the evaders' start cells when `evader_cells` does not fix them.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EvaderPlacement {
+    /// Distinct free cells drawn uniformly (the default; the paper's evaders are "randomly
+    /// placed").
+    #[default]
+    Uniform,
+    /// Groups of evaders around `evader_clusters` centres, `cluster_spread` cells wide: the
+    /// "grouped evaders" the paper's clustering is meant for.
+    Clustered,
+}
+
+/// `[agents]`: how many of each, their difficulties, and fixed start cells or how the
+/// evaders' cells are drawn.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct AgentsConfig {
@@ -16,6 +30,12 @@ pub struct AgentsConfig {
     /// Fixed start cells (`[x, y]`); otherwise distinct free cells drawn by the world.
     pub pursuer_cells: Option<Vec<[i32; 2]>>,
     pub evader_cells: Option<Vec<[i32; 2]>>,
+    pub evader_placement: EvaderPlacement,
+    /// Clustered placement: how many centres (evader i joins centre i mod k).
+    pub evader_clusters: u32,
+    /// Clustered placement: the standard deviation, in cells, of each coordinate's offset
+    /// from the evader's centre.
+    pub cluster_spread: f64,
 }
 
 impl Default for AgentsConfig {
@@ -28,6 +48,9 @@ impl Default for AgentsConfig {
             evader_difficulties: None,
             pursuer_cells: None,
             evader_cells: None,
+            evader_placement: EvaderPlacement::Uniform,
+            evader_clusters: 3,
+            cluster_spread: 5.0,
         }
     }
 }
@@ -79,6 +102,7 @@ impl AgentsConfig {
                 )?;
             }
         }
+        self.validate_clusters()?;
         let free = u64::from(world.width) * u64::from(world.height) - world.obstacle_count() as u64;
         let agents = u64::from(self.pursuers) + u64::from(self.evaders);
         check(agents <= free, "agents.pursuers", || {
@@ -107,5 +131,28 @@ impl AgentsConfig {
             }
         }
         Ok(())
+    }
+
+    /// The cluster keys are checked whatever the placement, so a bad value never lies in
+    /// wait for the day someone switches to `clustered`.
+    fn validate_clusters(&self) -> Result<(), ScenarioError> {
+        check(
+            (1..=MAX_AGENTS).contains(&self.evader_clusters),
+            "agents.evader_clusters",
+            || format!("must be in 1..={MAX_AGENTS} (got {})", self.evader_clusters),
+        )?;
+        check(
+            self.cluster_spread.is_finite() && self.cluster_spread > 0.0,
+            "agents.cluster_spread",
+            || format!("must be finite and > 0 (got {})", self.cluster_spread),
+        )?;
+        check(
+            self.evader_placement == EvaderPlacement::Uniform || self.evader_cells.is_none(),
+            "agents.evader_placement",
+            || {
+                "\"clustered\" draws the evaders' cells; it cannot be used with agents.evader_cells"
+                    .into()
+            },
+        )
     }
 }

@@ -10,7 +10,7 @@ mod organizer;
 mod pursuer;
 mod world;
 
-pub use agents::AgentsConfig;
+pub use agents::{AgentsConfig, EvaderPlacement};
 pub use error::ScenarioError;
 pub use evader::{EvaderConfig, EvaderPolicy};
 pub use organizer::{Case, DbscanConfig, KmeansConfig, OrganizerConfig, PayoffConfig, SofmConfig};

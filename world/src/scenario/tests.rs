@@ -128,3 +128,41 @@ fn turn_rules_parse_and_name_their_field() {
         assert!(!e.to_string().contains('\n'), "{e}");
     }
 }
+
+#[test]
+fn evader_placement_parses_and_names_its_field() {
+    let s = Scenario::from_toml(
+        "[agents]\nevader_placement = \"clustered\"\nevader_clusters = 2\ncluster_spread = 1.5",
+    )
+    .unwrap();
+    assert_eq!(s.agents.evader_placement, EvaderPlacement::Clustered);
+    assert_eq!(
+        (s.agents.evader_clusters, s.agents.cluster_spread),
+        (2, 1.5)
+    );
+    assert_eq!(Scenario::from_toml(&s.to_toml()).unwrap(), s);
+    assert_eq!(
+        Scenario::paper().agents.evader_placement,
+        EvaderPlacement::Uniform
+    );
+    for (text, field) in [
+        (
+            "[agents]\nevader_placement = \"grid\"",
+            "agents.evader_placement",
+        ),
+        ("[agents]\nevader_clusters = 0", "agents.evader_clusters"),
+        ("[agents]\nevader_clusters = -1", "agents.evader_clusters"),
+        ("[agents]\ncluster_spread = 0.0", "agents.cluster_spread"),
+        ("[agents]\ncluster_spread = -2.0", "agents.cluster_spread"),
+        ("[agents]\ncluster_spread = nan", "agents.cluster_spread"),
+        ("[agents]\ncluster_spread = inf", "agents.cluster_spread"),
+        (
+            "[agents]\nevaders = 1\nevader_cells = [[1, 1]]\nevader_placement = \"clustered\"",
+            "agents.evader_placement",
+        ),
+    ] {
+        let e = err(text);
+        assert_eq!(e.field, field, "{text}: {e}");
+        assert!(!e.to_string().contains('\n'), "{e}");
+    }
+}
