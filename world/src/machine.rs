@@ -221,7 +221,7 @@ impl WorldMachine {
                 .collect();
             self.apply_phase(&moving);
             if self.turns.checks_capture_after(phase) {
-                report.captured.extend(self.capture(captured_at));
+                report.captured.extend(self.check_captures(captured_at));
             }
         }
         report.captured.sort_unstable();
@@ -287,7 +287,7 @@ impl WorldMachine {
 
     /// Applies eq. 2 to every live evader where the agents stand now; marks and returns the
     /// captured ones (they leave the grid).
-    fn capture(&mut self, tick: u64) -> Vec<u32> {
+    fn check_captures(&mut self, tick: u64) -> Vec<u32> {
         let mut pursuer_at = vec![false; self.grid.cell_count()];
         for c in &self.pursuers {
             pursuer_at[self.grid.index(*c).expect("on grid")] = true;
