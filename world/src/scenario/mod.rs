@@ -10,7 +10,7 @@ mod organizer;
 mod pursuer;
 mod world;
 
-pub use agents::AgentsConfig;
+pub use agents::{AgentsConfig, EvaderPlacement};
 pub use error::ScenarioError;
 pub use evader::{EvaderConfig, EvaderPolicy, LearningConfig};
 pub use organizer::{
@@ -18,7 +18,7 @@ pub use organizer::{
     SofmConfig,
 };
 pub use pursuer::{CaptureStep, MapUse, PursuerConfig, QLearningConfig, Split};
-pub use world::{ConflictRule, WorldConfig};
+pub use world::{CaptureCheck, ConflictRule, TurnOrder, WorldConfig};
 
 use serde::{Deserialize, Serialize};
 use std::path::Path;
