@@ -5,6 +5,7 @@
 pub mod bench;
 pub mod bound;
 pub mod episode;
+pub mod paired;
 pub mod paper;
 pub mod plots;
 pub mod stats;

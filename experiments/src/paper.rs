@@ -1,6 +1,7 @@
 //! The paper's experiment (Section 6): every case on the same seeds, many episodes each.
 
 use crate::episode::{run_episode, EpisodeError, EpisodeResult};
+use crate::paired::{attach_vs_agrmf, PairedDiff};
 use crate::stats::{summarize, Summary};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -13,6 +14,8 @@ pub struct EpisodeDetail {
     pub iterations: u64,
     pub captured_all: bool,
     pub flexibility: u32,
+    /// Coalitions in which a pursuer changed its target evader (the paper's flexibility).
+    pub flexibility_retargets: u32,
     pub lower_bound: Option<u64>,
     pub trajectory_hash: String,
 }
@@ -27,7 +30,14 @@ pub struct CaseReport {
     pub mean_iterations: f64,
     pub std: f64,
     pub ci95: [f64; 2],
+    /// Mean of the older count: coalitions with a new member set.
     pub mean_flexibility: f64,
+    /// Mean of the paper's flexibility degree (coalitions in which a pursuer changed target).
+    pub mean_flexibility_retargets: f64,
+    /// This case's iterations minus AGRMF's, paired by seed; `None` for AGRMF itself or when
+    /// AGRMF was not run (`paired::attach_vs_agrmf`).
+    #[serde(rename = "paired_vs_AGRMF")]
+    pub paired_vs_agrmf: Option<PairedDiff>,
     pub mean_lower_bound: f64,
     pub paper_iterations: f64,
     pub paper_flexibility: Option<f64>,
@@ -88,6 +98,7 @@ pub fn run_paper(
             .collect::<Result<_, _>>()?;
         cases.push(case_report(case, &episodes));
     }
+    attach_vs_agrmf(&mut cases);
     let config = serde_json::json!({
         "runs": plan.runs,
         "seed": plan.seed,
@@ -97,12 +108,17 @@ pub fn run_paper(
     Ok(PaperReport { config, cases })
 }
 
+/// One case's summary; `paired_vs_agrmf` stays `None` until [`attach_vs_agrmf`] sees all cases.
 pub fn case_report(case: Case, episodes: &[EpisodeResult]) -> CaseReport {
     let iterations: Vec<f64> = episodes.iter().map(|e| e.iterations as f64).collect();
     let Summary {
         mean, std, ci95, ..
     } = summarize(&iterations);
     let flex: Vec<f64> = episodes.iter().map(|e| f64::from(e.flexibility)).collect();
+    let retargets: Vec<f64> = episodes
+        .iter()
+        .map(|e| f64::from(e.flexibility_retargets))
+        .collect();
     let bounds: Vec<f64> = episodes
         .iter()
         .filter_map(|e| e.lower_bound)
@@ -116,6 +132,8 @@ pub fn case_report(case: Case, episodes: &[EpisodeResult]) -> CaseReport {
         std,
         ci95,
         mean_flexibility: summarize(&flex).mean,
+        mean_flexibility_retargets: summarize(&retargets).mean,
+        paired_vs_agrmf: None,
         mean_lower_bound: summarize(&bounds).mean,
         paper_iterations: case.paper_iterations(),
         paper_flexibility: case.paper_flexibility(),
@@ -127,6 +145,7 @@ pub fn case_report(case: Case, episodes: &[EpisodeResult]) -> CaseReport {
                 iterations: e.iterations,
                 captured_all: e.captured_all,
                 flexibility: e.flexibility,
+                flexibility_retargets: e.flexibility_retargets,
                 lower_bound: e.lower_bound,
                 trajectory_hash: e.trajectory_hash.clone(),
             })
@@ -158,11 +177,19 @@ fn mean_reward_curve(episodes: &[EpisodeResult]) -> Vec<(u64, f64)> {
         .collect()
 }
 
-/// The table printed by `paper`.
+/// `+1.23 [-0.50, 2.96]`, or `-` where there is no paired comparison.
+pub fn format_paired(d: Option<&PairedDiff>) -> String {
+    d.map_or("-".to_string(), |d| {
+        format!("{:+.2} [{:.2}, {:.2}]", d.mean_diff, d.ci95[0], d.ci95[1])
+    })
+}
+
+/// The table printed by `paper`. `flex` is the count of new member sets, `retarget` the
+/// paper's flexibility degree; `vs AGRMF` is the paired difference of iterations with its CI.
 pub fn format_table(report: &PaperReport) -> String {
     let mut s = String::new();
     s.push_str(&format!(
-        "{:<14} {:>8} {:>8} {:>9} {:>7} {:>17} {:>8} {:>8} {:>7} | {:>10} {:>10}\n",
+        "{:<14} {:>8} {:>8} {:>9} {:>7} {:>17} {:>7} {:>8} {:>8} {:>7} {:>25} | {:>8} {:>10}\n",
         "case",
         "episodes",
         "captured",
@@ -170,14 +197,16 @@ pub fn format_table(report: &PaperReport) -> String {
         "std",
         "95% CI",
         "flex",
+        "retarget",
         "bound",
         "ratio",
+        "vs AGRMF [95% CI]",
         "paper it",
         "paper flex"
     ));
     for c in &report.cases {
         s.push_str(&format!(
-            "{:<14} {:>8} {:>8} {:>9.2} {:>7.2} {:>17} {:>8.2} {:>8.2} {:>7.2} | {:>10.2} {:>10}\n",
+            "{:<14} {:>8} {:>8} {:>9.2} {:>7.2} {:>17} {:>7.2} {:>8.2} {:>8.2} {:>7.2} {:>25} | {:>8.2} {:>10}\n",
             c.case,
             c.episodes,
             c.captured_all,
@@ -185,12 +214,81 @@ pub fn format_table(report: &PaperReport) -> String {
             c.std,
             format!("[{:.2}, {:.2}]", c.ci95[0], c.ci95[1]),
             c.mean_flexibility,
+            c.mean_flexibility_retargets,
             c.mean_lower_bound,
             c.mean_iterations / c.mean_lower_bound,
+            format_paired(c.paired_vs_agrmf.as_ref()),
             c.paper_iterations,
             c.paper_flexibility
                 .map_or("-".to_string(), |f| format!("{f:.2}")),
         ));
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn episode(case: Case, seed: u64, iterations: u64, retargets: u32) -> EpisodeResult {
+        EpisodeResult {
+            case: case.name().into(),
+            seed,
+            iterations,
+            captured_all: true,
+            evaders_captured: 2,
+            flexibility: 1,
+            flexibility_retargets: retargets,
+            trajectory_hash: String::new(),
+            missed_moves: 0,
+            lower_bound: Some(5),
+            rounds: 1,
+            reward_curve: Vec::new(),
+        }
+    }
+
+    fn report(cases: &[(Case, [u64; 3])]) -> PaperReport {
+        let mut reports: Vec<CaseReport> = cases
+            .iter()
+            .map(|(case, its)| {
+                let eps: Vec<EpisodeResult> = its
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &it)| episode(*case, 1 + i as u64, it, i as u32 * 2))
+                    .collect();
+                case_report(*case, &eps)
+            })
+            .collect();
+        attach_vs_agrmf(&mut reports);
+        PaperReport {
+            config: serde_json::Value::Null,
+            cases: reports,
+        }
+    }
+
+    #[test]
+    fn json_has_retargets_and_the_paired_comparison() {
+        let r = report(&[(Case::Agrmf, [60, 70, 62]), (Case::SofmAgrmf, [40, 50, 45])]);
+        let json = serde_json::to_value(&r).unwrap();
+        let agrmf = &json["cases"][0];
+        let sofm = &json["cases"][1];
+        // Retargets 0, 2, 4 per episode.
+        assert_eq!(agrmf["mean_flexibility_retargets"], 2.0);
+        assert!(agrmf["paired_vs_AGRMF"].is_null());
+        assert_eq!(sofm["paired_vs_AGRMF"]["n"], 3);
+        assert_eq!(sofm["paired_vs_AGRMF"]["mean_diff"], -19.0);
+        assert_eq!(sofm["paired_vs_AGRMF"]["ci95"].as_array().unwrap().len(), 2);
+        assert_eq!(sofm["episodes_detail"][2]["flexibility_retargets"], 4);
+        let table = format_table(&r);
+        assert!(
+            table.contains("retarget") && table.contains("-19.00 ["),
+            "{table}"
+        );
+    }
+
+    #[test]
+    fn no_paired_comparison_without_agrmf() {
+        let r = report(&[(Case::Agr, [60, 70, 62]), (Case::SofmAgrmf, [40, 50, 45])]);
+        assert!(r.cases.iter().all(|c| c.paired_vs_agrmf.is_none()));
+    }
 }

@@ -143,11 +143,20 @@ fn paper_writes_the_documented_json() {
         "std",
         "ci95",
         "mean_flexibility",
+        "mean_flexibility_retargets",
+        "paired_vs_AGRMF",
         "mean_lower_bound",
         "episodes_detail",
     ] {
         assert!(cases[0].get(key).is_some(), "missing {key}");
     }
+    // Paired by seed against AGRMF: none for AGRMF itself, all three seeds for SOFM+AGRMF.
+    assert!(cases[0]["paired_vs_AGRMF"].is_null());
+    let paired = &cases[1]["paired_vs_AGRMF"];
+    assert_eq!(paired["n"], 3);
+    let ci = paired["ci95"].as_array().unwrap();
+    let mean = paired["mean_diff"].as_f64().unwrap();
+    assert!(ci[0].as_f64().unwrap() <= mean && mean <= ci[1].as_f64().unwrap());
     let detail = cases[0]["episodes_detail"].as_array().unwrap();
     assert_eq!(detail.len(), 3);
     assert_eq!(detail[0]["seed"], 1);
@@ -156,6 +165,7 @@ fn paper_writes_the_documented_json() {
         "iterations",
         "captured_all",
         "flexibility",
+        "flexibility_retargets",
         "lower_bound",
         "trajectory_hash",
     ] {
