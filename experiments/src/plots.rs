@@ -1,19 +1,33 @@
 //! PNG figures in the spirit of the paper's Fig. 5–8, drawn from a finished report.
 
 use crate::paper::{CaseReport, PaperReport};
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::{Path, PathBuf};
 
 type DrawResult<T> = Result<T, Box<dyn std::error::Error>>;
 
 const OURS: RGBColor = RGBColor(31, 119, 180);
 const PAPER: RGBColor = RGBColor(255, 127, 14);
+/// The paper's bars in the at-a-glance figures: a light fill under a full-colour outline, so
+/// they read as "reference" beside the solid bars of this implementation, in colour or grey.
+const PAPER_LIGHT: RGBColor = RGBColor(255, 214, 170);
+
+/// Sizes for figures meant to be read at about 800 px wide.
+const WIDE: (u32, u32) = (800, 520);
+const TITLE_FONT: u32 = 22;
+const LABEL_FONT: u32 = 16;
+const VALUE_FONT: u32 = 14;
 
 /// Writes every figure into `dir` and returns their paths.
 pub fn write_all(report: &PaperReport, dir: &Path) -> DrawResult<Vec<PathBuf>> {
     std::fs::create_dir_all(dir)?;
     let mut written = Vec::new();
     let all: Vec<&CaseReport> = report.cases.iter().collect();
+    let p = dir.join("capture_time_vs_paper.png");
+    capture_vs_paper(&p, &all)?;
+    written.push(p);
     let p = dir.join("fig5_capture_time.png");
     bars(
         &p,
@@ -220,6 +234,133 @@ fn rewards(path: &Path, cases: &[&CaseReport]) -> DrawResult<()> {
         .configure_series_labels()
         .border_style(BLACK)
         .background_style(WHITE)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
+
+/// Writes `labels[i]` centred under x = i + 0.5 of a chart whose x axis is `0.0..n`. Drawn on
+/// the root area from the chart's own pixel mapping, so a long case name is never dropped or
+/// shifted by the mesh's choice of tick positions.
+fn slot_labels<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    chart: &ChartContext<DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    labels: &[String],
+) -> DrawResult<()>
+where
+    DB::ErrorType: 'static,
+{
+    let style = ("sans-serif", LABEL_FONT)
+        .into_font()
+        .color(&BLACK)
+        .pos(Pos::new(HPos::Center, VPos::Top));
+    let y0 = chart.y_range().start;
+    for (i, label) in labels.iter().enumerate() {
+        let (px, py) = chart.backend_coord(&(i as f64 + 0.5, y0));
+        root.draw(&Text::new(label.clone(), (px, py + 8), style.clone()))?;
+    }
+    Ok(())
+}
+
+/// A vertical 95% CI whisker with caps at x, in data coordinates.
+fn whisker(x: f64, half_cap: f64, lo: f64, hi: f64) -> Vec<PathElement<(f64, f64)>> {
+    let style = ShapeStyle::from(&BLACK).stroke_width(2);
+    vec![
+        PathElement::new(vec![(x, lo), (x, hi)], style),
+        PathElement::new(vec![(x - half_cap, lo), (x + half_cap, lo)], style),
+        PathElement::new(vec![(x - half_cap, hi), (x + half_cap, hi)], style),
+    ]
+}
+
+/// Mean capture time per case with its 95% CI, beside the paper's figure: the one chart to
+/// read whether this implementation reproduces Fig. 5/8 (values printed on the bars).
+fn capture_vs_paper(path: &Path, cases: &[&CaseReport]) -> DrawResult<()> {
+    let root = BitMapBackend::new(path, WIDE).into_drawing_area();
+    root.fill(&WHITE)?;
+    let top = cases
+        .iter()
+        .map(|c| c.ci95[1].max(c.mean_iterations).max(c.paper_iterations))
+        .filter(|v| v.is_finite())
+        .fold(1.0, f64::max)
+        // Headroom for the value labels and the legend.
+        * 1.3;
+    let n = cases.len().max(1) as f64;
+    let episodes = cases.iter().map(|c| c.episodes).max().unwrap_or(0);
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!("Capture time: this implementation ({episodes} episodes/case) vs paper"),
+            ("sans-serif", TITLE_FONT),
+        )
+        .margin(14)
+        .x_label_area_size(36)
+        .y_label_area_size(64)
+        .build_cartesian_2d(0.0..n, 0.0..top)?;
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .x_labels(0)
+        .max_light_lines(1)
+        .y_label_formatter(&|v| format!("{v:.0}"))
+        .y_desc("iterations to capture all evaders")
+        .label_style(("sans-serif", LABEL_FONT))
+        .axis_desc_style(("sans-serif", LABEL_FONT))
+        .draw()?;
+    let value_style = ("sans-serif", VALUE_FONT)
+        .into_font()
+        .color(&BLACK)
+        .pos(Pos::new(HPos::Center, VPos::Bottom));
+    for (i, c) in cases.iter().enumerate() {
+        let x = i as f64;
+        let (ours_l, ours_r) = (x + 0.12, x + 0.49);
+        let (paper_l, paper_r) = (x + 0.51, x + 0.88);
+        chart.draw_series(std::iter::once(Rectangle::new(
+            [(ours_l, 0.0), (ours_r, c.mean_iterations)],
+            OURS.filled(),
+        )))?;
+        let mid = (ours_l + ours_r) / 2.0;
+        chart.draw_series(whisker(mid, 0.06, c.ci95[0], c.ci95[1]))?;
+        chart.draw_series(std::iter::once(Rectangle::new(
+            [(paper_l, 0.0), (paper_r, c.paper_iterations)],
+            PAPER_LIGHT.filled(),
+        )))?;
+        chart.draw_series(std::iter::once(Rectangle::new(
+            [(paper_l, 0.0), (paper_r, c.paper_iterations)],
+            ShapeStyle::from(&PAPER).stroke_width(2),
+        )))?;
+        let above = top * 0.01;
+        chart.draw_series([
+            Text::new(
+                format!("{:.1}", c.mean_iterations),
+                (mid, c.ci95[1].max(c.mean_iterations) + above),
+                value_style.clone(),
+            ),
+            Text::new(
+                format!("{:.1}", c.paper_iterations),
+                ((paper_l + paper_r) / 2.0, c.paper_iterations + above),
+                value_style.clone(),
+            ),
+        ])?;
+    }
+    let names: Vec<String> = cases.iter().map(|c| c.case.clone()).collect();
+    slot_labels(&root, &chart, &names)?;
+    chart
+        .draw_series(std::iter::empty::<Rectangle<(f64, f64)>>())?
+        .label("this implementation: mean, 95% CI")
+        .legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 14, y + 6)], OURS.filled()));
+    chart
+        .draw_series(std::iter::empty::<Rectangle<(f64, f64)>>())?
+        .label("paper (Fig. 5 and 8)")
+        .legend(|(x, y)| {
+            EmptyElement::at((x, y))
+                + Rectangle::new([(0, -6), (14, 6)], PAPER_LIGHT.filled())
+                + Rectangle::new([(0, -6), (14, 6)], ShapeStyle::from(&PAPER).stroke_width(2))
+        });
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .label_font(("sans-serif", LABEL_FONT))
+        .border_style(BLACK)
+        .background_style(WHITE.mix(0.9))
         .draw()?;
     root.present()?;
     Ok(())
