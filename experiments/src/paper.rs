@@ -76,36 +76,55 @@ pub fn run_paper(
     plan: &PaperPlan,
     progress: &(dyn Fn() + Sync),
 ) -> Result<PaperReport, EpisodeError> {
-    let jobs: Vec<(Case, u64)> = plan
-        .cases
+    Ok(run_plans(std::slice::from_ref(plan), progress)?
+        .pop()
+        .expect("one report per plan"))
+}
+
+/// Runs several plans (a sweep's points) as one flat set of (plan, case, episode) jobs on the
+/// current rayon pool, so a short point never leaves a core idle while a long one finishes.
+/// Results come back in job order whatever the scheduling, so the reports are deterministic.
+pub fn run_plans(
+    plans: &[PaperPlan],
+    progress: &(dyn Fn() + Sync),
+) -> Result<Vec<PaperReport>, EpisodeError> {
+    let jobs: Vec<(&PaperPlan, Case, u64)> = plans
         .iter()
-        .flat_map(|&c| (0..plan.runs).map(move |i| (c, i)))
+        .flat_map(|p| {
+            p.cases
+                .iter()
+                .flat_map(move |&c| (0..p.runs).map(move |i| (p, c, i)))
+        })
         .collect();
     let results: Vec<Result<EpisodeResult, EpisodeError>> = jobs
         .par_iter()
-        .map(|&(case, i)| {
+        .map(|&(plan, case, i)| {
             let r = run_episode(&plan.scenario_for(case, i), None);
             progress();
             r
         })
         .collect();
     let mut results = results.into_iter();
-    let mut cases = Vec::new();
-    for &case in &plan.cases {
-        let episodes: Vec<EpisodeResult> = results
-            .by_ref()
-            .take(plan.runs as usize)
-            .collect::<Result<_, _>>()?;
-        cases.push(case_report(case, &episodes));
+    let mut reports = Vec::with_capacity(plans.len());
+    for plan in plans {
+        let mut cases = Vec::new();
+        for &case in &plan.cases {
+            let episodes: Vec<EpisodeResult> = results
+                .by_ref()
+                .take(plan.runs as usize)
+                .collect::<Result<_, _>>()?;
+            cases.push(case_report(case, &episodes));
+        }
+        attach_vs_agrmf(&mut cases);
+        let config = serde_json::json!({
+            "runs": plan.runs,
+            "seed": plan.seed,
+            "cases": plan.cases.iter().map(|c| c.name()).collect::<Vec<_>>(),
+            "scenario": plan.scenario,
+        });
+        reports.push(PaperReport { config, cases });
     }
-    attach_vs_agrmf(&mut cases);
-    let config = serde_json::json!({
-        "runs": plan.runs,
-        "seed": plan.seed,
-        "cases": plan.cases.iter().map(|c| c.name()).collect::<Vec<_>>(),
-        "scenario": plan.scenario,
-    });
-    Ok(PaperReport { config, cases })
+    Ok(reports)
 }
 
 /// One case's summary; `paired_vs_agrmf` stays `None` until [`attach_vs_agrmf`] sees all cases.
