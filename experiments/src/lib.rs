@@ -9,5 +9,6 @@ pub mod paired;
 pub mod paper;
 pub mod plots;
 pub mod stats;
+pub mod sweep;
 
 pub use episode::{run_episode, EpisodeError, EpisodeResult};

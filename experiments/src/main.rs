@@ -3,10 +3,11 @@
 
 use clap::{Args, Parser, Subcommand};
 use experiments::paper::{format_table, run_paper, PaperPlan};
+use experiments::sweep::{self, Grid, SweepPlan};
 use experiments::{bench, plots, run_episode};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::{IsTerminal, Write};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use world::{Case, EvaderPolicy, Scenario};
 
@@ -52,6 +53,35 @@ enum Command {
         /// Write PNG figures (Fig. 5–8 style) into this directory.
         #[arg(long)]
         plots: Option<PathBuf>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+    },
+    /// Run the cases at every point of a parameter grid (docs/EXPERIMENTS.md, `sweep`).
+    Sweep {
+        /// Grid file (TOML): axes and points of scenario overrides.
+        #[arg(long)]
+        grid: PathBuf,
+        #[command(flatten)]
+        scenario: ScenarioArgs,
+        /// Episodes per case and point.
+        #[arg(long)]
+        runs: u64,
+        /// Seed of the first episode; episode i uses seed + i at every point and in every case.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Comma-separated cases (default: the grid's `cases`, else all five).
+        #[arg(long, value_delimiter = ',', value_parser = parse_case)]
+        cases: Option<Vec<Case>>,
+        /// Write the report as JSON.
+        #[arg(long)]
+        json: PathBuf,
+        /// Write the table as Markdown (default: the JSON path with extension .md).
+        #[arg(long)]
+        markdown: Option<PathBuf>,
+        /// Write the summary figure (default: the JSON path with extension .png).
+        #[arg(long)]
+        plot: Option<PathBuf>,
         /// Worker threads (default: all cores).
         #[arg(long)]
         jobs: Option<usize>,
@@ -130,6 +160,44 @@ fn write_file(path: &PathBuf, text: &str) -> Result<(), ExitCode> {
     })
 }
 
+/// Makes `path` ready to be written at the end of a long run: its directory exists and the file
+/// can be opened for writing. Checked before the first episode, so a typo in an output path
+/// costs nothing. An existing file is left as it is; a probe file is removed again.
+fn prepare_output(path: &Path) -> Result<(), ExitCode> {
+    let fail =
+        |e: &dyn std::fmt::Display| usage_error(format!("cannot write {}: {e}", path.display()));
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| fail(&e))?;
+    }
+    let existed = path.exists();
+    std::fs::OpenOptions::new()
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(path)
+        .map_err(|e| fail(&e))?;
+    if !existed {
+        std::fs::remove_file(path).map_err(|e| fail(&e))?;
+    }
+    Ok(())
+}
+
+/// The episode progress bar, drawn only when stdout is a terminal.
+fn progress_bar(total: u64) -> ProgressBar {
+    if std::io::stdout().is_terminal() {
+        let b = ProgressBar::new(total);
+        b.set_style(
+            ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} episodes {elapsed_precise} eta {eta}",
+            )
+            .expect("valid template"),
+        );
+        b
+    } else {
+        ProgressBar::hidden()
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match run(cli.command) {
@@ -161,18 +229,7 @@ fn run(command: Command) -> Result<(), ExitCode> {
                 seed,
             };
             let total = plan.cases.len() as u64 * runs;
-            let bar = if std::io::stdout().is_terminal() {
-                let b = ProgressBar::new(total);
-                b.set_style(
-                    ProgressStyle::with_template(
-                        "{bar:40} {pos}/{len} episodes {elapsed_precise} eta {eta}",
-                    )
-                    .expect("valid template"),
-                );
-                b
-            } else {
-                ProgressBar::hidden()
-            };
+            let bar = progress_bar(total);
             let started = std::time::Instant::now();
             let report = run_paper(&plan, &|| bar.inc(1)).map_err(|e| {
                 bar.finish_and_clear();
@@ -200,6 +257,94 @@ fn run(command: Command) -> Result<(), ExitCode> {
                 for f in files {
                     println!("wrote {}", f.display());
                 }
+            }
+            Ok(())
+        }
+        Command::Sweep {
+            grid,
+            scenario,
+            runs,
+            seed,
+            cases,
+            json,
+            markdown,
+            plot,
+            jobs,
+        } => {
+            if runs == 0 {
+                return Err(usage_error("--runs must be at least 1"));
+            }
+            let parsed = Grid::load(&grid).map_err(usage_error)?;
+            // The grid's base wins over the paper's default, but a second base on the command
+            // line is a contradiction, not a preference: refuse it rather than ignore one.
+            let base_path = match (&parsed.base, &scenario.scenario) {
+                (Some(_), Some(flag)) => {
+                    return Err(usage_error(format!(
+                        "{} names a base scenario; drop it or --scenario {}",
+                        grid.display(),
+                        flag.display()
+                    )))
+                }
+                (Some(b), None) => Some(b.clone()),
+                (None, flag) => flag.clone(),
+            };
+            let base = load(&ScenarioArgs {
+                scenario: base_path,
+                evader_policy: scenario.evader_policy,
+            })?;
+            let points = sweep::points(&parsed, &base)
+                .map_err(|e| usage_error(format!("{}: {e}", grid.display())))?;
+            let markdown = markdown.unwrap_or_else(|| json.with_extension("md"));
+            let plot = plot.unwrap_or_else(|| json.with_extension("png"));
+            if json == markdown || json == plot || markdown == plot {
+                return Err(usage_error(
+                    "--json, --markdown and --plot must be three different files",
+                ));
+            }
+            for path in [&json, &markdown, &plot] {
+                prepare_output(path)?;
+            }
+            thread_pool(jobs)?;
+            let plan = SweepPlan {
+                grid: grid.display().to_string(),
+                base,
+                cases: cases
+                    .or_else(|| parsed.cases.clone())
+                    .unwrap_or_else(|| Case::ALL.to_vec()),
+                points,
+                runs,
+                seed,
+            };
+            let total = (plan.points.len() * plan.cases.len()) as u64 * runs;
+            let bar = progress_bar(total);
+            let started = std::time::Instant::now();
+            let report = sweep::run_sweep(&plan, &|| bar.inc(1)).map_err(|e| {
+                bar.finish_and_clear();
+                eprintln!("experiments: {e}");
+                ExitCode::FAILURE
+            })?;
+            bar.finish_and_clear();
+            let table = sweep::format_markdown(&report);
+            print!("{table}");
+            println!(
+                "\n{} points x {} cases x {} episodes = {} episodes in {:.2} s",
+                plan.points.len(),
+                plan.cases.len(),
+                runs,
+                total,
+                started.elapsed().as_secs_f64()
+            );
+            write_file(
+                &json,
+                &serde_json::to_string_pretty(&report).expect("report serialises"),
+            )?;
+            write_file(&markdown, &table)?;
+            plots::sweep_summary(&report, &plot).map_err(|e| {
+                eprintln!("experiments: plotting failed: {e}");
+                ExitCode::FAILURE
+            })?;
+            for f in [&json, &markdown, &plot] {
+                println!("wrote {}", f.display());
             }
             Ok(())
         }

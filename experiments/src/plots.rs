@@ -1,6 +1,7 @@
 //! PNG figures in the spirit of the paper's Fig. 5–8, drawn from a finished report.
 
 use crate::paper::{CaseReport, PaperReport};
+use crate::sweep::SweepReport;
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -362,6 +363,212 @@ fn capture_vs_paper(path: &Path, cases: &[&CaseReport]) -> DrawResult<()> {
         .border_style(BLACK)
         .background_style(WHITE.mix(0.9))
         .draw()?;
+    root.present()?;
+    Ok(())
+}
+
+/// A case's colour and marker in the sweep figure, fixed by the case (not by its position), so
+/// a figure of a subset of cases keeps the colours of the full one. Colours: the Tableau 10
+/// blue, orange, green, red, purple, distinct in colour-blind simulations; markers as backup.
+fn case_style(case: &str) -> (RGBColor, usize) {
+    const COLOURS: [RGBColor; 5] = [
+        RGBColor(31, 119, 180),
+        RGBColor(255, 127, 14),
+        RGBColor(44, 160, 44),
+        RGBColor(214, 39, 40),
+        RGBColor(148, 103, 189),
+    ];
+    let i = world::Case::ALL
+        .iter()
+        .position(|c| c.name() == case)
+        .unwrap_or(0);
+    (COLOURS[i], i)
+}
+
+/// Marker `kind` (0..5: circle, triangle, square, diamond, cross) centred at `at`, in data or
+/// pixel coordinates (the legend draws the same marker); `offset(at, dx, dy)` moves a point by
+/// pixels (down for positive dy). Every shape is a polygon of pixel offsets, so the data and
+/// the legend share one definition.
+fn marker<C: Clone>(
+    at: C,
+    kind: usize,
+    colour: RGBColor,
+    offset: &dyn Fn(&C, i32, i32) -> C,
+) -> Polygon<C> {
+    let ring = |k: usize, r: f64, turn: f64| -> Vec<(f64, f64)> {
+        (0..k)
+            .map(|i| {
+                let a = turn + std::f64::consts::TAU * i as f64 / k as f64;
+                (r * a.cos(), r * a.sin())
+            })
+            .collect()
+    };
+    let plus = [
+        (-7.0, -2.0),
+        (-2.0, -2.0),
+        (-2.0, -7.0),
+        (2.0, -7.0),
+        (2.0, -2.0),
+        (7.0, -2.0),
+        (7.0, 2.0),
+        (2.0, 2.0),
+        (2.0, 7.0),
+        (-2.0, 7.0),
+        (-2.0, 2.0),
+        (-7.0, 2.0),
+    ];
+    let shape: Vec<(f64, f64)> = match kind {
+        1 => ring(3, 7.0, -std::f64::consts::FRAC_PI_2),
+        2 => ring(4, 7.0, std::f64::consts::FRAC_PI_4),
+        3 => ring(4, 7.5, 0.0),
+        4 => plus
+            .iter()
+            .map(|&(x, y)| {
+                let h = std::f64::consts::FRAC_1_SQRT_2;
+                ((x - y) * h, (x + y) * h)
+            })
+            .collect(),
+        _ => ring(16, 6.0, 0.0),
+    };
+    Polygon::new(
+        shape
+            .iter()
+            .map(|&(dx, dy)| offset(&at, dx.round() as i32, dy.round() as i32))
+            .collect::<Vec<_>>(),
+        colour.filled(),
+    )
+}
+
+/// The sweep at a glance: per point (x axis, by index), each case's mean capture time with its
+/// 95% CI, side by side in a fixed case order; the Markdown table maps indices to overrides.
+pub fn sweep_summary(report: &SweepReport, path: &Path) -> DrawResult<()> {
+    let root = BitMapBackend::new(path, (WIDE.0, WIDE.1 + 30)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let n = report.points.len().max(1) as f64;
+    let top = report
+        .points
+        .iter()
+        .flat_map(|p| p.cases.iter().map(|c| c.ci95[1].max(c.mean_iterations)))
+        .filter(|v| v.is_finite())
+        .fold(1.0, f64::max)
+        * 1.1;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!(
+                "Sweep: mean capture time and 95% CI per point ({} episodes/case)",
+                report.config.runs
+            ),
+            ("sans-serif", TITLE_FONT),
+        )
+        .margin(14)
+        .x_label_area_size(84)
+        .y_label_area_size(64)
+        .build_cartesian_2d(0.0..n, 0.0..top)?;
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .x_labels(0)
+        .max_light_lines(1)
+        .y_label_formatter(&|v| format!("{v:.0}"))
+        .y_desc("iterations to capture all evaders")
+        .label_style(("sans-serif", LABEL_FONT))
+        .axis_desc_style(("sans-serif", LABEL_FONT))
+        .draw()?;
+    // Slot separators, so each point's group reads as one.
+    chart.draw_series((1..report.points.len()).map(|i| {
+        PathElement::new(
+            vec![(i as f64, 0.0), (i as f64, top)],
+            RGBColor(200, 200, 200),
+        )
+    }))?;
+    let k = report.config.cases.len().max(1) as f64;
+    let step = 0.8 / k;
+    // Data units per pixel, to draw pixel-sized markers in data coordinates.
+    let (x_px, y_px) = {
+        let (x0, y0) = chart.backend_coord(&(0.0, 0.0));
+        let (x1, y1) = chart.backend_coord(&(n, top));
+        (
+            n / f64::from((x1 - x0).max(1)),
+            top / f64::from((y0 - y1).max(1)),
+        )
+    };
+    let data_offset = move |&(x, y): &(f64, f64), dx: i32, dy: i32| {
+        (x + f64::from(dx) * x_px, y - f64::from(dy) * y_px)
+    };
+    for p in &report.points {
+        for (j, c) in p.cases.iter().enumerate() {
+            let x = p.index as f64 + 0.1 + step * (j as f64 + 0.5);
+            let (colour, kind) = case_style(&c.case);
+            let style = colour.stroke_width(2);
+            chart.draw_series([
+                PathElement::new(vec![(x, c.ci95[0]), (x, c.ci95[1])], style),
+                PathElement::new(
+                    vec![(x - step * 0.25, c.ci95[0]), (x + step * 0.25, c.ci95[0])],
+                    style,
+                ),
+                PathElement::new(
+                    vec![(x - step * 0.25, c.ci95[1]), (x + step * 0.25, c.ci95[1])],
+                    style,
+                ),
+            ])?;
+            chart.draw_series(std::iter::once(marker(
+                (x, c.mean_iterations),
+                kind,
+                colour,
+                &data_offset,
+            )))?;
+        }
+    }
+    // Every label while they fit (about 40 px each), else every few.
+    let every = (report.points.len() / 20).max(1);
+    let labels: Vec<String> = report
+        .points
+        .iter()
+        .map(|p| {
+            if p.index % every == 0 {
+                p.index.to_string()
+            } else {
+                String::new()
+            }
+        })
+        .collect();
+    slot_labels(&root, &chart, &labels)?;
+    let (px, py) = chart.backend_coord(&(n / 2.0, 0.0));
+    root.draw(&Text::new(
+        "point (index, see the table for its overrides)",
+        (px, py + 30),
+        ("sans-serif", LABEL_FONT)
+            .into_font()
+            .color(&BLACK)
+            .pos(Pos::new(HPos::Center, VPos::Top)),
+    ))?;
+    // The legend as one row under the axis: inside the plot it would hide whiskers.
+    let font = ("sans-serif", LABEL_FONT)
+        .into_font()
+        .color(&BLACK)
+        .pos(Pos::new(HPos::Left, VPos::Center));
+    let gap = 22;
+    let widths: Vec<i32> = report
+        .config
+        .cases
+        .iter()
+        .map(|name| {
+            root.estimate_text_size(name, &font)
+                .map_or(100, |(w, _)| w as i32)
+                + 20
+        })
+        .collect();
+    let row = widths.iter().sum::<i32>() + gap * (widths.len() as i32 - 1).max(0);
+    let mut lx = px - row / 2;
+    let ly = py + 62;
+    for (name, w) in report.config.cases.iter().zip(&widths) {
+        let (colour, kind) = case_style(name);
+        root.draw(&marker((lx + 7, ly), kind, colour, &|&(x, y), dx, dy| {
+            (x + dx, y + dy)
+        }))?;
+        root.draw(&Text::new(name.clone(), (lx + 20, ly), font.clone()))?;
+        lx += w + gap;
+    }
     root.present()?;
     Ok(())
 }

@@ -241,3 +241,181 @@ fn bad_input_exits_2_naming_the_field() {
     assert_usage_error(&["paper", "--runs", "0"], "--runs");
     std::fs::remove_dir_all(dir).ok();
 }
+
+/// A 2-point grid on the small scenario: the factorial axis and one explicit point.
+fn sweep_grid(dir: &std::path::Path) -> PathBuf {
+    let grid = dir.join("grid.toml");
+    std::fs::write(
+        &grid,
+        "cases = [\"AGRMF\", \"SOFM+AGRMF\", \"AGR\"]\n[axes]\n\"organizer.life\" = [5]\n\
+         [[points]]\n\"organizer.life\" = 20\n\"payoff.sigma\" = 3.0\n",
+    )
+    .unwrap();
+    grid
+}
+
+#[test]
+fn sweep_is_deterministic_and_writes_the_documented_json() {
+    let dir = scratch("sweep");
+    let grid = sweep_grid(&dir);
+    let small = small();
+    let run = |name: &str| {
+        let json = dir.join(name).join("s.json");
+        let out = experiments(&[
+            "sweep",
+            "--grid",
+            grid.to_str().unwrap(),
+            "--scenario",
+            &small,
+            "--runs",
+            "2",
+            "--seed",
+            "4",
+            "--json",
+            json.to_str().unwrap(),
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let md = std::fs::read_to_string(json.with_extension("md")).unwrap();
+        assert!(json.with_extension("png").exists());
+        (std::fs::read_to_string(&json).unwrap(), md)
+    };
+    let (json_a, md_a) = run("a");
+    let (json_b, md_b) = run("b");
+    assert_eq!(json_a, json_b, "same grid and seed, different JSON");
+    assert_eq!(md_a, md_b, "same grid and seed, different Markdown");
+
+    let report: serde_json::Value = serde_json::from_str(&json_a).unwrap();
+    assert_eq!(report["config"]["runs"], 2);
+    assert_eq!(report["config"]["seed"], 4);
+    assert_eq!(report["config"]["grid"], grid.to_str().unwrap());
+    assert_eq!(
+        report["config"]["cases"],
+        serde_json::json!(["AGRMF", "SOFM+AGRMF", "AGR"])
+    );
+    let points = report["points"].as_array().unwrap();
+    assert_eq!(points.len(), 2);
+    assert_eq!(points[0]["index"], 0);
+    assert_eq!(points[0]["label"], "organizer.life=5");
+    assert_eq!(points[1]["label"], "organizer.life=20, payoff.sigma=3.0");
+    assert_eq!(points[1]["overrides"]["payoff.sigma"], 3.0);
+    for p in points {
+        // Only three cases ran: the paper's ordering of five cannot hold.
+        assert_eq!(p["ordering_holds"], false);
+        assert!(p["sofm_beats_agrmf"].is_boolean());
+        let cases = p["cases"].as_array().unwrap();
+        assert_eq!(cases.len(), 3);
+        for c in cases {
+            for key in [
+                "case",
+                "episodes",
+                "captured_all",
+                "mean_iterations",
+                "std",
+                "ci95",
+                "mean_flexibility",
+                "mean_flexibility_retargets",
+                "paired_vs_AGRMF",
+            ] {
+                assert!(c.get(key).is_some(), "missing {key}");
+            }
+            assert_eq!(c["episodes"], 2);
+        }
+        assert!(cases[0]["paired_vs_AGRMF"].is_null());
+        // Every seed is paired, so the mean paired difference is the difference of the means,
+        // case minus AGRMF.
+        let agrmf = cases[0]["mean_iterations"].as_f64().unwrap();
+        for c in &cases[1..] {
+            let d = &c["paired_vs_AGRMF"];
+            assert_eq!(d["n"], 2);
+            let want = c["mean_iterations"].as_f64().unwrap() - agrmf;
+            assert!(
+                (d["mean_diff"].as_f64().unwrap() - want).abs() < 1e-9,
+                "{d}"
+            );
+        }
+    }
+    assert!(md_a.contains("| 1 | organizer.life=20, payoff.sigma=3.0 | SOFM+AGRMF |"));
+    std::fs::remove_dir_all(dir).ok();
+}
+
+#[test]
+fn sweep_rejects_bad_grids_and_outputs_before_running() {
+    let dir = scratch("sweep-bad");
+    let grid = sweep_grid(&dir);
+    let json = dir.join("out").join("s.json");
+    let bad = dir.join("bad.toml");
+    std::fs::write(
+        &bad,
+        "[axes]\n\"organizer.life\" = [5, 10]\n[[points]]\n\"payoff.sigm\" = 1.0\n",
+    )
+    .unwrap();
+    let out = experiments(&[
+        "sweep",
+        "--grid",
+        bad.to_str().unwrap(),
+        "--runs",
+        "1",
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(
+        err.contains("point 2") && err.contains("payoff.sigm"),
+        "{err}"
+    );
+    assert!(!json.exists());
+
+    // An output under a regular file can never be written: refused before any episode.
+    let blocker = dir.join("file");
+    std::fs::write(&blocker, "").unwrap();
+    let unwritable = blocker.join("s.md");
+    assert_usage_error(
+        &[
+            "sweep",
+            "--grid",
+            grid.to_str().unwrap(),
+            "--runs",
+            "1",
+            "--json",
+            json.to_str().unwrap(),
+            "--markdown",
+            unwritable.to_str().unwrap(),
+        ],
+        "cannot write",
+    );
+    assert!(
+        !json.exists(),
+        "nothing is written when an output is refused"
+    );
+    let grid = grid.to_str().unwrap();
+    let json = json.to_str().unwrap();
+    assert_usage_error(
+        &["sweep", "--grid", grid, "--runs", "0", "--json", json],
+        "--runs",
+    );
+    assert_usage_error(
+        &[
+            "sweep",
+            "--grid",
+            "/nonexistent/g.toml",
+            "--runs",
+            "1",
+            "--json",
+            json,
+        ],
+        "cannot read",
+    );
+    assert_usage_error(
+        &[
+            "sweep", "--grid", grid, "--runs", "1", "--json", json, "--plot", json,
+        ],
+        "different files",
+    );
+    std::fs::remove_dir_all(dir).ok();
+}
