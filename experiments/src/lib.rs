@@ -5,8 +5,10 @@
 pub mod bench;
 pub mod bound;
 pub mod episode;
+pub mod paired;
 pub mod paper;
 pub mod plots;
 pub mod stats;
+pub mod sweep;
 
 pub use episode::{run_episode, EpisodeError, EpisodeResult};
