@@ -18,6 +18,12 @@
 //!
 //! The doubling test keeps a blob whose spacing merely varies from being cut at its widest
 //! gap, which a bare "largest step" or "farthest from the chord" rule would do.
+//!
+//! linfa-clustering's DBSCAN needs the radius as a parameter; choosing it from the data (the
+//! part the paper's "most suitable parameters" is about) would stay here, and the clustering
+//! itself is a few dozen lines on nine points. Keeping it ours also keeps the noise rule
+//! (every noise point its own group) and the label order (which fixes the group ids every
+//! node sees) in this file; see `kmeans` for the same choice.
 
 use crate::points::{distance, Points};
 use world::scenario::DbscanConfig;

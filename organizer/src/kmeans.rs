@@ -6,6 +6,18 @@
 //! the smaller k). With fewer than three evaders no k in that range exists and the
 //! silhouette cannot compare a split with no split, so each evader keeps its own group, the
 //! same as case AGRMF. A fixed `k` larger than the number of evaders is clamped to it.
+//!
+//! # Why not linfa-clustering
+//!
+//! linfa-clustering has k-means++ and is well kept; we still keep our own ~300 lines, for
+//! three reasons. (1) The run must be the same in one process and in 44: every draw comes
+//! from the organizer's ChaCha8 stream in an order this module fixes, so the trajectory hash
+//! depends on our code, not on a dependency's internal draw order (a linfa upgrade that
+//! changed it would silently change every result). (2) The paper's "most suitable
+//! parameters" needs the silhouette search over k, which linfa does not provide, so the
+//! restarts, the inertia comparison and the k loop would stay ours anyway. (3) It would bring
+//! ndarray and the linfa framework into a role crate that otherwise needs neither, for
+//! problems of nine points in 33 dimensions.
 
 use crate::points::{distance, squared_distance, Points};
 use rand::Rng;
