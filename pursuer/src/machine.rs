@@ -30,7 +30,7 @@ use pursuit_msgs::{
     CoalitionAssignment, CoalitionInquiry, CoalitionOutcome, InquiryResponse, Move, PayoffMap,
     WorldState,
 };
-use world::scenario::{CaptureStep, MapUse, Split};
+use world::scenario::{BlockedMove, CaptureStep, MapUse, Split};
 use world::{Action, Cell, Grid, Scenario, StateView};
 
 /// A message the pursuer wants published.
@@ -504,13 +504,10 @@ impl PursuerMachine {
             });
         }
         match &self.plan {
-            Some(plan) if !plan.table.is_flat() => {
-                if lookahead {
-                    steer::greedy_q(view, me, &plan.table)
-                } else {
-                    steer::follow_q(view, me, &plan.table, cfg.qlearning.discount)
-                }
-            }
+            Some(plan) if !plan.table.is_flat() => match cfg.blocked_move {
+                BlockedMove::Sidestep => steer::greedy_q(view, me, &plan.table),
+                BlockedMove::Hold => steer::follow_q(view, me, &plan.table, cfg.qlearning.discount),
+            },
             _ => steer::toward(view, me, target.cell),
         }
     }

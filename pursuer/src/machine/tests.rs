@@ -410,6 +410,7 @@ fn first_move_in_a_two_evader_group(map_use: MapUse) -> Action {
     s.agents.evaders = 2;
     s.pursuer.map_use = map_use;
     s.pursuer.capture_step = CaptureStep::None;
+    s.pursuer.blocked_move = world::scenario::BlockedMove::Hold;
     let evaders = [((3, 6), 1.0), ((9, 6), 3.0)];
     let state = WorldState {
         tick: 0,

@@ -17,7 +17,7 @@ pub use organizer::{
     AgrMembership, Case, DbscanConfig, Formation, KmeansConfig, OrganizerConfig, PayoffConfig,
     SofmConfig,
 };
-pub use pursuer::{CaptureStep, MapUse, PursuerConfig, QLearningConfig, Split};
+pub use pursuer::{BlockedMove, CaptureStep, MapUse, PursuerConfig, QLearningConfig, Split};
 pub use world::{CaptureCheck, ConflictRule, TurnOrder, WorldConfig};
 
 use serde::{Deserialize, Serialize};

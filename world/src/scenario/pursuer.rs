@@ -57,10 +57,22 @@ pub enum CaptureStep {
     /// Engineered: within `engage_radius` the members plan the capture jointly (a one-step
     /// look-ahead on eq. 2 against the evader's possible moves).
     Lookahead,
-    /// The paper: pursuers follow their Q-learning strategy to the end. Each tick a pursuer
-    /// takes the move with the best Q among those that can succeed, or holds (a blocked move)
-    /// when staying is worth more, r(s) + λ·V(s).
+    /// The paper: pursuers follow their Q-learning strategy to the end, next to the evader
+    /// too (what a blocked move does is `blocked_move`).
     None,
+}
+
+/// What a pursuer following its Q table does when the table's best move is blocked (by a
+/// teammate, an evader, a wall): the paper does not say.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BlockedMove {
+    /// Take the best move that can succeed (the move rule makes a blocked one a wasted turn).
+    Sidestep,
+    /// A blocked move keeps the pursuer in place, worth r(s) + λ·V(s); hold when that beats
+    /// every move that can succeed. Beside its evader a pursuer then stays instead of stepping
+    /// off the peak it cannot enter; behind a teammate it waits.
+    Hold,
 }
 
 /// `[pursuer]`.
@@ -84,6 +96,8 @@ pub struct PursuerConfig {
     pub capture_step: CaptureStep,
     /// How a group's evaders are divided among its members with `map_use = "split"`.
     pub split: Split,
+    /// Following the Q table, when its best move is blocked (`sidestep`, `hold`).
+    pub blocked_move: BlockedMove,
 }
 
 impl Default for PursuerConfig {
@@ -96,6 +110,7 @@ impl Default for PursuerConfig {
             map_use: MapUse::Split,
             capture_step: CaptureStep::Lookahead,
             split: Split::ClosestPairs,
+            blocked_move: BlockedMove::Sidestep,
         }
     }
 }
