@@ -7,7 +7,9 @@
 use evader::EvaderMachine;
 use organizer::{OrganizerMachine, OrganizerOutput};
 use pursuer::{PursuerMachine, PursuerOutput};
-use pursuit_msgs::{CoalitionInquiry, InquiryResponse, Move, PayoffMap};
+use pursuit_msgs::{
+    CoalitionAssignment, CoalitionInquiry, InquiryResponse, Move, PayoffMap, WorldState,
+};
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 use std::io::Write;
@@ -92,6 +94,85 @@ fn timed<T>(
     }
 }
 
+/// Sees what the episode sees, in the order the bus delivers it, without taking part: the
+/// world state of every tick (before any agent answers it) and every organizer message (as it
+/// reaches the pursuers). Figures and checks hook in here rather than re-running the loop.
+pub trait Observer {
+    fn on_world_state(&mut self, _state: &WorldState) {}
+    fn on_organizer(&mut self, _out: &OrganizerOutput) {}
+}
+
+/// What one coalition round published, with the world state of the tick it opened.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RoundSnapshot {
+    pub state: WorldState,
+    pub inquiry: CoalitionInquiry,
+    pub assignment: CoalitionAssignment,
+    /// One per group, in the order the organizer published them.
+    pub maps: Vec<PayoffMap>,
+}
+
+/// An [`Observer`] that keeps round `round`: its inquiry, assignment and maps, and the state
+/// of the tick that opened it.
+#[derive(Debug, Clone)]
+pub struct RoundRecorder {
+    round: u32,
+    /// The latest state seen: a round opens on a state, so when its inquiry arrives this is
+    /// the state it was opened on.
+    last_state: Option<WorldState>,
+    opened: Option<(WorldState, CoalitionInquiry)>,
+    assignment: Option<CoalitionAssignment>,
+    maps: Vec<PayoffMap>,
+}
+
+impl RoundRecorder {
+    pub fn new(round: u32) -> Self {
+        Self {
+            round,
+            last_state: None,
+            opened: None,
+            assignment: None,
+            maps: Vec::new(),
+        }
+    }
+
+    /// The round, once it was opened and formed; `None` if the episode ended before.
+    pub fn snapshot(self) -> Option<RoundSnapshot> {
+        let (state, inquiry) = self.opened?;
+        Some(RoundSnapshot {
+            state,
+            inquiry,
+            assignment: self.assignment?,
+            maps: self.maps,
+        })
+    }
+}
+
+impl Observer for RoundRecorder {
+    fn on_world_state(&mut self, state: &WorldState) {
+        // Only needed until the round opens; later states are not worth the copies.
+        if self.opened.is_none() {
+            self.last_state = Some(state.clone());
+        }
+    }
+
+    fn on_organizer(&mut self, out: &OrganizerOutput) {
+        match out {
+            OrganizerOutput::Inquiry(q) if q.round == self.round => {
+                if let Some(state) = self.last_state.take() {
+                    debug_assert_eq!(state.tick, q.tick, "a round opens on the state it sees");
+                    self.opened = Some((state, q.clone()));
+                }
+            }
+            OrganizerOutput::Assignment(a) if a.round == self.round => {
+                self.assignment = Some(a.clone())
+            }
+            OrganizerOutput::PayoffMap(m) if m.round == self.round => self.maps.push(m.clone()),
+            _ => {}
+        }
+    }
+}
+
 enum Message {
     Organizer(OrganizerOutput),
     Pursuer(PursuerOutput),
@@ -109,8 +190,19 @@ pub fn run_episode(
 /// the same: timing never feeds back into the machines).
 pub fn run_episode_profiled(
     scenario: &Scenario,
+    trace: Option<&mut dyn Write>,
+    profile: Option<&mut Profile>,
+) -> Result<EpisodeResult, EpisodeError> {
+    run_episode_observed(scenario, trace, profile, None)
+}
+
+/// [`run_episode_profiled`], showing the episode to `observer` as it goes (observing never
+/// feeds back into the machines either).
+pub fn run_episode_observed(
+    scenario: &Scenario,
     mut trace: Option<&mut dyn Write>,
     mut profile: Option<&mut Profile>,
+    mut observer: Option<&mut dyn Observer>,
 ) -> Result<EpisodeResult, EpisodeError> {
     let mut world = WorldMachine::new(scenario);
     let lower_bound = crate::bound::lower_bound(&world);
@@ -137,6 +229,9 @@ pub fn run_episode_profiled(
     loop {
         let state = world.state();
         let tick = state.tick;
+        if let Some(o) = observer.as_deref_mut() {
+            o.on_world_state(&state);
+        }
         let reject = |who: &str, why: String| EpisodeError::Rejected {
             tick,
             who: who.to_string(),
@@ -181,6 +276,9 @@ pub fn run_episode_profiled(
                 Message::Organizer(out) => {
                     if let Some(prof) = profile.as_deref_mut() {
                         record_first_round(prof, &out);
+                    }
+                    if let Some(o) = observer.as_deref_mut() {
+                        o.on_organizer(&out);
                     }
                     let mut replies = Vec::new();
                     for p in &mut pursuers {
