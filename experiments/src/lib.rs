@@ -5,6 +5,7 @@
 pub mod bench;
 pub mod bound;
 pub mod episode;
+pub mod grouping;
 pub mod paired;
 pub mod paper;
 pub mod plots;

@@ -2,6 +2,7 @@
 //! a contract other tools rely on (docs/EXPERIMENTS.md).
 
 use clap::{Args, Parser, Subcommand};
+use experiments::grouping::{self, GroupingError};
 use experiments::paper::{format_table, run_paper, PaperPlan};
 use experiments::sweep::{self, Grid, SweepPlan};
 use experiments::{bench, plots, run_episode};
@@ -102,6 +103,23 @@ enum Command {
         /// Write the JSONL trace here (docs/TRACE.md).
         #[arg(long)]
         trace: Option<PathBuf>,
+    },
+    /// Draw one coalition round of one episode: agents, groups, coalitions and payoff maps.
+    Grouping {
+        #[command(flatten)]
+        scenario: ScenarioArgs,
+        /// Case (default: the scenario's).
+        #[arg(long, value_parser = parse_case)]
+        case: Option<Case>,
+        /// Seed (default: the scenario's).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// The coalition round to draw, counted from 0 (the first).
+        #[arg(long, default_value_t = 0)]
+        round: u32,
+        /// The PNG to write.
+        #[arg(long)]
+        out: PathBuf,
     },
     /// Measure the full experiment and each kernel; prints figures (docs/BENCHMARKS.md).
     Bench {
@@ -387,6 +405,42 @@ fn run(command: Command) -> Result<(), ExitCode> {
             if let Some(path) = result {
                 write_file(&path, &text)?;
             }
+            Ok(())
+        }
+        Command::Grouping {
+            scenario,
+            case,
+            seed,
+            round,
+            out,
+        } => {
+            let mut scenario = load(&scenario)?;
+            if let Some(c) = case {
+                scenario.organizer.case = c;
+            }
+            if let Some(s) = seed {
+                scenario.seed = s;
+            }
+            prepare_output(&out)?;
+            let (result, snapshot) = grouping::record(&scenario, round).map_err(|e| match e {
+                // Asking for a round the episode never reached is bad input, like a bad flag.
+                GroupingError::NoSuchRound { .. } => usage_error(e),
+                GroupingError::Episode(_) => {
+                    eprintln!("experiments: {e}");
+                    ExitCode::FAILURE
+                }
+            })?;
+            grouping::draw(&out, &scenario, &result, &snapshot).map_err(|e| {
+                eprintln!("experiments: plotting failed: {e}");
+                ExitCode::FAILURE
+            })?;
+            println!(
+                "wrote {} (round {round} of {}, opened at tick {}; groups: {})",
+                out.display(),
+                result.rounds,
+                snapshot.state.tick,
+                snapshot.maps.len()
+            );
             Ok(())
         }
         Command::Bench {

@@ -422,3 +422,48 @@ fn sweep_rejects_bad_grids_and_outputs_before_running() {
     );
     std::fs::remove_dir_all(dir).ok();
 }
+
+#[test]
+fn grouping_draws_a_round_and_refuses_one_the_episode_never_held() {
+    let dir = scratch("grouping");
+    let png = dir.join("nested").join("g.png");
+    let small = small();
+    let out = experiments(&[
+        "grouping",
+        "--scenario",
+        &small,
+        "--round",
+        "1",
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let bytes = std::fs::read(&png).expect("the PNG is written");
+    assert!(bytes.starts_with(b"\x89PNG\r\n\x1a\n"), "not a PNG");
+    assert!(String::from_utf8_lossy(&out.stdout).contains("round 1"));
+
+    let past = dir.join("past.png");
+    let err = experiments(&[
+        "grouping",
+        "--scenario",
+        &small,
+        "--round",
+        "1000",
+        "--out",
+        past.to_str().unwrap(),
+    ]);
+    assert_eq!(err.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&err.stderr);
+    assert_eq!(
+        stderr.trim().lines().count(),
+        1,
+        "one line expected: {stderr}"
+    );
+    assert!(stderr.contains("--round 1000"), "{stderr}");
+    assert!(!past.exists(), "no figure for a round that was never held");
+    std::fs::remove_dir_all(dir).ok();
+}
