@@ -5,4 +5,8 @@ uint64 tick
 uint64 expires_tick
 # Reorganizations counted so far in the episode (the flexibility degree, Section 6).
 uint32 flexibility
+# The degree by the paper's own wording, so far: coalitions in which a pursuer changed its
+# target evader. Only the organizer knows the targets (from the memberships), so the world
+# reads this count from here, as it reads `flexibility`.
+uint32 flexibility_retargets
 Coalition[] coalitions

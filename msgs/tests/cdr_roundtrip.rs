@@ -108,6 +108,7 @@ fn samples() -> Vec<Sample> {
             tick: 40,
             expires_tick: 100,
             flexibility: 1,
+            flexibility_retargets: u32::MAX,
             coalitions: vec![
                 coalition(0, vec![0], vec![1, 2, 3, 4]),
                 coalition(1, vec![], vec![5]),
@@ -270,5 +271,28 @@ fn hand_checked_encodings() {
             pursuer_ids: vec![1, 2]
         }),
         ["00010000", "05000000", "00000000", "02000000", "01000000", "02000000"].concat()
+    );
+    // The two flexibility counts sit side by side: the second u32 needs no padding, and the
+    // coalitions' count follows it at 32.
+    assert_eq!(
+        hex_of(&CoalitionAssignment {
+            round: 3,
+            tick: 40,
+            expires_tick: 50,
+            flexibility: 6,
+            flexibility_retargets: 2,
+            coalitions: vec![],
+        }),
+        [
+            "00010000",
+            "03000000",         // round u32 at 0
+            "00000000",         // pad to 8
+            "2800000000000000", // tick u64 at 8
+            "3200000000000000", // expires_tick u64 at 16
+            "06000000",         // flexibility u32 at 24
+            "02000000",         // flexibility_retargets u32 at 28
+            "00000000",         // coalitions: count 0 at 32
+        ]
+        .concat()
     );
 }

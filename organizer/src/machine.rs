@@ -276,12 +276,13 @@ impl OrganizerMachine {
             .iter()
             .map(|c| c.pursuer_ids.clone())
             .collect();
-        self.retargets.record(round_targets(&plan), &sets);
+        let flexibility_retargets = self.retargets.record(round_targets(&plan), &sets);
         let assignment = CoalitionAssignment {
             round: round.clock.round,
             tick: round.clock.start_tick,
             expires_tick: round.clock.expires_tick,
             flexibility: self.flexibility.record(sets),
+            flexibility_retargets,
             coalitions: plan.coalitions,
         };
         self.last_coalitions = assignment.coalitions.clone();

@@ -311,6 +311,9 @@ fn life_expiry_closes_the_round_with_punishments() {
     assert_eq!(a1.coalitions, a0.coalitions);
     assert_eq!(a1.flexibility, 0);
     assert_eq!(m.flexibility(), 0);
+    // Nobody changed target either, and the assignment carries the machine's count.
+    assert_eq!(a1.flexibility_retargets, 0);
+    assert_eq!(m.flexibility_retargets(), 0);
 }
 
 #[test]
@@ -342,6 +345,10 @@ fn a_capture_closes_the_round_with_rewards_only() {
     assert_eq!(a1.expires_tick, 7);
     assert!(a1.flexibility >= 1);
     assert_eq!(m.flexibility(), a1.flexibility);
+    // The captured evader's hunters now chase another evader: a retarget, carried in the
+    // assignment as the machine counts it.
+    assert!(a1.flexibility_retargets >= 1);
+    assert_eq!(m.flexibility_retargets(), a1.flexibility_retargets);
     let mut all: Vec<u32> = a1
         .coalitions
         .iter()

@@ -52,6 +52,7 @@ fn episode(d: u8, k: u32, start_radius: i32, seed: u64, cap: u64, show: bool) ->
                 tick: state.tick,
                 expires_tick: state.tick + life,
                 flexibility: 0,
+                flexibility_retargets: 0,
                 coalitions: vec![Coalition {
                     group_id: 0,
                     evader_ids: vec![0],

@@ -41,6 +41,7 @@ fn capture_ticks(d: u8, pursuers: &[[i32; 2]], policy: EvaderPolicy, seed: u64) 
                 tick: state.tick,
                 expires_tick: state.tick + life,
                 flexibility: 0,
+                flexibility_retargets: 0,
                 coalitions: vec![Coalition {
                     group_id: 0,
                     evader_ids: vec![0],

@@ -71,6 +71,7 @@ SAMPLES = {
         "tick": 200,
         "expires_tick": 260,
         "flexibility": 2,
+        "flexibility_retargets": 4294967295,
         "coalitions": [
             {"group_id": 0, "evader_ids": [1], "pursuer_ids": []},
             {"group_id": 1, "evader_ids": [0, 3], "pursuer_ids": [2, 7, 8]},

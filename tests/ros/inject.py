@@ -241,6 +241,7 @@ def main(argv):
                    width=3, height=3, values=[0.0, 1.0, 2.0, 3.0]))
     send("assignment_unknown_pursuer", "coalition/assignment",
          CoalitionAssignment(round=0, tick=0, expires_tick=10, flexibility=0,
+                             flexibility_retargets=0,
                              coalitions=[Coalition(group_id=0, evader_ids=[0], pursuer_ids=[42])]))
 
     settle_until = time.monotonic() + args.settle

@@ -169,6 +169,7 @@ mod tests {
             tick: 0,
             expires_tick: 10,
             flexibility: 0,
+            flexibility_retargets: 0,
             coalitions: vec![
                 Coalition {
                     group_id: 0,

@@ -229,9 +229,10 @@ impl Organizer {
                             continue;
                         }
                         tracing::info!(
-                            "episode finished at tick {}; flexibility {}",
+                            "episode finished at tick {}; flexibility {} ({} retargets)",
                             state.tick,
-                            self.machine.flexibility()
+                            self.machine.flexibility(),
+                            self.machine.flexibility_retargets()
                         );
                         return Ok(());
                     }

@@ -64,6 +64,7 @@ fn assignment(round: u32, tick: u64, expires: u64) -> CoalitionAssignment {
         tick,
         expires_tick: expires,
         flexibility: 0,
+        flexibility_retargets: 0,
         coalitions: vec![
             Coalition {
                 group_id: 0,
@@ -452,6 +453,7 @@ fn first_move_in_a_two_evader_group(map_use: MapUse) -> Action {
         tick: 0,
         expires_tick: 5,
         flexibility: 0,
+        flexibility_retargets: 0,
         coalitions: vec![Coalition {
             group_id: 0,
             evader_ids: vec![0, 1],
