@@ -5,6 +5,7 @@ uint64 iterations
 bool captured_all
 uint32 evaders_captured
 uint32 flexibility
+uint32 flexibility_retargets
 string trajectory_hash
 # Agent moves that did not arrive before the per-tick deadline (the agent stayed in place).
 uint32 missed_moves

@@ -137,6 +137,7 @@ fn samples() -> Vec<Sample> {
             captured_all: false,
             evaders_captured: 3,
             flexibility: 9,
+            flexibility_retargets: 4,
             trajectory_hash: "ab".repeat(32),
             missed_moves: 2,
         }),

@@ -131,6 +131,10 @@ fn injected_bad_messages_are_rejected_and_change_nothing() {
     );
     assert_eq!(result["iterations"], expected.iterations);
     assert_eq!(result["flexibility"], expected.flexibility);
+    assert_eq!(
+        result["flexibility_retargets"],
+        expected.flexibility_retargets
+    );
     assert_eq!(result["rounds"], expected.rounds);
     assert_eq!(result["missed_moves"], 0, "{result}");
     let trace = common::read_jsonl(&f.path("trace.jsonl"));

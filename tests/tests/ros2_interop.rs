@@ -611,14 +611,14 @@ fn check_rounds(
         (0..rounds.len() as u64).collect::<Vec<_>>(),
         "rounds"
     );
-    let flex: Vec<u64> = rounds
-        .values()
-        .map(|r| u(&r.assignment, "flexibility"))
-        .collect();
-    assert!(
-        flex.windows(2).all(|w| w[0] <= w[1]),
-        "flexibility went down: {flex:?}"
-    );
+    // Both degrees are running totals, so neither may go down from round to round.
+    for key in ["flexibility", "flexibility_retargets"] {
+        let flex: Vec<u64> = rounds.values().map(|r| u(&r.assignment, key)).collect();
+        assert!(
+            flex.windows(2).all(|w| w[0] <= w[1]),
+            "{key} went down: {flex:?}"
+        );
+    }
 
     for (r, q) in &inquiry_of {
         let tick = u(q, "tick") as usize;
@@ -768,6 +768,7 @@ fn check_episode_result(results: &[&Value], file: &Value) {
             "captured_all",
             "evaders_captured",
             "flexibility",
+            "flexibility_retargets",
             "trajectory_hash",
             "missed_moves",
         ] {

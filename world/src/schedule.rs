@@ -77,12 +77,22 @@ pub fn captured_count(state: &WorldState) -> usize {
 /// missed, and the flexibility count read from the assignments is the organizer's.
 #[derive(Debug, Clone, Default)]
 pub struct RoundLedger {
-    /// Round number → (formed at tick, expires at tick, flexibility so far).
-    seen: BTreeMap<u32, (u64, u64, u32)>,
+    /// Round number → what its assignment said.
+    seen: BTreeMap<u32, Seen>,
     clock: Option<RoundClock>,
     /// A round waited for in vain (its tick's deadline passed): not waited for again.
     given_up: Option<u32>,
     reorganize_on_capture: bool,
+}
+
+/// What the ledger keeps of one round's assignment: its clock and the organizer's two
+/// flexibility counts so far.
+#[derive(Debug, Clone, Copy)]
+struct Seen {
+    tick: u64,
+    expires_tick: u64,
+    flexibility: u32,
+    flexibility_retargets: u32,
 }
 
 impl RoundLedger {
@@ -96,14 +106,19 @@ impl RoundLedger {
     /// Records an assignment. The first copy of a round counts; repeats change nothing. A
     /// round ahead of the next one the schedule can open is refused (false): the organizer
     /// forms round `r + 1` only after the tick of round `r` is done, so such a sample is
-    /// hostile or broken, and refusing it keeps the record bounded by the rounds played.
+    /// hostile or broken, and refusing it keeps the record bounded by the rounds played. Both
+    /// flexibility counts come from the copy that counts, so the refusal also keeps a hostile
+    /// sample from inflating either.
     pub fn record(&mut self, a: &CoalitionAssignment) -> bool {
         if a.round > self.next_round() {
             return false;
         }
-        self.seen
-            .entry(a.round)
-            .or_insert((a.tick, a.expires_tick, a.flexibility));
+        self.seen.entry(a.round).or_insert(Seen {
+            tick: a.tick,
+            expires_tick: a.expires_tick,
+            flexibility: a.flexibility,
+            flexibility_retargets: a.flexibility_retargets,
+        });
         true
     }
 
@@ -122,11 +137,11 @@ impl RoundLedger {
             return None;
         }
         match self.seen.get(&round) {
-            Some(&(tick, expires_tick, _)) if tick == state.tick => {
+            Some(seen) if seen.tick == state.tick => {
                 self.clock = Some(RoundClock {
                     round,
-                    start_tick: tick,
-                    expires_tick,
+                    start_tick: seen.tick,
+                    expires_tick: seen.expires_tick,
                     captured_at_start: captured_count(state),
                 });
                 None
@@ -149,7 +164,17 @@ impl RoundLedger {
 
     /// The flexibility degree of the latest assignment seen (the count only grows).
     pub fn flexibility(&self) -> u32 {
-        self.seen.values().map(|&(_, _, f)| f).max().unwrap_or(0)
+        self.seen.values().map(|s| s.flexibility).max().unwrap_or(0)
+    }
+
+    /// The retarget count (coalitions in which a pursuer changed its target) of the latest
+    /// assignment seen; like [`Self::flexibility`], it only grows.
+    pub fn flexibility_retargets(&self) -> u32 {
+        self.seen
+            .values()
+            .map(|s| s.flexibility_retargets)
+            .max()
+            .unwrap_or(0)
     }
 }
 
@@ -212,6 +237,8 @@ mod tests {
             tick,
             expires_tick,
             flexibility,
+            // Distinct from `flexibility`, so that a mix-up of the two shows.
+            flexibility_retargets: flexibility.saturating_mul(10),
             ..CoalitionAssignment::default()
         }
     }
@@ -235,7 +262,7 @@ mod tests {
         assert!(!l.record(&assignment(5, 6, 16, u32::MAX)));
         assert!(l.record(&assignment(1, 7, 16, 3)));
         assert_eq!(l.awaited(&capture), Some(1));
-        assert_eq!(l.flexibility(), 3);
+        assert_eq!((l.flexibility(), l.flexibility_retargets()), (3, 30));
         let mut l2 = RoundLedger::new(true);
         l2.record(&assignment(0, 0, 10, 0));
         assert_eq!(l2.awaited(&state(0, &[false, false])), None);
@@ -244,7 +271,10 @@ mod tests {
         // Same captures as at the round's start: nothing new opens before the life ends.
         assert_eq!(l2.awaited(&state(9, &[true, false])), None);
         assert_eq!(l2.awaited(&state(16, &[true, false])), Some(2));
-        assert_eq!((l2.rounds(), l2.flexibility()), (2, 2));
+        assert_eq!(
+            (l2.rounds(), l2.flexibility(), l2.flexibility_retargets()),
+            (2, 2, 20)
+        );
         // Given up on, a round is not waited for again.
         l.give_up(1);
         assert_eq!(l.awaited(&capture), None);

@@ -263,6 +263,7 @@ struct ResultFile {
     captured_all: bool,
     evaders_captured: u32,
     flexibility: u32,
+    flexibility_retargets: u32,
     trajectory_hash: String,
     missed_moves: u32,
     rounds: u32,
@@ -480,7 +481,7 @@ impl WorldNode {
                         if let Some(round) = awaited {
                             tracing::warn!(
                                 "tick {}: no assignment of round {round} after {} ms; the \
-                                 result's flexibility and rounds may miss it",
+                                 result's flexibility counts and rounds may miss it",
                                 state.tick,
                                 self.settings.common.deadline.as_millis()
                             );
@@ -674,6 +675,7 @@ impl WorldNode {
             captured_all: outcome.captured_all,
             evaders_captured: outcome.evaders_captured,
             flexibility: self.rounds.flexibility(),
+            flexibility_retargets: self.rounds.flexibility_retargets(),
             trajectory_hash: outcome.trajectory_hash.clone(),
             missed_moves: outcome.missed_moves,
         };
@@ -694,6 +696,7 @@ impl WorldNode {
             captured_all: outcome.captured_all,
             evaders_captured: outcome.evaders_captured,
             flexibility: self.rounds.flexibility(),
+            flexibility_retargets: self.rounds.flexibility_retargets(),
             trajectory_hash: outcome.trajectory_hash.clone(),
             missed_moves: outcome.missed_moves,
             rounds: self.rounds.rounds() as u32,
@@ -713,13 +716,14 @@ impl WorldNode {
                 .unwrap_or(0.0)
         };
         tracing::info!(
-            "episode done: {} ticks, {}/{} captured, flexibility {}, {} missed moves; join {:.3} s, \
-             first tick {:.1} ms, {:.1} ticks/s, tick median {:.2} ms p99 {:.2} ms max {:.1} ms, \
+            "episode done: {} ticks, {}/{} captured, flexibility {} ({} retargets), {} missed moves; \
+             join {:.3} s, first tick {:.1} ms, {:.1} ticks/s, tick median {:.2} ms p99 {:.2} ms max {:.1} ms, \
              {} re-published states on {} late ticks, {} rejected moves, total {:.2} s",
             outcome.iterations,
             outcome.evaders_captured,
             self.machine.evaders().len(),
             self.rounds.flexibility(),
+            self.rounds.flexibility_retargets(),
             outcome.missed_moves,
             (joined - started).as_secs_f64(),
             first_tick.unwrap_or_default().as_secs_f64() * 1e3,
