@@ -1,8 +1,8 @@
 //! The same seed gives the same episode whether every agent runs in its own ROS 2 process
 //! (over DDS, in a private network namespace) or all run in one process: equal trajectory hash,
-//! iterations and flexibility, and equal traces line for line. Also when the namespace drops
-//! datagrams at random: every protocol message carries its tick or round and is re-sent until
-//! answered, so a loss costs time, never a different episode.
+//! iterations and both flexibility degrees, and equal traces line for line. Also when the
+//! namespace drops datagrams at random: every protocol message carries its tick or round and
+//! is re-sent until answered, so a loss costs time, never a different episode.
 
 use experiments::run_episode;
 use std::time::Duration;
@@ -80,6 +80,12 @@ fn compare_on(scenario_file: &str, case: Case, seed: u64, limit: Duration, netwo
         got["flexibility"], expected.flexibility,
         "flexibility differs: {got}"
     );
+    // The world only reads this count from the organizer's assignments, while the in-process
+    // result takes it from the organizer machine itself: equal, the message carries it whole.
+    assert_eq!(
+        got["flexibility_retargets"], expected.flexibility_retargets,
+        "flexibility_retargets differs: {got}"
+    );
     assert_eq!(got["captured_all"], expected.captured_all);
     assert_eq!(
         got["trajectory_hash"],
@@ -118,6 +124,20 @@ fn small_scenario_agrmf_is_identical_over_dds() {
         "scenarios/small.toml",
         Case::Agrmf,
         4,
+        Duration::from_secs(300),
+    );
+}
+
+/// The small grid under the paper's literal reading (scenarios/small-faithful.toml): phased
+/// turns with a capture check after each phase and a coalition round on every tick, so every
+/// tick waits for an assignment and both flexibility counts change often. Seed 6 ends in 17
+/// ticks with the two counts apart (7 and 5), so a mix-up of them shows.
+#[test]
+fn small_faithful_scenario_sofm_is_identical_over_dds() {
+    compare(
+        "scenarios/small-faithful.toml",
+        Case::SofmAgrmf,
+        6,
         Duration::from_secs(300),
     );
 }
