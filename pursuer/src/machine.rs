@@ -25,12 +25,12 @@ use crate::qlearning::QTable;
 use crate::steer;
 use crate::targets;
 use crate::validate::{self, Counts};
-use organizer::schedule::{round_due, RoundClock};
 use pursuit_msgs::{
     CoalitionAssignment, CoalitionInquiry, CoalitionOutcome, InquiryResponse, Move, PayoffMap,
     WorldState,
 };
 use world::scenario::{BlockedMove, CaptureStep, MapUse, Split};
+use world::schedule::{round_due, RoundClock};
 use world::{Action, Cell, Grid, Scenario, StateView};
 
 /// A message the pursuer wants published.
