@@ -69,14 +69,15 @@ needs_build() {
     [[ -x "$BIN_DIR/$b" ]] || return 0
   done
   # Any source, manifest or message definition newer than the oldest binary.
-  newest="$(cd "$REPO" && find Cargo.toml Cargo.lock msgs world organizer pursuer evader ros_node \
-    \( -name '*.rs' -o -name '*.toml' -o -name '*.msg' \) -newer "$BIN_DIR/$(oldest_bin)" -print -quit 2>/dev/null)"
+  newest="$(cd "$REPO" && find Cargo.toml Cargo.lock msgs world organizer pursuer evader nodes \
+    ros_node \( -name '*.rs' -o -name '*.toml' -o -name '*.msg' \) \
+    -newer "$BIN_DIR/$(oldest_bin)" -print -quit 2>/dev/null)"
   [[ -n "$newest" ]]
 }
 oldest_bin() { (cd "$BIN_DIR" && ls -tr "${BINS[@]}" | head -n1); }
 if needs_build; then
   printf 'run_scenario.sh: building the node binaries (%s)\n' "$PROFILE" >&2
-  build=(cargo build --manifest-path "$REPO/Cargo.toml")
+  build=(cargo build --manifest-path "$REPO/Cargo.toml" -p pursuit_nodes)
   [[ "$PROFILE" == release ]] && build+=(--release)
   for b in "${BINS[@]}"; do build+=(--bin "$b"); done
   "${build[@]}" >&2 || die "build failed"
