@@ -240,6 +240,14 @@ fn run(command: Command) -> Result<(), ExitCode> {
             if runs == 0 {
                 return Err(usage_error("--runs must be at least 1"));
             }
+            // Outputs are checked (and their directories made) before the first episode, so
+            // a bad path fails at once instead of after the whole experiment.
+            if let Some(path) = &json {
+                prepare_output(path)?;
+            }
+            if let Some(dir) = &plot_dir {
+                prepare_output(&dir.join("capture_time_vs_paper.png"))?;
+            }
             let plan = PaperPlan {
                 scenario,
                 cases: cases.unwrap_or_else(|| Case::ALL.to_vec()),
@@ -379,6 +387,9 @@ fn run(command: Command) -> Result<(), ExitCode> {
             }
             if let Some(s) = seed {
                 scenario.seed = s;
+            }
+            for path in [&result, &trace].into_iter().flatten() {
+                prepare_output(path)?;
             }
             let mut trace_file = match &trace {
                 Some(path) => Some(std::io::BufWriter::new(

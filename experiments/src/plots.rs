@@ -27,7 +27,8 @@ pub fn write_all(report: &PaperReport, dir: &Path) -> DrawResult<Vec<PathBuf>> {
     let mut written = Vec::new();
     let all: Vec<&CaseReport> = report.cases.iter().collect();
     let p = dir.join("capture_time_vs_paper.png");
-    capture_vs_paper(&p, &all)?;
+    let scenario = report.config["scenario"]["name"].as_str().unwrap_or("scenario");
+    capture_vs_paper(&p, &all, scenario)?;
     written.push(p);
     let p = dir.join("fig5_capture_time.png");
     bars(
@@ -275,7 +276,7 @@ fn whisker(x: f64, half_cap: f64, lo: f64, hi: f64) -> Vec<PathElement<(f64, f64
 
 /// Mean capture time per case with its 95% CI, beside the paper's figure: the one chart to
 /// read whether this implementation reproduces Fig. 5/8 (values printed on the bars).
-fn capture_vs_paper(path: &Path, cases: &[&CaseReport]) -> DrawResult<()> {
+fn capture_vs_paper(path: &Path, cases: &[&CaseReport], scenario: &str) -> DrawResult<()> {
     let root = BitMapBackend::new(path, WIDE).into_drawing_area();
     root.fill(&WHITE)?;
     let top = cases
@@ -289,7 +290,7 @@ fn capture_vs_paper(path: &Path, cases: &[&CaseReport]) -> DrawResult<()> {
     let episodes = cases.iter().map(|c| c.episodes).max().unwrap_or(0);
     let mut chart = ChartBuilder::on(&root)
         .caption(
-            format!("Capture time: this implementation ({episodes} episodes/case) vs paper"),
+            format!("Capture time: {scenario} ({episodes} episodes/case) vs paper"),
             ("sans-serif", TITLE_FONT),
         )
         .margin(14)

@@ -467,3 +467,65 @@ fn grouping_draws_a_round_and_refuses_one_the_episode_never_held() {
     assert!(!past.exists(), "no figure for a round that was never held");
     std::fs::remove_dir_all(dir).ok();
 }
+
+/// A fresh clone has no `out/`: the outputs' directories are made, and a path that cannot be
+/// written fails before the first episode, not after the whole experiment.
+#[test]
+fn paper_and_run_make_output_directories_and_check_them_first() {
+    let dir = scratch("outdirs");
+    let small = small();
+    let json = dir.join("a").join("b").join("paper.json");
+    let plots = dir.join("a").join("plots");
+    let out = experiments(&[
+        "paper",
+        "--scenario",
+        &small,
+        "--runs",
+        "1",
+        "--cases",
+        "AGRMF",
+        "--json",
+        json.to_str().unwrap(),
+        "--plots",
+        plots.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(json.is_file());
+    assert!(plots.join("capture_time_vs_paper.png").is_file());
+    let result = dir.join("c").join("r.json");
+    let trace = dir.join("c").join("t.jsonl");
+    let out = experiments(&[
+        "run",
+        "--scenario",
+        &small,
+        "--result",
+        result.to_str().unwrap(),
+        "--trace",
+        trace.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(result.is_file() && trace.is_file());
+    // A directory where the file should go: refused up front, exit 2, one line, no table.
+    let blocked = dir.join("a");
+    let out = experiments(&[
+        "paper",
+        "--scenario",
+        &small,
+        "--runs",
+        "1",
+        "--json",
+        blocked.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
+    assert!(out.stdout.is_empty(), "ran episodes before failing");
+}

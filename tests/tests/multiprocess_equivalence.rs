@@ -129,9 +129,10 @@ fn small_scenario_agrmf_is_identical_over_dds() {
 }
 
 /// The small grid under the paper's literal reading (scenarios/small-faithful.toml): phased
-/// turns with a capture check after each phase and a coalition round on every tick, so every
-/// tick waits for an assignment and both flexibility counts change often. Seed 6 ends in 17
-/// ticks with the two counts apart (7 and 5), so a mix-up of them shows.
+/// turns with a capture check after each phase, whole group maps without a capture step, and
+/// a coalition round every three ticks, so many ticks wait for an assignment and both
+/// flexibility counts change often. Seed 6 ends in 26 ticks with the two counts apart (3 and
+/// 2), so a mix-up of them shows.
 #[test]
 fn small_faithful_scenario_sofm_is_identical_over_dds() {
     compare(
