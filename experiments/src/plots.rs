@@ -27,7 +27,9 @@ pub fn write_all(report: &PaperReport, dir: &Path) -> DrawResult<Vec<PathBuf>> {
     let mut written = Vec::new();
     let all: Vec<&CaseReport> = report.cases.iter().collect();
     let p = dir.join("capture_time_vs_paper.png");
-    let scenario = report.config["scenario"]["name"].as_str().unwrap_or("scenario");
+    let scenario = report.config["scenario"]["name"]
+        .as_str()
+        .unwrap_or("scenario");
     capture_vs_paper(&p, &all, scenario)?;
     written.push(p);
     let p = dir.join("fig5_capture_time.png");
@@ -46,7 +48,11 @@ pub fn write_all(report: &PaperReport, dir: &Path) -> DrawResult<Vec<PathBuf>> {
         .collect();
     if !flex.is_empty() {
         let p = dir.join("fig6_flexibility.png");
-        per_episode(&p, "Flexibility degree per episode", &flex)?;
+        per_episode(
+            &p,
+            "Flexibility degree per episode (a pursuer changed its target)",
+            &flex,
+        )?;
         written.push(p);
     }
     let p = dir.join("fig7_reward.png");
@@ -162,7 +168,7 @@ fn per_episode(path: &Path, title: &str, cases: &[&CaseReport]) -> DrawResult<()
         .max(1);
     let top = cases
         .iter()
-        .flat_map(|c| c.episodes_detail.iter().map(|e| e.flexibility))
+        .flat_map(|c| c.episodes_detail.iter().map(|e| e.flexibility_retargets))
         .max()
         .unwrap_or(1)
         .max(1) as f64
@@ -185,10 +191,15 @@ fn per_episode(path: &Path, title: &str, cases: &[&CaseReport]) -> DrawResult<()
                 c.episodes_detail
                     .iter()
                     .enumerate()
-                    .map(|(i, e)| (i, f64::from(e.flexibility))),
+                    .map(|(i, e)| (i, f64::from(e.flexibility_retargets))),
                 color,
             ))?
-            .label(format!("{} (mean {:.2})", c.case, c.mean_flexibility))
+            .label(format!(
+                "{} (mean {:.2}; paper {:.2})",
+                c.case,
+                c.mean_flexibility_retargets,
+                c.paper_flexibility.unwrap_or(f64::NAN)
+            ))
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color));
     }
     chart
