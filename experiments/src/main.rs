@@ -158,6 +158,22 @@ fn load(args: &ScenarioArgs) -> Result<Scenario, ExitCode> {
     Ok(scenario)
 }
 
+/// The scenario of one episode: the file (or the paper's setup) with `--case` and `--seed`.
+fn load_episode(
+    args: &ScenarioArgs,
+    case: Option<Case>,
+    seed: Option<u64>,
+) -> Result<Scenario, ExitCode> {
+    let mut scenario = load(args)?;
+    if let Some(c) = case {
+        scenario.organizer.case = c;
+    }
+    if let Some(s) = seed {
+        scenario.seed = s;
+    }
+    Ok(scenario)
+}
+
 fn thread_pool(jobs: Option<usize>) -> Result<(), ExitCode> {
     if let Some(j) = jobs {
         if j == 0 {
@@ -381,13 +397,7 @@ fn run(command: Command) -> Result<(), ExitCode> {
             result,
             trace,
         } => {
-            let mut scenario = load(&scenario)?;
-            if let Some(c) = case {
-                scenario.organizer.case = c;
-            }
-            if let Some(s) = seed {
-                scenario.seed = s;
-            }
+            let scenario = load_episode(&scenario, case, seed)?;
             for path in [&result, &trace].into_iter().flatten() {
                 prepare_output(path)?;
             }
@@ -425,13 +435,7 @@ fn run(command: Command) -> Result<(), ExitCode> {
             round,
             out,
         } => {
-            let mut scenario = load(&scenario)?;
-            if let Some(c) = case {
-                scenario.organizer.case = c;
-            }
-            if let Some(s) = seed {
-                scenario.seed = s;
-            }
+            let scenario = load_episode(&scenario, case, seed)?;
             prepare_output(&out)?;
             let (result, snapshot) = grouping::record(&scenario, round).map_err(|e| match e {
                 // Asking for a round the episode never reached is bad input, like a bad flag.

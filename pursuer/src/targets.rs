@@ -15,6 +15,16 @@ pub fn nearest_evader(view: &StateView, evaders: &[u32], from: Cell) -> Option<(
         .min_by_key(|(e, d)| (*d, e.id))
 }
 
+/// The group's evaders still free, in `evaders` order.
+fn live_evaders(view: &StateView, evaders: &[u32]) -> Vec<EvaderView> {
+    evaders
+        .iter()
+        .filter_map(|&id| view.evaders.get(id as usize))
+        .filter(|e| !e.captured)
+        .copied()
+        .collect()
+}
+
 /// Each pursuer's nearest live group evader, in `pursuers` order: the target of a member
 /// that plans on the whole group map (`map_use = "whole"`), where the map, not a split,
 /// decides where it goes.
@@ -35,12 +45,7 @@ pub fn nearest_targets(view: &StateView, pursuers: &[u32], evaders: &[u32]) -> V
 /// over take their nearest evader. Every member computes the same split from the same state.
 pub fn bottleneck_targets(view: &StateView, pursuers: &[u32], evaders: &[u32]) -> Vec<Option<u32>> {
     let mut out = nearest_targets(view, pursuers, evaders);
-    let live: Vec<EvaderView> = evaders
-        .iter()
-        .filter_map(|&id| view.evaders.get(id as usize))
-        .filter(|e| !e.captured)
-        .copied()
-        .collect();
+    let live = live_evaders(view, evaders);
     if live.len() < 2 {
         return out;
     }
@@ -87,12 +92,7 @@ pub fn targets(view: &StateView, pursuers: &[u32], evaders: &[u32]) -> Vec<Optio
                 .map(|(e, _)| e.id)
         })
         .collect();
-    let live: Vec<EvaderView> = evaders
-        .iter()
-        .filter_map(|&id| view.evaders.get(id as usize))
-        .filter(|e| !e.captured)
-        .copied()
-        .collect();
+    let live = live_evaders(view, evaders);
     if live.len() < 2 {
         return out;
     }
