@@ -28,7 +28,9 @@ pub struct AgentsConfig {
     pub difficulty_max: u8,
     pub evader_difficulties: Option<Vec<u8>>,
     /// Fixed start cells (`[x, y]`); otherwise distinct free cells drawn by the world.
+    #[serde(default, deserialize_with = "super::cells::optional_list")]
     pub pursuer_cells: Option<Vec<[i32; 2]>>,
+    #[serde(default, deserialize_with = "super::cells::optional_list")]
     pub evader_cells: Option<Vec<[i32; 2]>>,
     pub evader_placement: EvaderPlacement,
     /// Clustered placement: how many centres (evader i joins centre i mod k).

@@ -4,6 +4,7 @@
 //! `docs/REPRODUCTION.md` lists every value beside the paper's.
 
 mod agents;
+mod cells;
 mod error;
 mod evader;
 mod organizer;

@@ -261,7 +261,7 @@ impl OrganizerConfig {
         )?;
         let s = &self.sofm;
         check(
-            s.rows >= 1 && s.cols >= 1 && s.rows * s.cols <= 1024,
+            s.rows >= 1 && s.cols >= 1 && u64::from(s.rows) * u64::from(s.cols) <= 1024,
             "organizer.sofm.rows",
             || {
                 format!(
@@ -310,6 +310,9 @@ impl OrganizerConfig {
     }
 }
 
+/// The narrowest Gaussian accepted for eq. 4, in cells.
+pub const MIN_SIGMA: f64 = 0.01;
+
 /// `[payoff]`: the immediate payoff map of eq. 4.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -331,10 +334,17 @@ impl Default for PayoffConfig {
 
 impl PayoffConfig {
     pub(crate) fn validate(&self) -> Result<(), ScenarioError> {
+        // Eq. 4 divides by 2σ²: below MIN_SIGMA that underflows to 0 and every map is NaN;
+        // far below a cell the Gaussian is a single spike anyway.
         check(
-            self.sigma.is_finite() && self.sigma > 0.0,
+            self.sigma.is_finite() && self.sigma >= MIN_SIGMA,
             "payoff.sigma",
-            || format!("must be a finite width > 0 (got {})", self.sigma),
+            || {
+                format!(
+                    "must be a finite width ≥ {MIN_SIGMA} cells (got {})",
+                    self.sigma
+                )
+            },
         )
     }
 

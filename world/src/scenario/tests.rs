@@ -212,3 +212,53 @@ fn evader_placement_parses_and_names_its_field() {
         assert!(!e.to_string().contains('\n'), "{e}");
     }
 }
+
+#[test]
+fn huge_lattices_and_vanishing_widths_are_refused_naming_the_key() {
+    // 65536 × 65536 wrapped to 0 in u32 and passed; 4294967295² overflowed.
+    for text in [
+        "[organizer.sofm]\nrows = 65536\ncols = 65536",
+        "[organizer.sofm]\nrows = 4294967295\ncols = 4294967295",
+    ] {
+        let e = err(text);
+        assert_eq!(e.field, "organizer.sofm.rows", "{text}: {e}");
+    }
+    // 2σ² underflows to 0 here, which made every payoff map NaN.
+    for sigma in ["1e-170", "0.0", "-1.0", "0.001"] {
+        let e = err(&format!("[payoff]\nsigma = {sigma}"));
+        assert_eq!(e.field, "payoff.sigma", "{sigma}: {e}");
+        assert!(!e.to_string().contains('\n'), "{e}");
+    }
+    assert!(Scenario::from_toml("[payoff]\nsigma = 0.01").is_ok());
+}
+
+#[test]
+fn a_cell_is_exactly_two_numbers() {
+    for (text, field) in [
+        ("[world]\nobstacles = [[1, 2, 3, 4, 5]]", "world.obstacles"),
+        ("[world]\nobstacles = [[1]]", "world.obstacles"),
+        (
+            "[agents]\npursuers = 2\npursuer_cells = [[0, 0, 99], [5, 5]]",
+            "agents.pursuer_cells",
+        ),
+        (
+            "[agents]\npursuers = 2\npursuer_cells = [[0, 0], [5, 5, \"x\"]]",
+            "agents.pursuer_cells",
+        ),
+        (
+            "[agents]\nevaders = 1\nevader_cells = [[3, 3, 3]]",
+            "agents.evader_cells",
+        ),
+    ] {
+        let e = err(text);
+        assert!(e.field.starts_with(field), "{text}: {e}");
+        assert!(!e.to_string().contains('\n'), "{e}");
+    }
+    let s = Scenario::from_toml(
+        "[world]\nobstacles = [[1, 2]]\n[agents]\npursuers = 1\npursuer_cells = [[0, 0]]",
+    )
+    .unwrap();
+    assert_eq!(s.world.obstacles, vec![[1, 2]]);
+    assert_eq!(s.agents.pursuer_cells, Some(vec![[0, 0]]));
+    assert_eq!(Scenario::from_toml(&s.to_toml()).unwrap(), s);
+}

@@ -50,6 +50,7 @@ pub struct WorldConfig {
     pub width: u32,
     pub height: u32,
     /// Obstacle cells as `[x, y]` pairs.
+    #[serde(deserialize_with = "super::cells::list")]
     pub obstacles: Vec<[i32; 2]>,
     /// Iteration cap; an episode that reaches it is reported as not fully captured.
     pub max_iterations: u64,
