@@ -341,7 +341,7 @@ impl PayoffConfig {
             "payoff.sigma",
             || {
                 format!(
-                    "must be a finite width ≥ {MIN_SIGMA} cells (got {})",
+                    "must be a finite width ≥ {MIN_SIGMA} cells (got {:?})",
                     self.sigma
                 )
             },
