@@ -27,7 +27,9 @@ pub fn write_all(report: &PaperReport, dir: &Path) -> DrawResult<Vec<PathBuf>> {
     let mut written = Vec::new();
     let all: Vec<&CaseReport> = report.cases.iter().collect();
     let p = dir.join("capture_time_vs_paper.png");
-    let scenario = report.config["scenario"]["name"].as_str().unwrap_or("scenario");
+    let scenario = report.config["scenario"]["name"]
+        .as_str()
+        .unwrap_or("scenario");
     capture_vs_paper(&p, &all, scenario)?;
     written.push(p);
     let p = dir.join("fig5_capture_time.png");

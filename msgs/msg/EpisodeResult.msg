@@ -1,4 +1,5 @@
-# Published by the world when the episode ends; the same fields as the result JSON.
+# Published by the world when the episode ends; the same fields as the result JSON but the
+# world node's `timing` (docs/TRACE.md), converted both ways by world::result.
 string case_name
 uint64 seed
 uint64 iterations
@@ -9,3 +10,5 @@ uint32 flexibility_retargets
 string trajectory_hash
 # Agent moves that did not arrive before the per-tick deadline (the agent stayed in place).
 uint32 missed_moves
+# Coalition rounds held: the assignments the world saw.
+uint32 rounds

@@ -140,6 +140,7 @@ fn samples() -> Vec<Sample> {
             flexibility_retargets: 4,
             trajectory_hash: "ab".repeat(32),
             missed_moves: 2,
+            rounds: 11,
         }),
     ]
 }

@@ -106,6 +106,7 @@ SAMPLES = {
         "flexibility_retargets": 5,
         "trajectory_hash": "9f86d081884c7d659a2feaa0c55ad015a3bf4f1b2b0b822cd15d6c15b0f00a08",
         "missed_moves": 0,
+        "rounds": 17,
     },
 }
 

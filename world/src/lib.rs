@@ -1,7 +1,8 @@
 //! The grid world of the pursuit: geometry, the rules of one iteration (moves in phases by the
 //! turn order, capture by eq. 2), the world's state machine, per-agent seeding, the trajectory
-//! hash, the rule of when a coalition round opens, and the scenario files every node and the
-//! runner share. Pure: no I/O besides reading a scenario file on request, no clocks.
+//! hash, the rule of when a coalition round opens, the episode result both runners report, and
+//! the scenario files every node and the runner share. Pure: no I/O besides reading a scenario
+//! file on request, no clocks.
 
 pub mod assignment;
 pub mod coalition_checks;
@@ -9,6 +10,7 @@ pub mod grid;
 pub mod machine;
 pub mod moves;
 pub mod placement;
+pub mod result;
 pub mod rules;
 pub mod scenario;
 pub mod schedule;
@@ -20,6 +22,7 @@ pub mod view;
 pub use grid::{Action, Cell, Grid};
 pub use machine::{Outcome, StepReport, WorldMachine};
 pub use moves::{MoveBook, MoveRejection};
+pub use result::EpisodeResult;
 pub use rules::{CaptureRule, Side, Surroundings};
 pub use scenario::{Case, EvaderPolicy, Scenario, ScenarioError};
 pub use turns::TurnRules;

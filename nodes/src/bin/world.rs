@@ -8,7 +8,7 @@
 
 use clap::Parser;
 use futures::StreamExt;
-use pursuit_msgs::{topics, CoalitionAssignment, EpisodeResult, Hello, Move, WorldState};
+use pursuit_msgs::{topics, CoalitionAssignment, Hello, Move, WorldState};
 use ros_node::ros2_client::{MessageInfo, Publisher};
 use ros_node::{
     links_limit, publisher_id, settle, Backoff, Common, CommonArgs, Exit, Launch, Links,
@@ -23,7 +23,7 @@ use std::time::{Duration, Instant};
 use tokio::time::sleep_until;
 use world::coalition_checks::{self, Counts};
 use world::schedule::RoundLedger;
-use world::{MoveBook, MoveRejection, Scenario, Side, WorldMachine};
+use world::{EpisodeResult, MoveBook, MoveRejection, Scenario, Side, WorldMachine};
 
 #[derive(Debug, Parser)]
 #[command(
@@ -253,22 +253,6 @@ impl Roster {
     }
 }
 
-/// The result JSON: the in-process runner's fields, in its order, less what only it can know
-/// (the reference bound and the reward curve).
-#[derive(serde::Serialize)]
-struct ResultFile {
-    case: String,
-    seed: u64,
-    iterations: u64,
-    captured_all: bool,
-    evaders_captured: u32,
-    flexibility: u32,
-    flexibility_retargets: u32,
-    trajectory_hash: String,
-    missed_moves: u32,
-    rounds: u32,
-}
-
 /// Counters reported at the end.
 #[derive(Default)]
 struct Stats {
@@ -285,7 +269,7 @@ struct WorldNode {
     settings: Settings,
     machine: WorldMachine,
     state_pub: Publisher<WorldState>,
-    result_pub: Publisher<EpisodeResult>,
+    result_pub: Publisher<pursuit_msgs::EpisodeResult>,
     trace: Option<BufWriter<File>>,
     /// The assignments seen, and which round the current tick waits for.
     rounds: RoundLedger,
@@ -666,20 +650,9 @@ impl WorldNode {
                 self.on_assignment(a);
             }
         }
-        let outcome = self.machine.outcome();
-        let case = self.scenario.organizer.case.name().to_string();
-        let msg = EpisodeResult {
-            case_name: case.clone(),
-            seed: self.scenario.seed,
-            iterations: outcome.iterations,
-            captured_all: outcome.captured_all,
-            evaders_captured: outcome.evaders_captured,
-            flexibility: self.rounds.flexibility(),
-            flexibility_retargets: self.rounds.flexibility_retargets(),
-            trajectory_hash: outcome.trajectory_hash.clone(),
-            missed_moves: outcome.missed_moves,
-        };
-        if let Err(e) = self.result_pub.publish(msg) {
+        // The same function builds the in-process runner's result, so both count alike.
+        let result = EpisodeResult::of(&self.scenario, self.machine.outcome(), &self.rounds);
+        if let Err(e) = self.result_pub.publish(result.clone().into()) {
             tracing::warn!("result not published: {e}");
         }
         if let Some(w) = self.trace.as_mut() {
@@ -689,24 +662,12 @@ impl WorldNode {
         if let Err(e) = self.stamps.write() {
             tracing::warn!("stats not written: {e}");
         }
-        let file = ResultFile {
-            case,
-            seed: self.scenario.seed,
-            iterations: outcome.iterations,
-            captured_all: outcome.captured_all,
-            evaders_captured: outcome.evaders_captured,
-            flexibility: self.rounds.flexibility(),
-            flexibility_retargets: self.rounds.flexibility_retargets(),
-            trajectory_hash: outcome.trajectory_hash.clone(),
-            missed_moves: outcome.missed_moves,
-            rounds: self.rounds.rounds() as u32,
-        };
         if let Some(path) = &self.settings.result {
-            let text = serde_json::to_string_pretty(&file).unwrap_or_default();
+            let text = serde_json::to_string_pretty(&result).unwrap_or_default();
             std::fs::write(path, text + "\n")
                 .map_err(|e| Exit::failure(format!("cannot write {}: {e}", path.display())))?;
         }
-        let ticks = outcome.iterations.max(1) as f64;
+        let ticks = result.iterations.max(1) as f64;
         let mut sorted = self.stats.tick_ms.clone();
         sorted.sort_by(f64::total_cmp);
         let pct = |q: f64| {
@@ -719,12 +680,12 @@ impl WorldNode {
             "episode done: {} ticks, {}/{} captured, flexibility {} ({} retargets), {} missed moves; \
              join {:.3} s, first tick {:.1} ms, {:.1} ticks/s, tick median {:.2} ms p99 {:.2} ms max {:.1} ms, \
              {} re-published states on {} late ticks, {} rejected moves, total {:.2} s",
-            outcome.iterations,
-            outcome.evaders_captured,
+            result.iterations,
+            result.evaders_captured,
             self.machine.evaders().len(),
-            self.rounds.flexibility(),
-            self.rounds.flexibility_retargets(),
-            outcome.missed_moves,
+            result.flexibility,
+            result.flexibility_retargets,
+            result.missed_moves,
             (joined - started).as_secs_f64(),
             first_tick.unwrap_or_default().as_secs_f64() * 1e3,
             ticks / ticks_time.as_secs_f64().max(1e-9),
