@@ -14,27 +14,18 @@ use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 use std::io::Write;
 use std::time::{Duration, Instant};
-use world::{Scenario, Side, WorldMachine};
+use world::schedule::RoundLedger;
+use world::{EpisodeResult, Scenario, Side, WorldMachine};
 
-/// The result of one episode; the JSON written by `run --result` and the multi-process world.
+/// An episode run in process: the result both runners report (`world::result`), plus what
+/// only this runner computes. Its JSON, written by `run --result`, is the shared result's
+/// fields followed by `lower_bound` (docs/TRACE.md).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct EpisodeResult {
-    pub case: String,
-    pub seed: u64,
-    pub iterations: u64,
-    pub captured_all: bool,
-    pub evaders_captured: u32,
-    pub flexibility: u32,
-    /// The flexibility degree by the paper's wording: coalitions in which a pursuer changed
-    /// its target evader, summed over rounds (`organizer::flexibility`).
-    #[serde(default)]
-    pub flexibility_retargets: u32,
-    pub trajectory_hash: String,
-    pub missed_moves: u32,
+pub struct EpisodeRun {
+    #[serde(flatten)]
+    pub result: EpisodeResult,
     /// The reference bound (see `bound`); `None` when no assignment exists.
     pub lower_bound: Option<u64>,
-    /// Coalition rounds held.
-    pub rounds: u32,
     /// Rewards handed out, summed over pursuers, at each round's end: (tick, cumulative).
     /// Feeds the paper report's reward curve (Fig. 7); not part of the result file.
     #[serde(skip)]
@@ -52,6 +43,10 @@ pub enum EpisodeError {
         tick: u64,
         missing: Vec<(Side, u32)>,
     },
+    /// The schedule opened a round on this tick and the organizer formed none: the world
+    /// node would wait for it until the deadline.
+    #[error("tick {tick}: round {round} opened but no assignment came")]
+    NoAssignment { tick: u64, round: u32 },
     #[error("writing the trace: {0}")]
     Trace(#[from] std::io::Error),
 }
@@ -182,7 +177,7 @@ enum Message {
 pub fn run_episode(
     scenario: &Scenario,
     trace: Option<&mut dyn Write>,
-) -> Result<EpisodeResult, EpisodeError> {
+) -> Result<EpisodeRun, EpisodeError> {
     run_episode_profiled(scenario, trace, None)
 }
 
@@ -192,7 +187,7 @@ pub fn run_episode_profiled(
     scenario: &Scenario,
     trace: Option<&mut dyn Write>,
     profile: Option<&mut Profile>,
-) -> Result<EpisodeResult, EpisodeError> {
+) -> Result<EpisodeRun, EpisodeError> {
     run_episode_observed(scenario, trace, profile, None)
 }
 
@@ -203,7 +198,7 @@ pub fn run_episode_observed(
     mut trace: Option<&mut dyn Write>,
     mut profile: Option<&mut Profile>,
     mut observer: Option<&mut dyn Observer>,
-) -> Result<EpisodeResult, EpisodeError> {
+) -> Result<EpisodeRun, EpisodeError> {
     let mut world = WorldMachine::new(scenario);
     let lower_bound = crate::bound::lower_bound(&world);
     let mut organizer = OrganizerMachine::new(scenario);
@@ -222,10 +217,11 @@ pub fn run_episode_observed(
         writeln!(t, "{header}")?;
         writeln!(t, "{}", world.trace_line(&[]))?;
     }
-    let mut rounds = 0u32;
+    // The world node's record of the rounds, kept the same way here, so that both runners
+    // count rounds and flexibility from the same assignments by the same code.
+    let mut ledger = RoundLedger::new(scenario.organizer.reorganize_on_capture);
     let mut rewards_so_far = 0u64;
     let mut reward_curve = Vec::new();
-    let mut flexibility = 0u32;
     loop {
         let state = world.state();
         let tick = state.tick;
@@ -280,6 +276,18 @@ pub fn run_episode_observed(
                     if let Some(o) = observer.as_deref_mut() {
                         o.on_organizer(&out);
                     }
+                    if let OrganizerOutput::Assignment(a) = &out {
+                        if !ledger.record(a) {
+                            return Err(reject(
+                                "world",
+                                format!(
+                                    "assignment of round {} ahead of the next round {}",
+                                    a.round,
+                                    ledger.next_round()
+                                ),
+                            ));
+                        }
+                    }
                     let mut replies = Vec::new();
                     for p in &mut pursuers {
                         let started = profile.is_some().then(Instant::now);
@@ -294,13 +302,7 @@ pub fn run_episode_observed(
                                 p.on_outcome(o)
                             }
                             OrganizerOutput::Inquiry(q) => p.on_inquiry(q),
-                            OrganizerOutput::Assignment(a) => {
-                                if p.id() == 0 {
-                                    rounds += 1;
-                                    flexibility = a.flexibility;
-                                }
-                                p.on_assignment(a)
-                            }
+                            OrganizerOutput::Assignment(a) => p.on_assignment(a),
                             OrganizerOutput::PayoffMap(m) => p.on_payoff_map(m),
                         };
                         if let (Some(prof), Some(t)) = (profile.as_deref_mut(), started) {
@@ -332,6 +334,10 @@ pub fn run_episode_observed(
                 Message::Pursuer(PursuerOutput::Move(m)) => moves.push(m),
             }
         }
+        // Every message of the tick is delivered: a round the schedule opens on it must be in.
+        if let Some(round) = ledger.awaited(&state) {
+            return Err(EpisodeError::NoAssignment { tick, round });
+        }
         for m in &moves {
             book.accept(m).map_err(|e| {
                 reject(
@@ -354,23 +360,14 @@ pub fn run_episode_observed(
             writeln!(t, "{}", world.trace_line(&report.captured))?;
         }
     }
-    let outcome = world.outcome();
+    let result = EpisodeResult::of(scenario, world.outcome(), &ledger);
     if let Some(prof) = profile {
-        prof.iterations += outcome.iterations;
-        prof.rounds += rounds;
+        prof.iterations += result.iterations;
+        prof.rounds += result.rounds;
     }
-    Ok(EpisodeResult {
-        case: scenario.organizer.case.name().to_string(),
-        seed: scenario.seed,
-        iterations: outcome.iterations,
-        captured_all: outcome.captured_all,
-        evaders_captured: outcome.evaders_captured,
-        flexibility: flexibility.max(organizer.flexibility()),
-        flexibility_retargets: organizer.flexibility_retargets(),
-        trajectory_hash: outcome.trajectory_hash,
-        missed_moves: outcome.missed_moves,
+    Ok(EpisodeRun {
+        result,
         lower_bound,
-        rounds,
         reward_curve,
     })
 }

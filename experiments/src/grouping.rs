@@ -4,14 +4,14 @@
 //! DBSCAN or one group per evader) did in a way the tables cannot.
 
 use crate::episode::RoundSnapshot;
-use crate::episode::{run_episode_observed, EpisodeError, EpisodeResult, RoundRecorder};
+use crate::episode::{run_episode_observed, EpisodeError, RoundRecorder};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use pursuit_msgs::EvaderStatus;
 use std::collections::BTreeMap;
 use std::path::Path;
-use world::{Scenario, WorldMachine};
+use world::{EpisodeResult, Scenario, WorldMachine};
 
 type DrawResult<T> = Result<T, Box<dyn std::error::Error>>;
 
@@ -69,7 +69,7 @@ pub fn record(
     round: u32,
 ) -> Result<(EpisodeResult, RoundSnapshot), GroupingError> {
     let mut recorder = RoundRecorder::new(round);
-    let result = run_episode_observed(scenario, None, None, Some(&mut recorder))?;
+    let result = run_episode_observed(scenario, None, None, Some(&mut recorder))?.result;
     let snapshot = recorder.snapshot().ok_or(GroupingError::NoSuchRound {
         asked: round,
         held: result.rounds,
@@ -580,7 +580,7 @@ mod tests {
     fn a_recorded_round_is_the_one_asked_for_and_leaves_the_episode_alone() {
         let scenario = small();
         let (result, snap) = record(&scenario, 1).unwrap();
-        assert_eq!(result, crate::run_episode(&scenario, None).unwrap());
+        assert_eq!(result, crate::run_episode(&scenario, None).unwrap().result);
         assert_eq!(snap.inquiry.round, 1);
         assert_eq!(snap.assignment.round, 1);
         assert_eq!(snap.state.tick, snap.inquiry.tick);
@@ -592,7 +592,7 @@ mod tests {
     #[test]
     fn a_round_past_the_end_names_how_many_there_were() {
         let scenario = small();
-        let held = crate::run_episode(&scenario, None).unwrap().rounds;
+        let held = crate::run_episode(&scenario, None).unwrap().result.rounds;
         let err = record(&scenario, held).unwrap_err();
         assert!(
             matches!(err, GroupingError::NoSuchRound { asked, held: h } if asked == held && h == held),

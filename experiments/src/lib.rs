@@ -12,4 +12,4 @@ pub mod plots;
 pub mod stats;
 pub mod sweep;
 
-pub use episode::{run_episode, EpisodeError, EpisodeResult};
+pub use episode::{run_episode, EpisodeError, EpisodeRun};

@@ -1,6 +1,6 @@
 //! The paper's experiment (Section 6): every case on the same seeds, many episodes each.
 
-use crate::episode::{run_episode, EpisodeError, EpisodeResult};
+use crate::episode::{run_episode, EpisodeError, EpisodeRun};
 use crate::paired::{attach_vs_agrmf, PairedDiff};
 use crate::stats::{summarize, Summary};
 use rayon::prelude::*;
@@ -96,7 +96,7 @@ pub fn run_plans(
                 .flat_map(move |&c| (0..p.runs).map(move |i| (p, c, i)))
         })
         .collect();
-    let results: Vec<Result<EpisodeResult, EpisodeError>> = jobs
+    let results: Vec<Result<EpisodeRun, EpisodeError>> = jobs
         .par_iter()
         .map(|&(plan, case, i)| {
             let r = run_episode(&plan.scenario_for(case, i), None);
@@ -109,7 +109,7 @@ pub fn run_plans(
     for plan in plans {
         let mut cases = Vec::new();
         for &case in &plan.cases {
-            let episodes: Vec<EpisodeResult> = results
+            let episodes: Vec<EpisodeRun> = results
                 .by_ref()
                 .take(plan.runs as usize)
                 .collect::<Result<_, _>>()?;
@@ -128,15 +128,21 @@ pub fn run_plans(
 }
 
 /// One case's summary; `paired_vs_agrmf` stays `None` until [`attach_vs_agrmf`] sees all cases.
-pub fn case_report(case: Case, episodes: &[EpisodeResult]) -> CaseReport {
-    let iterations: Vec<f64> = episodes.iter().map(|e| e.iterations as f64).collect();
+pub fn case_report(case: Case, episodes: &[EpisodeRun]) -> CaseReport {
+    let iterations: Vec<f64> = episodes
+        .iter()
+        .map(|e| e.result.iterations as f64)
+        .collect();
     let Summary {
         mean, std, ci95, ..
     } = summarize(&iterations);
-    let flex: Vec<f64> = episodes.iter().map(|e| f64::from(e.flexibility)).collect();
+    let flex: Vec<f64> = episodes
+        .iter()
+        .map(|e| f64::from(e.result.flexibility))
+        .collect();
     let retargets: Vec<f64> = episodes
         .iter()
-        .map(|e| f64::from(e.flexibility_retargets))
+        .map(|e| f64::from(e.result.flexibility_retargets))
         .collect();
     let bounds: Vec<f64> = episodes
         .iter()
@@ -146,7 +152,7 @@ pub fn case_report(case: Case, episodes: &[EpisodeResult]) -> CaseReport {
     CaseReport {
         case: case.name().to_string(),
         episodes: episodes.len(),
-        captured_all: episodes.iter().filter(|e| e.captured_all).count(),
+        captured_all: episodes.iter().filter(|e| e.result.captured_all).count(),
         mean_iterations: mean,
         std,
         ci95,
@@ -160,13 +166,13 @@ pub fn case_report(case: Case, episodes: &[EpisodeResult]) -> CaseReport {
         episodes_detail: episodes
             .iter()
             .map(|e| EpisodeDetail {
-                seed: e.seed,
-                iterations: e.iterations,
-                captured_all: e.captured_all,
-                flexibility: e.flexibility,
-                flexibility_retargets: e.flexibility_retargets,
+                seed: e.result.seed,
+                iterations: e.result.iterations,
+                captured_all: e.result.captured_all,
+                flexibility: e.result.flexibility,
+                flexibility_retargets: e.result.flexibility_retargets,
                 lower_bound: e.lower_bound,
-                trajectory_hash: e.trajectory_hash.clone(),
+                trajectory_hash: e.result.trajectory_hash.clone(),
             })
             .collect(),
     }
@@ -174,8 +180,12 @@ pub fn case_report(case: Case, episodes: &[EpisodeResult]) -> CaseReport {
 
 /// Cumulative rewards per iteration, averaged over episodes (an episode that ended keeps its
 /// final total).
-fn mean_reward_curve(episodes: &[EpisodeResult]) -> Vec<(u64, f64)> {
-    let last = episodes.iter().map(|e| e.iterations).max().unwrap_or(0);
+fn mean_reward_curve(episodes: &[EpisodeRun]) -> Vec<(u64, f64)> {
+    let last = episodes
+        .iter()
+        .map(|e| e.result.iterations)
+        .max()
+        .unwrap_or(0);
     if episodes.is_empty() {
         return Vec::new();
     }
@@ -249,19 +259,21 @@ pub fn format_table(report: &PaperReport) -> String {
 mod tests {
     use super::*;
 
-    fn episode(case: Case, seed: u64, iterations: u64, retargets: u32) -> EpisodeResult {
-        EpisodeResult {
-            case: case.name().into(),
-            seed,
-            iterations,
-            captured_all: true,
-            evaders_captured: 2,
-            flexibility: 1,
-            flexibility_retargets: retargets,
-            trajectory_hash: String::new(),
-            missed_moves: 0,
+    fn episode(case: Case, seed: u64, iterations: u64, retargets: u32) -> EpisodeRun {
+        EpisodeRun {
+            result: world::EpisodeResult {
+                case: case.name().into(),
+                seed,
+                iterations,
+                captured_all: true,
+                evaders_captured: 2,
+                flexibility: 1,
+                flexibility_retargets: retargets,
+                trajectory_hash: String::new(),
+                missed_moves: 0,
+                rounds: 1,
+            },
             lower_bound: Some(5),
-            rounds: 1,
             reward_curve: Vec::new(),
         }
     }
@@ -270,7 +282,7 @@ mod tests {
         let mut reports: Vec<CaseReport> = cases
             .iter()
             .map(|(case, its)| {
-                let eps: Vec<EpisodeResult> = its
+                let eps: Vec<EpisodeRun> = its
                     .iter()
                     .enumerate()
                     .map(|(i, &it)| episode(*case, 1 + i as u64, it, i as u32 * 2))

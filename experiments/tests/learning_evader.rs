@@ -15,13 +15,13 @@ fn small_with_learning(seed: u64) -> Scenario {
 #[test]
 fn a_small_episode_with_learning_evaders_finishes_and_repeats() {
     let s = small_with_learning(3);
-    let a = run_episode(&s, None).expect("the episode runs");
+    let a = run_episode(&s, None).expect("the episode runs").result;
     assert!(
         a.captured_all || a.iterations >= s.world.max_iterations,
         "ended early without capturing everyone: {} iterations",
         a.iterations
     );
-    let b = run_episode(&s, None).expect("the episode runs");
+    let b = run_episode(&s, None).expect("the episode runs").result;
     assert_eq!(a.trajectory_hash, b.trajectory_hash);
     assert_eq!(a.iterations, b.iterations);
     println!(

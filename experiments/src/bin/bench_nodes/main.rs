@@ -273,8 +273,8 @@ fn in_process(scenario: &Scenario) -> Result<InProcess, String> {
     }
     let r = last.ok_or("no in-process run")?;
     Ok(InProcess {
-        iterations: r.iterations,
-        hash: r.trajectory_hash,
+        iterations: r.result.iterations,
+        hash: r.result.trajectory_hash,
         median_ms: report::percentile(&times, 0.5),
         repeats: times.len(),
     })
