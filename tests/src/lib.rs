@@ -301,6 +301,50 @@ pub fn read_json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&text).unwrap_or_else(|e| panic!("{} is not JSON: {e}", path.display()))
 }
 
+/// Checks a world node's result JSON against the in-process result of the same episode:
+/// every field equal but `timing`, which holds wall-clock figures and is the node's alone
+/// (only its shape is checked). `lower_bound` is not compared either: the in-process runner
+/// keeps it beside the shared result, so `in_process` has none.
+pub fn assert_same_result(
+    node: &serde_json::Value,
+    in_process: &world::EpisodeResult,
+    scenario: &world::Scenario,
+) {
+    assert_eq!(
+        node["missed_moves"], 0,
+        "a node missed a tick deadline: {node}"
+    );
+    let mut got = node
+        .as_object()
+        .unwrap_or_else(|| panic!("the result is not a JSON object: {node}"))
+        .clone();
+    let timing = got
+        .remove("timing")
+        .unwrap_or_else(|| panic!("no timing in the node's result: {node}"));
+    let processes = 2 + scenario.agents.pursuers + scenario.agents.evaders;
+    assert_eq!(timing["layout"], "process", "{timing}");
+    assert_eq!(timing["processes"], processes, "{timing}");
+    assert!(
+        timing["join_s"].as_f64().is_some_and(|s| s >= 0.0),
+        "{timing}"
+    );
+    if in_process.iterations > 0 {
+        assert!(timing["first_tick_ms"].as_f64().is_some(), "{timing}");
+    }
+    if in_process.iterations > 1 {
+        assert!(
+            timing["ticks_per_s"].as_f64().is_some_and(|r| r > 0.0),
+            "{timing}"
+        );
+    }
+    let want = serde_json::to_value(in_process).expect("the result serialises");
+    assert_eq!(
+        serde_json::Value::Object(got),
+        want,
+        "the node's result differs from the in-process result"
+    );
+}
+
 /// Runs `launch_scripts/run_scenario.sh` with `args` (inside its own namespace via `--netns`)
 /// and returns (exit status, stdout, stderr).
 pub fn run_scenario(args: &[&str], limit: Duration) -> (ExitStatus, String, String) {

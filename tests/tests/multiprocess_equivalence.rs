@@ -1,12 +1,15 @@
 //! The same seed gives the same episode whether every agent runs in its own ROS 2 process
-//! (over DDS, in a private network namespace) or all run in one process: equal trajectory hash,
-//! iterations and both flexibility degrees, and equal traces line for line. Also when the
-//! namespace drops datagrams at random: every protocol message carries its tick or round and
-//! is re-sent until answered, so a loss costs time, never a different episode.
+//! (over DDS, in a private network namespace) or all run in one process: an equal result (all
+//! but the node's wall-clock `timing`: trajectory hash, iterations, rounds and both flexibility
+//! degrees) and equal traces line for line. Also when the namespace drops datagrams at random:
+//! every protocol message carries its tick or round and is re-sent until answered, so a loss
+//! costs time, never a different episode.
 
 use experiments::run_episode;
 use std::time::Duration;
-use system_tests::{read_json, repo_root, run_scenario, run_scenario_in, Netns, Scratch};
+use system_tests::{
+    assert_same_result, read_json, repo_root, run_scenario, run_scenario_in, Netns, Scratch,
+};
 use world::{Case, Scenario};
 
 /// The network the processes run on.
@@ -68,30 +71,10 @@ fn compare_on(scenario_file: &str, case: Case, seed: u64, limit: Duration, netwo
     let got = read_json(&result);
     assert_eq!(got["case"], case.name());
     assert_eq!(got["seed"], seed);
-    assert_eq!(
-        got["missed_moves"], 0,
-        "a node missed a tick deadline: {got}"
-    );
-    assert_eq!(
-        got["iterations"], expected.iterations,
-        "iterations differ: {got}"
-    );
-    assert_eq!(
-        got["flexibility"], expected.flexibility,
-        "flexibility differs: {got}"
-    );
-    // The world only reads this count from the organizer's assignments, while the in-process
-    // result takes it from the organizer machine itself: equal, the message carries it whole.
-    assert_eq!(
-        got["flexibility_retargets"], expected.flexibility_retargets,
-        "flexibility_retargets differs: {got}"
-    );
-    assert_eq!(got["captured_all"], expected.captured_all);
-    assert_eq!(
-        got["trajectory_hash"],
-        expected.trajectory_hash.as_str(),
-        "trajectories differ"
-    );
+    // Every field but the node's wall-clock `timing`: trajectory hash, iterations, rounds and
+    // both flexibility counts. The world only reads the counts from the organizer's
+    // assignments, as the in-process runner does, by the same RoundLedger.
+    assert_same_result(&got, &expected.result, &scenario);
     let dds_trace = std::fs::read_to_string(&trace).expect("trace written");
     let in_process_trace = String::from_utf8(in_process_trace).unwrap();
     let a: Vec<serde_json::Value> = in_process_trace

@@ -6,7 +6,7 @@ mod common;
 
 use common::{agent_bin, assert_no_orphans, small_with_cap, start_nodes, Episode, Fleet};
 use std::time::Duration;
-use system_tests::{netns_exists, read_json, ros_tests_enabled};
+use system_tests::{assert_same_result, netns_exists, read_json, ros_tests_enabled};
 use world::Case;
 
 fn no_ros_args(_: &str) -> Vec<String> {
@@ -125,18 +125,11 @@ fn injected_bad_messages_are_rejected_and_change_nothing() {
     let (f, result) = run_with_injection("faults-inject", &episode, 60_000, &[]);
     assert_eq!(
         result["trajectory_hash"],
-        expected.trajectory_hash.as_str(),
+        expected.result.trajectory_hash.as_str(),
         "an injected message changed the episode: {result}\n{}",
         f.context()
     );
-    assert_eq!(result["iterations"], expected.iterations);
-    assert_eq!(result["flexibility"], expected.flexibility);
-    assert_eq!(
-        result["flexibility_retargets"],
-        expected.flexibility_retargets
-    );
-    assert_eq!(result["rounds"], expected.rounds);
-    assert_eq!(result["missed_moves"], 0, "{result}");
+    assert_same_result(&result, &expected.result, &episode.scenario);
     let trace = common::read_jsonl(&f.path("trace.jsonl"));
     assert_eq!(
         trace, expected_trace,
@@ -372,9 +365,9 @@ fn a_malformed_finished_state_is_rejected() {
     let (f, result) = run_with_injection("faults-finished", &episode, 8_000, &["--finished"]);
     assert_eq!(
         result["trajectory_hash"],
-        expected.trajectory_hash.as_str(),
+        expected.result.trajectory_hash.as_str(),
         "a malformed finished state changed the episode: {result}\n{}",
         f.context()
     );
-    assert_eq!(result["missed_moves"], 0, "{result}");
+    assert_same_result(&result, &expected.result, &episode.scenario);
 }

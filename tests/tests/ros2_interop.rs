@@ -15,7 +15,7 @@ use common::{agent_names, assert_no_orphans, read_jsonl, start_nodes, Episode, F
 use serde_json::Value;
 use std::collections::{BTreeMap, BTreeSet};
 use std::time::Duration;
-use system_tests::{read_json, ros_tests_enabled};
+use system_tests::{assert_same_result, read_json, ros_tests_enabled};
 use world::{Action, Case, Cell};
 
 const NS: &str = "/run1";
@@ -134,12 +134,10 @@ fn rclpy_sees_the_nodes_reads_parameters_and_decodes_every_message() {
     let result = read_json(&result_file);
     assert_eq!(
         result["trajectory_hash"],
-        expected.trajectory_hash.as_str(),
+        expected.result.trajectory_hash.as_str(),
         "the DDS run differs from the in-process run: {result}"
     );
-    assert_eq!(result["iterations"], expected.iterations);
-    assert_eq!(result["rounds"], expected.rounds);
-    assert_eq!(result["missed_moves"], 0, "{result}");
+    assert_same_result(&result, &expected.result, &episode.scenario);
     let trace = read_jsonl(&trace_file);
     assert_eq!(
         trace, expected_trace,
@@ -757,22 +755,18 @@ fn check_outcomes(outcomes: &[&Value], rounds: &BTreeMap<u64, Round>, p: usize) 
     assert_eq!(seen, want, "outcomes seen");
 }
 
-/// The EpisodeResult message carries the result file's values.
+/// The EpisodeResult message carries the result file's values, every one but the file's
+/// `timing`: read back through the one conversion (world::result), it is the file's result.
 fn check_episode_result(results: &[&Value], file: &Value) {
     assert!(!results.is_empty(), "no EpisodeResult");
+    let mut want = file.clone();
+    want.as_object_mut()
+        .expect("the result is a JSON object")
+        .remove("timing");
     for r in results {
-        assert_eq!(r["case_name"], file["case"]);
-        for key in [
-            "seed",
-            "iterations",
-            "captured_all",
-            "evaders_captured",
-            "flexibility",
-            "flexibility_retargets",
-            "trajectory_hash",
-            "missed_moves",
-        ] {
-            assert_eq!(r[key], file[key], "EpisodeResult.{key}");
-        }
+        let msg: pursuit_msgs::EpisodeResult = serde_json::from_value((*r).clone())
+            .unwrap_or_else(|e| panic!("EpisodeResult as rclpy decoded it: {e}: {r}"));
+        let got = serde_json::to_value(world::EpisodeResult::from(msg)).unwrap();
+        assert_eq!(got, want, "EpisodeResult vs the result file");
     }
 }

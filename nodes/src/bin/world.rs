@@ -22,6 +22,7 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 use tokio::time::sleep_until;
 use world::coalition_checks::{self, Counts};
+use world::result::Timing;
 use world::schedule::RoundLedger;
 use world::{EpisodeResult, MoveBook, MoveRejection, Scenario, Side, WorldMachine};
 
@@ -81,6 +82,9 @@ fn main() -> ExitCode {
 }
 
 fn run() -> Result<(), Exit> {
+    // The result's `timing` counts the start-up from here, the process's launch, so that DDS
+    // start-up is part of the join time.
+    let launched = Instant::now();
     let (args, ros) = ros_node::parse_command_line::<Args>()?;
     let launch = Launch::new("world", ros)?;
     let settings = settings(&args, &launch)?;
@@ -99,7 +103,7 @@ fn run() -> Result<(), Exit> {
     let rt = ros_node::runtime()?;
     rt.block_on(async {
         let node = launch.start_node(&params)?;
-        let mut world = WorldNode::new(node, scenario, settings)?;
+        let mut world = WorldNode::new(node, scenario, settings, launched)?;
         let result = world.run().await;
         world.into_node().shutdown().await;
         result
@@ -277,6 +281,16 @@ struct WorldNode {
     /// A moving average of the recent ticks that needed no re-send, for the first re-send.
     typical_tick: Option<Duration>,
     stamps: Stamps,
+    launched: Instant,
+}
+
+/// The world node's result JSON: the result both runners report, then the node's own
+/// wall-clock figures (docs/TRACE.md).
+#[derive(serde::Serialize)]
+struct ResultFile<'a> {
+    #[serde(flatten)]
+    result: &'a EpisodeResult,
+    timing: Timing,
 }
 
 /// What woke the lockstep loop.
@@ -292,6 +306,7 @@ impl WorldNode {
         mut node: ros_node::RosNode,
         scenario: Scenario,
         settings: Settings,
+        launched: Instant,
     ) -> Result<Self, Exit> {
         let fail = |e: ros_node::NodeError| Exit::failure(e.to_string());
         let state_pub = node.publisher(&topics::WORLD_STATE).map_err(fail)?;
@@ -317,6 +332,7 @@ impl WorldNode {
             stats: Stats::default(),
             typical_tick: None,
             stamps,
+            launched,
         })
     }
 
@@ -381,7 +397,8 @@ impl WorldNode {
                 }
             }
         }
-        let hellos_in = started.elapsed();
+        // Both start-up figures count from the launch, like the result's `join_s`.
+        let hellos_in = self.launched.elapsed();
         self.stamps.mark("hellos", 0);
         {
             let n = self.node.node();
@@ -401,7 +418,7 @@ impl WorldNode {
             "all {} nodes joined after {:.3} s (every hello after {:.3} s, the last from {}; \
              then the world's own links)",
             roster.expected(),
-            (joined - started).as_secs_f64(),
+            (joined - self.launched).as_secs_f64(),
             hellos_in.as_secs_f64(),
             last_hello
         );
@@ -505,7 +522,7 @@ impl WorldNode {
             self.progress(joined);
         }
         let ticks_time = joined.elapsed();
-        self.finish(&mut assignments, started, joined, ticks_time, first_tick)
+        self.finish(&mut assignments, joined, ticks_time, first_tick)
             .await
     }
 
@@ -630,7 +647,6 @@ impl WorldNode {
     async fn finish<S>(
         &mut self,
         assignments: &mut S,
-        started: Instant,
         joined: Instant,
         ticks_time: Duration,
         first_tick: Option<Duration>,
@@ -662,8 +678,13 @@ impl WorldNode {
         if let Err(e) = self.stamps.write() {
             tracing::warn!("stats not written: {e}");
         }
+        let timing = self.timing(&result, joined, ticks_time, first_tick);
         if let Some(path) = &self.settings.result {
-            let text = serde_json::to_string_pretty(&result).unwrap_or_default();
+            let file = ResultFile {
+                result: &result,
+                timing,
+            };
+            let text = serde_json::to_string_pretty(&file).unwrap_or_default();
             std::fs::write(path, text + "\n")
                 .map_err(|e| Exit::failure(format!("cannot write {}: {e}", path.display())))?;
         }
@@ -686,7 +707,7 @@ impl WorldNode {
             result.flexibility,
             result.flexibility_retargets,
             result.missed_moves,
-            (joined - started).as_secs_f64(),
+            (joined - self.launched).as_secs_f64(),
             first_tick.unwrap_or_default().as_secs_f64() * 1e3,
             ticks / ticks_time.as_secs_f64().max(1e-9),
             pct(0.5),
@@ -695,10 +716,34 @@ impl WorldNode {
             self.stats.republished,
             self.stats.late_ticks,
             self.stats.rejected,
-            started.elapsed().as_secs_f64()
+            self.launched.elapsed().as_secs_f64()
         );
         tokio::time::sleep(LINGER).await;
         Ok(())
+    }
+
+    /// The start-up and tick figures of the result file. `ticks_time` runs from the join to
+    /// the last tick, `first_tick` from the join to the end of the first: the first tick still
+    /// carries the last of discovery, so the rate leaves it out.
+    fn timing(
+        &self,
+        result: &EpisodeResult,
+        joined: Instant,
+        ticks_time: Duration,
+        first_tick: Option<Duration>,
+    ) -> Timing {
+        let later_ticks = result.iterations.saturating_sub(1);
+        let ticks_per_s = first_tick
+            .and_then(|first| ticks_time.checked_sub(first))
+            .filter(|d| later_ticks > 0 && !d.is_zero())
+            .map(|d| later_ticks as f64 / d.as_secs_f64());
+        Timing {
+            join_s: (joined - self.launched).as_secs_f64(),
+            first_tick_ms: first_tick.map(|d| d.as_secs_f64() * 1e3),
+            ticks_per_s,
+            layout: "process".to_string(),
+            processes: 2 + self.scenario.agents.pursuers + self.scenario.agents.evaders,
+        }
     }
 }
 

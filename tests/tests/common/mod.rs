@@ -5,7 +5,7 @@
 //! Every test file compiles this module on its own and uses a different part of it.
 #![allow(dead_code)]
 
-use experiments::{run_episode, EpisodeResult};
+use experiments::{run_episode, EpisodeRun};
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
@@ -62,7 +62,7 @@ impl Episode {
     }
 
     /// The same episode in one process: its result and its trace lines (header first).
-    pub fn in_process(&self) -> (EpisodeResult, Vec<serde_json::Value>) {
+    pub fn in_process(&self) -> (EpisodeRun, Vec<serde_json::Value>) {
         let mut trace = Vec::new();
         let result = run_episode(&self.scenario, Some(&mut trace)).expect("in-process run");
         let lines = String::from_utf8(trace)
