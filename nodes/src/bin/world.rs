@@ -8,7 +8,7 @@
 
 use clap::Parser;
 use futures::StreamExt;
-use pursuit_msgs::{topics, CoalitionAssignment, EpisodeResult, Hello, Move, WorldState};
+use pursuit_msgs::{topics, CoalitionAssignment, Hello, Move, WorldState};
 use ros_node::ros2_client::{MessageInfo, Publisher};
 use ros_node::{
     links_limit, publisher_id, settle, Backoff, Common, CommonArgs, Exit, Launch, Links,
@@ -22,8 +22,9 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 use tokio::time::sleep_until;
 use world::coalition_checks::{self, Counts};
+use world::result::Timing;
 use world::schedule::RoundLedger;
-use world::{MoveBook, MoveRejection, Scenario, Side, WorldMachine};
+use world::{EpisodeResult, MoveBook, MoveRejection, Scenario, Side, WorldMachine};
 
 #[derive(Debug, Parser)]
 #[command(
@@ -81,6 +82,9 @@ fn main() -> ExitCode {
 }
 
 fn run() -> Result<(), Exit> {
+    // The result's `timing` counts the start-up from here, the process's launch, so that DDS
+    // start-up is part of the join time.
+    let launched = Instant::now();
     let (args, ros) = ros_node::parse_command_line::<Args>()?;
     let launch = Launch::new("world", ros)?;
     let settings = settings(&args, &launch)?;
@@ -99,7 +103,7 @@ fn run() -> Result<(), Exit> {
     let rt = ros_node::runtime()?;
     rt.block_on(async {
         let node = launch.start_node(&params)?;
-        let mut world = WorldNode::new(node, scenario, settings)?;
+        let mut world = WorldNode::new(node, scenario, settings, launched)?;
         let result = world.run().await;
         world.into_node().shutdown().await;
         result
@@ -253,22 +257,6 @@ impl Roster {
     }
 }
 
-/// The result JSON: the in-process runner's fields, in its order, less what only it can know
-/// (the reference bound and the reward curve).
-#[derive(serde::Serialize)]
-struct ResultFile {
-    case: String,
-    seed: u64,
-    iterations: u64,
-    captured_all: bool,
-    evaders_captured: u32,
-    flexibility: u32,
-    flexibility_retargets: u32,
-    trajectory_hash: String,
-    missed_moves: u32,
-    rounds: u32,
-}
-
 /// Counters reported at the end.
 #[derive(Default)]
 struct Stats {
@@ -285,7 +273,7 @@ struct WorldNode {
     settings: Settings,
     machine: WorldMachine,
     state_pub: Publisher<WorldState>,
-    result_pub: Publisher<EpisodeResult>,
+    result_pub: Publisher<pursuit_msgs::EpisodeResult>,
     trace: Option<BufWriter<File>>,
     /// The assignments seen, and which round the current tick waits for.
     rounds: RoundLedger,
@@ -293,6 +281,16 @@ struct WorldNode {
     /// A moving average of the recent ticks that needed no re-send, for the first re-send.
     typical_tick: Option<Duration>,
     stamps: Stamps,
+    launched: Instant,
+}
+
+/// The world node's result JSON: the result both runners report, then the node's own
+/// wall-clock figures (docs/TRACE.md).
+#[derive(serde::Serialize)]
+struct ResultFile<'a> {
+    #[serde(flatten)]
+    result: &'a EpisodeResult,
+    timing: Timing,
 }
 
 /// What woke the lockstep loop.
@@ -308,6 +306,7 @@ impl WorldNode {
         mut node: ros_node::RosNode,
         scenario: Scenario,
         settings: Settings,
+        launched: Instant,
     ) -> Result<Self, Exit> {
         let fail = |e: ros_node::NodeError| Exit::failure(e.to_string());
         let state_pub = node.publisher(&topics::WORLD_STATE).map_err(fail)?;
@@ -333,6 +332,7 @@ impl WorldNode {
             stats: Stats::default(),
             typical_tick: None,
             stamps,
+            launched,
         })
     }
 
@@ -397,7 +397,8 @@ impl WorldNode {
                 }
             }
         }
-        let hellos_in = started.elapsed();
+        // Both start-up figures count from the launch, like the result's `join_s`.
+        let hellos_in = self.launched.elapsed();
         self.stamps.mark("hellos", 0);
         {
             let n = self.node.node();
@@ -417,7 +418,7 @@ impl WorldNode {
             "all {} nodes joined after {:.3} s (every hello after {:.3} s, the last from {}; \
              then the world's own links)",
             roster.expected(),
-            (joined - started).as_secs_f64(),
+            (joined - self.launched).as_secs_f64(),
             hellos_in.as_secs_f64(),
             last_hello
         );
@@ -521,7 +522,7 @@ impl WorldNode {
             self.progress(joined);
         }
         let ticks_time = joined.elapsed();
-        self.finish(&mut assignments, started, joined, ticks_time, first_tick)
+        self.finish(&mut assignments, joined, ticks_time, first_tick)
             .await
     }
 
@@ -646,7 +647,6 @@ impl WorldNode {
     async fn finish<S>(
         &mut self,
         assignments: &mut S,
-        started: Instant,
         joined: Instant,
         ticks_time: Duration,
         first_tick: Option<Duration>,
@@ -666,20 +666,9 @@ impl WorldNode {
                 self.on_assignment(a);
             }
         }
-        let outcome = self.machine.outcome();
-        let case = self.scenario.organizer.case.name().to_string();
-        let msg = EpisodeResult {
-            case_name: case.clone(),
-            seed: self.scenario.seed,
-            iterations: outcome.iterations,
-            captured_all: outcome.captured_all,
-            evaders_captured: outcome.evaders_captured,
-            flexibility: self.rounds.flexibility(),
-            flexibility_retargets: self.rounds.flexibility_retargets(),
-            trajectory_hash: outcome.trajectory_hash.clone(),
-            missed_moves: outcome.missed_moves,
-        };
-        if let Err(e) = self.result_pub.publish(msg) {
+        // The same function builds the in-process runner's result, so both count alike.
+        let result = EpisodeResult::of(&self.scenario, self.machine.outcome(), &self.rounds);
+        if let Err(e) = self.result_pub.publish(result.clone().into()) {
             tracing::warn!("result not published: {e}");
         }
         if let Some(w) = self.trace.as_mut() {
@@ -689,24 +678,17 @@ impl WorldNode {
         if let Err(e) = self.stamps.write() {
             tracing::warn!("stats not written: {e}");
         }
-        let file = ResultFile {
-            case,
-            seed: self.scenario.seed,
-            iterations: outcome.iterations,
-            captured_all: outcome.captured_all,
-            evaders_captured: outcome.evaders_captured,
-            flexibility: self.rounds.flexibility(),
-            flexibility_retargets: self.rounds.flexibility_retargets(),
-            trajectory_hash: outcome.trajectory_hash.clone(),
-            missed_moves: outcome.missed_moves,
-            rounds: self.rounds.rounds() as u32,
-        };
+        let timing = self.timing(&result, joined, ticks_time, first_tick);
         if let Some(path) = &self.settings.result {
+            let file = ResultFile {
+                result: &result,
+                timing,
+            };
             let text = serde_json::to_string_pretty(&file).unwrap_or_default();
             std::fs::write(path, text + "\n")
                 .map_err(|e| Exit::failure(format!("cannot write {}: {e}", path.display())))?;
         }
-        let ticks = outcome.iterations.max(1) as f64;
+        let ticks = result.iterations.max(1) as f64;
         let mut sorted = self.stats.tick_ms.clone();
         sorted.sort_by(f64::total_cmp);
         let pct = |q: f64| {
@@ -719,13 +701,13 @@ impl WorldNode {
             "episode done: {} ticks, {}/{} captured, flexibility {} ({} retargets), {} missed moves; \
              join {:.3} s, first tick {:.1} ms, {:.1} ticks/s, tick median {:.2} ms p99 {:.2} ms max {:.1} ms, \
              {} re-published states on {} late ticks, {} rejected moves, total {:.2} s",
-            outcome.iterations,
-            outcome.evaders_captured,
+            result.iterations,
+            result.evaders_captured,
             self.machine.evaders().len(),
-            self.rounds.flexibility(),
-            self.rounds.flexibility_retargets(),
-            outcome.missed_moves,
-            (joined - started).as_secs_f64(),
+            result.flexibility,
+            result.flexibility_retargets,
+            result.missed_moves,
+            (joined - self.launched).as_secs_f64(),
             first_tick.unwrap_or_default().as_secs_f64() * 1e3,
             ticks / ticks_time.as_secs_f64().max(1e-9),
             pct(0.5),
@@ -734,10 +716,34 @@ impl WorldNode {
             self.stats.republished,
             self.stats.late_ticks,
             self.stats.rejected,
-            started.elapsed().as_secs_f64()
+            self.launched.elapsed().as_secs_f64()
         );
         tokio::time::sleep(LINGER).await;
         Ok(())
+    }
+
+    /// The start-up and tick figures of the result file. `ticks_time` runs from the join to
+    /// the last tick, `first_tick` from the join to the end of the first: the first tick still
+    /// carries the last of discovery, so the rate leaves it out.
+    fn timing(
+        &self,
+        result: &EpisodeResult,
+        joined: Instant,
+        ticks_time: Duration,
+        first_tick: Option<Duration>,
+    ) -> Timing {
+        let later_ticks = result.iterations.saturating_sub(1);
+        let ticks_per_s = first_tick
+            .and_then(|first| ticks_time.checked_sub(first))
+            .filter(|d| later_ticks > 0 && !d.is_zero())
+            .map(|d| later_ticks as f64 / d.as_secs_f64());
+        Timing {
+            join_s: (joined - self.launched).as_secs_f64(),
+            first_tick_ms: first_tick.map(|d| d.as_secs_f64() * 1e3),
+            ticks_per_s,
+            layout: "process".to_string(),
+            processes: 2 + self.scenario.agents.pursuers + self.scenario.agents.evaders,
+        }
     }
 }
 
