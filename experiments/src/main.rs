@@ -34,8 +34,11 @@ struct ScenarioArgs {
 }
 
 #[derive(Subcommand)]
+// Each command takes a negative number as a value, not a flag, so `--seed -1` is refused as
+// a seed rather than as an unknown argument.
 enum Command {
     /// Run the paper's cases over many episodes and print the comparison table.
+    #[command(allow_negative_numbers = true)]
     Paper {
         #[command(flatten)]
         scenario: ScenarioArgs,
@@ -59,6 +62,7 @@ enum Command {
         jobs: Option<usize>,
     },
     /// Run the cases at every point of a parameter grid (docs/EXPERIMENTS.md, `sweep`).
+    #[command(allow_negative_numbers = true)]
     Sweep {
         /// Grid file (TOML): axes and points of scenario overrides.
         #[arg(long)]
@@ -88,6 +92,7 @@ enum Command {
         jobs: Option<usize>,
     },
     /// Run one episode.
+    #[command(allow_negative_numbers = true)]
     Run {
         #[command(flatten)]
         scenario: ScenarioArgs,
@@ -105,6 +110,7 @@ enum Command {
         trace: Option<PathBuf>,
     },
     /// Draw one coalition round of one episode: agents, groups, coalitions and payoff maps.
+    #[command(allow_negative_numbers = true)]
     Grouping {
         #[command(flatten)]
         scenario: ScenarioArgs,
@@ -122,6 +128,7 @@ enum Command {
         out: PathBuf,
     },
     /// Measure the full experiment and each kernel; prints figures (docs/BENCHMARKS.md).
+    #[command(allow_negative_numbers = true)]
     Bench {
         #[command(flatten)]
         scenario: ScenarioArgs,
@@ -142,6 +149,42 @@ fn parse_policy(s: &str) -> Result<EvaderPolicy, String> {
 }
 
 /// Bad input: one line on stderr, exit status 2.
+/// A bad command line in one line on stderr, exit status 2, as for every other bad input
+/// (clap's own rendering spans a usage block and a tip); help and version print as usual.
+fn command_line_error(e: clap::Error) -> ExitCode {
+    use clap::error::ErrorKind;
+    if matches!(
+        e.kind(),
+        ErrorKind::DisplayHelp
+            | ErrorKind::DisplayVersion
+            | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+    ) {
+        e.exit();
+    }
+    let text = e.render().to_string();
+    let lines: Vec<&str> = text
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect();
+    // The error and what it lists (e.g. the missing arguments), up to the usage block.
+    let body: Vec<&str> = lines
+        .iter()
+        .copied()
+        .take_while(|l| !l.starts_with("Usage:") && !l.starts_with("tip: "))
+        .collect();
+    let first = body.first().copied().unwrap_or("bad command line");
+    let mut message = first.strip_prefix("error: ").unwrap_or(first).to_string();
+    if body.len() > 1 {
+        message.push(' ');
+        message.push_str(&body[1..].join(", "));
+    }
+    if let Some(tip) = lines.iter().find_map(|l| l.strip_prefix("tip: ")) {
+        message.push_str(&format!(" ({tip})"));
+    }
+    usage_error(format!("{message}; see --help"))
+}
+
 fn usage_error(message: impl std::fmt::Display) -> ExitCode {
     eprintln!("experiments: {message}");
     ExitCode::from(2)
@@ -233,7 +276,16 @@ fn progress_bar(total: u64) -> ProgressBar {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    // Die quietly on a closed pipe (`experiments run | head`), as Unix tools do, instead of
+    // panicking on the next print.
+    // SAFETY: called first thing in main, before any other thread exists.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return command_line_error(e),
+    };
     match run(cli.command) {
         Ok(()) => ExitCode::SUCCESS,
         Err(code) => code,

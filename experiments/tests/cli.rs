@@ -529,3 +529,25 @@ fn paper_and_run_make_output_directories_and_check_them_first() {
     assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
     assert!(out.stdout.is_empty(), "ran episodes before failing");
 }
+
+/// Bad flags get one line and exit status 2 like any other bad input (docs/EXPERIMENTS.md).
+#[test]
+fn bad_flags_are_one_line() {
+    for (args, names) in [
+        (&["paper", "--case", "FOO"][..], "--cases"),
+        (&["run", "--seed", "-1"][..], "--seed"),
+        (&["run", "--bogus"][..], "--bogus"),
+        (&["sweep"][..], "--grid"),
+    ] {
+        let out = experiments(args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(stderr.trim().lines().count(), 1, "{args:?}: {stderr}");
+        assert!(stderr.starts_with("experiments: "), "{stderr}");
+        assert!(stderr.contains(names), "{args:?}: {stderr}");
+    }
+    // Help still prints in full and succeeds.
+    let out = experiments(&["run", "--help"]);
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stdout).lines().count() > 3);
+}

@@ -71,7 +71,7 @@ impl Scenario {
     pub fn from_toml(text: &str) -> Result<Self, ScenarioError> {
         let de = toml::Deserializer::new(text);
         let scenario: Scenario =
-            serde_path_to_error::deserialize(de).map_err(ScenarioError::from_serde)?;
+            serde_path_to_error::deserialize(de).map_err(|e| ScenarioError::from_serde(e, text))?;
         scenario.validate()?;
         Ok(scenario)
     }

@@ -262,3 +262,19 @@ fn a_cell_is_exactly_two_numbers() {
     assert_eq!(s.agents.pursuer_cells, Some(vec![[0, 0]]));
     assert_eq!(Scenario::from_toml(&s.to_toml()).unwrap(), s);
 }
+
+#[test]
+fn syntax_errors_name_the_key_and_the_line() {
+    // An unquoted string on line 3 and a number too large for any integer.
+    let e = err("name = \"x\"\n[organizer]\ncase = SOFM\n");
+    assert_eq!(e.field, "organizer.case", "{e}");
+    assert!(e.message.contains("line 3"), "{e}");
+    let e = err("[world]\nwidth = 9223372036854775808\n");
+    assert_eq!(e.field, "world.width", "{e}");
+    assert!(e.message.contains("line 2"), "{e}");
+    assert!(!e.to_string().contains('\n'), "{e}");
+    // A type error keeps serde's path and gains the position.
+    let e = err("[world]\nheight = \"tall\"\n");
+    assert_eq!(e.field, "world.height", "{e}");
+    assert!(e.message.contains("line 2"), "{e}");
+}
