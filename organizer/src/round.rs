@@ -246,32 +246,43 @@ mod tests {
         requires_pursuer: true,
     };
 
+    /// One round on a 40 × 40 grid with the organizer's generator seeded by `seed`.
+    fn plan_with(
+        organizer: &OrganizerConfig,
+        evaders: &[EvaderSighting],
+        responses: &[InquiryResponse],
+        previous: &[Coalition],
+        seed: u64,
+    ) -> RoundPlan {
+        let payoff = PayoffConfig::default();
+        let grid = Grid::new(40, 40);
+        let input = RoundInput {
+            organizer,
+            payoff: &payoff,
+            grid: &grid,
+            capture: CAPTURE,
+            round: 0,
+            evaders,
+            responses,
+            previous,
+        };
+        let mut sofm = Sofm::new(&organizer.sofm);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        plan_round(&input, &mut sofm, &mut rng)
+    }
+
     fn plan(case: Case, responses: &[InquiryResponse], previous: &[Coalition]) -> RoundPlan {
         let organizer = OrganizerConfig {
             case,
             ..OrganizerConfig::default()
         };
-        let payoff = PayoffConfig::default();
-        let grid = Grid::new(40, 40);
         // Two evaders in the top-left corner, one in the bottom-right.
         let evaders = [
             sighting(2, 35, 35, 2, 1.0),
             sighting(0, 2, 2, 2, 1.5),
             sighting(1, 4, 3, 2, 1.0),
         ];
-        let input = RoundInput {
-            organizer: &organizer,
-            payoff: &payoff,
-            grid: &grid,
-            capture: CAPTURE,
-            round: 0,
-            evaders: &evaders,
-            responses,
-            previous,
-        };
-        let mut sofm = Sofm::new(&organizer.sofm);
-        let mut rng = ChaCha8Rng::seed_from_u64(9);
-        plan_round(&input, &mut sofm, &mut rng)
+        plan_with(&organizer, &evaders, responses, previous, 9)
     }
 
     fn responses() -> Vec<InquiryResponse> {
@@ -339,27 +350,12 @@ mod tests {
             formation: Formation::Bottleneck,
             ..OrganizerConfig::default()
         };
-        let payoff = PayoffConfig::default();
-        let grid = Grid::new(40, 40);
         let evaders = [
             sighting(0, 2, 2, 2, 1.5),
             sighting(1, 4, 3, 2, 1.0),
             sighting(2, 35, 35, 2, 1.0),
         ];
-        let responses = responses();
-        let input = RoundInput {
-            organizer: &organizer,
-            payoff: &payoff,
-            grid: &grid,
-            capture: CAPTURE,
-            round: 0,
-            evaders: &evaders,
-            responses: &responses,
-            previous: &[],
-        };
-        let mut sofm = Sofm::new(&organizer.sofm);
-        let mut rng = ChaCha8Rng::seed_from_u64(9);
-        let p = plan_round(&input, &mut sofm, &mut rng);
+        let p = plan_with(&organizer, &evaders, &responses(), &[], 9);
         // Each evader gets at least its two; the far corner's are the two there (4 and 5),
         // and pursuer 6 in the middle joins as a leftover.
         for c in &p.coalitions {
@@ -382,8 +378,6 @@ mod tests {
             agr_membership: how,
             ..OrganizerConfig::default()
         };
-        let payoff = PayoffConfig::default();
-        let grid = Grid::new(40, 40);
         // One d = 2 evader next to pursuers 5 and 6; pursuers 0 and 1 are across the grid.
         let evaders = [sighting(0, 30, 30, 2, 1.0)];
         let responses: Vec<InquiryResponse> = (0..7)
@@ -395,22 +389,7 @@ mod tests {
                 }
             })
             .collect();
-        let run = |how| {
-            let o = organizer(how);
-            let input = RoundInput {
-                organizer: &o,
-                payoff: &payoff,
-                grid: &grid,
-                capture: CAPTURE,
-                round: 0,
-                evaders: &evaders,
-                responses: &responses,
-                previous: &[],
-            };
-            let mut sofm = Sofm::new(&o.sofm);
-            let mut rng = ChaCha8Rng::seed_from_u64(3);
-            plan_round(&input, &mut sofm, &mut rng)
-        };
+        let run = |how| plan_with(&organizer(how), &evaders, &responses, &[], 3);
         // Every value is equal: the matrix says nothing about distance.
         let p = run(AgrMembership::IdOrder);
         assert!(p.matrix.row(0).iter().all(|&v| v == 1.0));
