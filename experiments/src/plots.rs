@@ -9,6 +9,23 @@ use std::path::{Path, PathBuf};
 
 type DrawResult<T> = Result<T, Box<dyn std::error::Error>>;
 
+/// The y axis of the capture-time charts (cases or sweep points on x, labelled by the chart):
+/// iterations, light horizontal lines only.
+fn iterations_axis<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .x_labels(0)
+        .max_light_lines(1)
+        .y_label_formatter(&|v| format!("{v:.0}"))
+        .y_desc("iterations to capture all evaders")
+        .label_style(("sans-serif", LABEL_FONT))
+        .axis_desc_style(("sans-serif", LABEL_FONT))
+        .draw()
+}
+
 const OURS: RGBColor = RGBColor(31, 119, 180);
 const PAPER: RGBColor = RGBColor(255, 127, 14);
 /// The paper's bars in the at-a-glance figures: a light fill under a full-colour outline, so
@@ -308,16 +325,7 @@ fn capture_vs_paper(path: &Path, cases: &[&CaseReport], scenario: &str) -> DrawR
         .x_label_area_size(36)
         .y_label_area_size(64)
         .build_cartesian_2d(0.0..n, 0.0..top)?;
-    chart
-        .configure_mesh()
-        .disable_x_mesh()
-        .x_labels(0)
-        .max_light_lines(1)
-        .y_label_formatter(&|v| format!("{v:.0}"))
-        .y_desc("iterations to capture all evaders")
-        .label_style(("sans-serif", LABEL_FONT))
-        .axis_desc_style(("sans-serif", LABEL_FONT))
-        .draw()?;
+    iterations_axis(&mut chart)?;
     let value_style = ("sans-serif", VALUE_FONT)
         .into_font()
         .color(&BLACK)
@@ -476,16 +484,7 @@ pub fn sweep_summary(report: &SweepReport, path: &Path) -> DrawResult<()> {
         .x_label_area_size(84)
         .y_label_area_size(64)
         .build_cartesian_2d(0.0..n, 0.0..top)?;
-    chart
-        .configure_mesh()
-        .disable_x_mesh()
-        .x_labels(0)
-        .max_light_lines(1)
-        .y_label_formatter(&|v| format!("{v:.0}"))
-        .y_desc("iterations to capture all evaders")
-        .label_style(("sans-serif", LABEL_FONT))
-        .axis_desc_style(("sans-serif", LABEL_FONT))
-        .draw()?;
+    iterations_axis(&mut chart)?;
     // Slot separators, so each point's group reads as one.
     chart.draw_series((1..report.points.len()).map(|i| {
         PathElement::new(

@@ -85,10 +85,7 @@ impl WorldMachine {
             .collect();
         let mut world = Self {
             grid,
-            capture: CaptureRule {
-                walls_block: w.walls_block,
-                requires_pursuer: w.capture_requires_pursuer,
-            },
+            capture: CaptureRule::of(w),
             turns: TurnRules::of(w),
             allow_stay: w.allow_stay,
             evaders_may_stay: w.allow_stay

@@ -95,10 +95,7 @@ impl StateView {
         Ok(Self {
             tick: s.tick,
             grid: grid.clone(),
-            capture: CaptureRule {
-                walls_block: scenario.world.walls_block,
-                requires_pursuer: scenario.world.capture_requires_pursuer,
-            },
+            capture: CaptureRule::of(&scenario.world),
             allow_stay: scenario.world.allow_stay,
             turns: TurnRules::of(&scenario.world),
             pursuers,
