@@ -137,6 +137,19 @@ else
   log "wheels installed: rclpy $("$PY" -m pip show ros-rclpy 2>/dev/null | awk '/^Version/{print $2}')"
 fi
 
+# The bag readers the bag tests check recordings with (docs/BAGS.md): rosbags decodes from the
+# definitions a bag carries, mcap reads its summary. Pure Python, kept apart from the ROS 2
+# requirements (own stamp) so that adding them does not rebuild pursuit_msgs.
+BAG_TOOLS=("rosbags==0.11.9" "mcap==1.6.0")
+BAG_STAMP="$VENV/.pursuit_bag_tools"
+if [[ -f "$BAG_STAMP" && "$(cat "$BAG_STAMP")" == "${BAG_TOOLS[*]}" ]]; then
+  log "bag readers already installed (${BAG_TOOLS[*]})"
+else
+  log "pip install ${BAG_TOOLS[*]}"
+  "$PY" -m pip install --quiet --disable-pip-version-check "${BAG_TOOLS[@]}"
+  printf '%s' "${BAG_TOOLS[*]}" >"$BAG_STAMP"
+fi
+
 # ---------------------------------------------------------------------------------------------
 # 3. The wheels' exported cmake files name the include dirs of the machine that built them;
 #    point them at this virtualenv's Python and numpy, or cmake refuses the targets.

@@ -15,6 +15,7 @@ pub mod rules;
 pub mod scenario;
 pub mod schedule;
 pub mod seeding;
+pub mod trace;
 pub mod trajectory;
 pub mod turns;
 pub mod view;

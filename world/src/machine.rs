@@ -319,34 +319,23 @@ impl WorldMachine {
 
     /// The first line of a trace (docs/TRACE.md).
     pub fn trace_header(&self, case: &str, seed: u64, scenario: &str) -> serde_json::Value {
-        serde_json::json!({
-            "type": "episode",
-            "scenario": scenario,
-            "case": case,
-            "seed": seed,
-            "width": self.grid.width(),
-            "height": self.grid.height(),
-            "obstacles": self.grid.obstacle_cells().iter().map(|c| [c.x, c.y]).collect::<Vec<_>>(),
-            "pursuers": self.pursuers.len(),
-            "evaders": self.evaders.iter().enumerate()
-                .map(|(id, e)| serde_json::json!({"id": id, "difficulty": e.difficulty}))
-                .collect::<Vec<_>>(),
+        let difficulties: Vec<u8> = self.evaders.iter().map(|e| e.difficulty).collect();
+        crate::trace::header(&crate::trace::EpisodeHeader {
+            scenario,
+            case,
+            seed,
+            width: self.grid.width(),
+            height: self.grid.height(),
+            obstacles: &self.grid.obstacle_cells(),
+            pursuers: self.pursuers.len(),
+            difficulties: &difficulties,
         })
     }
 
     /// One trace line for the current tick; `captured` lists the evaders captured by the step
     /// that led to it.
     pub fn trace_line(&self, captured: &[u32]) -> serde_json::Value {
-        serde_json::json!({
-            "tick": self.tick,
-            "pursuers": self.pursuers.iter().enumerate()
-                .map(|(id, c)| serde_json::json!({"id": id, "cell": [c.x, c.y]}))
-                .collect::<Vec<_>>(),
-            "evaders": self.evaders.iter().enumerate()
-                .map(|(id, e)| serde_json::json!({"id": id, "cell": [e.cell.x, e.cell.y], "captured": e.captured_at.is_some()}))
-                .collect::<Vec<_>>(),
-            "captured": captured,
-        })
+        crate::trace::state_line(&self.state(), captured)
     }
 }
 
