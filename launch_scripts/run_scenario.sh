@@ -11,6 +11,9 @@
 #   --deadline-ms MS     per-tick deadline of the world (default: the binaries' 2000)
 #   --join-timeout-s S   how long the nodes wait for each other at the start (default: 60)
 #   --log-dir DIR        one log file per node (default: a new directory under /tmp)
+#   --record DIR         record every topic and /rosout into the rosbag2 bag DIR (a new
+#                        directory): the recorder starts first, the world once it is ready,
+#                        and it stops a second after the result (docs/BAGS.md)
 #   --netns              run every process in a private network namespace (root only), so no
 #                        DDS traffic leaves this machine; the namespace is deleted at the end
 #   --debug              use the debug build instead of the release build
@@ -31,10 +34,10 @@ die() {
   exit 2
 }
 
-SCENARIO="" CASE="" SEED="" RESULT="" TRACE="" DEADLINE="" JOIN="" LOG_DIR="" NETNS=0 PROFILE=release
+SCENARIO="" CASE="" SEED="" RESULT="" TRACE="" DEADLINE="" JOIN="" LOG_DIR="" RECORD="" NETNS=0 PROFILE=release
 while (($#)); do
   case "$1" in
-  --scenario | --case | --seed | --result | --trace | --deadline-ms | --join-timeout-s | --log-dir)
+  --scenario | --case | --seed | --result | --trace | --deadline-ms | --join-timeout-s | --log-dir | --record)
     (($# >= 2)) || die "$1 needs a value"
     case "$1" in
     --scenario) SCENARIO="$2" ;;
@@ -45,6 +48,7 @@ while (($#)); do
     --deadline-ms) DEADLINE="$2" ;;
     --join-timeout-s) JOIN="$2" ;;
     --log-dir) LOG_DIR="$2" ;;
+    --record) RECORD="$2" ;;
     esac
     shift 2
     ;;
@@ -56,6 +60,9 @@ while (($#)); do
 done
 [[ -z "$SCENARIO" || -f "$SCENARIO" ]] || die "no scenario file $SCENARIO"
 [[ -z "$SEED" || "$SEED" =~ ^[0-9]+$ ]] || die "--seed must be a non-negative integer"
+if [[ -n "$RECORD" && -e "$RECORD" && -n "$(ls -A "$RECORD" 2>/dev/null)" ]]; then
+  die "--record $RECORD exists and is not empty; a bag is written into a new directory"
+fi
 if ((NETNS)) && [[ "$(id -u)" != 0 ]]; then
   die "--netns needs root (ip netns); run as root or without --netns"
 fi
@@ -80,6 +87,15 @@ if needs_build; then
   build=(cargo build --manifest-path "$REPO/Cargo.toml" -p pursuit_nodes)
   [[ "$PROFILE" == release ]] && build+=(--release)
   for b in "${BINS[@]}"; do build+=(--bin "$b"); done
+  "${build[@]}" >&2 || die "build failed"
+fi
+# The recorder is its own package (pursuit_recorder), built only for --record.
+if [[ -n "$RECORD" ]] && { [[ ! -x "$BIN_DIR/recorder" ]] ||
+  [[ -n "$(cd "$REPO" && find Cargo.toml Cargo.lock msgs world bag recorder ros_node \( -name '*.rs' -o -name '*.toml' -o -name '*.msg' \) \
+    -newer "$BIN_DIR/recorder" -print -quit 2>/dev/null)" ]]; }; then
+  printf 'run_scenario.sh: building the recorder (%s)\n' "$PROFILE" >&2
+  build=(cargo build --manifest-path "$REPO/Cargo.toml" -p pursuit_recorder --bin recorder)
+  [[ "$PROFILE" == release ]] && build+=(--release)
   "${build[@]}" >&2 || die "build failed"
 fi
 
@@ -155,6 +171,26 @@ start() { # start NAME CMD...: runs CMD in the background, its stderr and stdout
 }
 
 printf 'run_scenario.sh: %s pursuers, %s evaders; logs in %s\n' "$PURSUERS" "$EVADERS" "$LOG_DIR" >&2
+RECORDER_PID=""
+if [[ -n "$RECORD" ]]; then
+  # The recorder is given the episode's scenario, case and seed (not the nodes' timing flags)
+  # and must have its readers up before the world's first state: the world starts only once
+  # it has written its ready file.
+  REC_ARGS=(--output "$RECORD" --ready-file "$LOG_DIR/recorder.ready")
+  for ((i = 0; i < ${#COMMON[@]}; i += 2)); do
+    case "${COMMON[i]}" in --scenario | --case | --seed) REC_ARGS+=("${COMMON[i]}" "${COMMON[i + 1]}") ;; esac
+  done
+  rm -f "$LOG_DIR/recorder.ready"
+  start recorder "$BIN_DIR/recorder" "${REC_ARGS[@]}"
+  RECORDER_PID="${CHILDREN[-1]}"
+  for ((i = 0; i < 300; i++)); do
+    [[ -f "$LOG_DIR/recorder.ready" ]] && break
+    kill -0 "$RECORDER_PID" 2>/dev/null || die "the recorder exited before it was ready: $(tail -n1 "$LOG_DIR/recorder.log")"
+    sleep 0.1
+  done
+  [[ -f "$LOG_DIR/recorder.ready" ]] || die "the recorder was not ready after 30 s (log: $LOG_DIR/recorder.log)"
+  printf 'run_scenario.sh: recording into %s\n' "$RECORD" >&2
+fi
 # The world's log is also followed on stderr (its progress lines).
 "${PREFIX[@]}" "$BIN_DIR/world" "${COMMON[@]}" "${WORLD_ARGS[@]}" 2> >(tee "$LOG_DIR/world.log" >&2) &
 WORLD_PID=$!
@@ -165,6 +201,24 @@ for ((i = 0; i < EVADERS; i++)); do start "evader_$i" "$BIN_DIR/evader" --id "$i
 
 wait "$WORLD_PID"
 STATUS=$?
+if [[ -n "$RECORDER_PID" ]]; then
+  # It stops by itself a moment after the result; a failed run has none, so it is told to
+  # stop (SIGINT finishes the bag too).
+  for ((i = 0; i < 100; i++)); do
+    kill -0 "$RECORDER_PID" 2>/dev/null || break
+    ((STATUS != 0 && i == 0)) && kill -INT "$RECORDER_PID" 2>/dev/null
+    ((i == 50)) && kill -INT "$RECORDER_PID" 2>/dev/null
+    sleep 0.1
+  done
+  wait "$RECORDER_PID"
+  REC_STATUS=$?
+  if ((REC_STATUS != 0)); then
+    printf 'run_scenario.sh: the recorder exited with status %s: %s\n' "$REC_STATUS" "$(tail -n1 "$LOG_DIR/recorder.log")" >&2
+    ((STATUS == 0)) && STATUS=1
+  else
+    printf 'run_scenario.sh: %s\n' "$(grep -o 'stopped by .*' "$LOG_DIR/recorder.log" | tail -n1)" >&2
+  fi
+fi
 if ((STATUS == 0)); then
   # The agents exit on the final state; give them a moment before the cleanup stops them.
   for ((i = 0; i < 20; i++)); do

@@ -8,6 +8,7 @@
 
 pub mod cdr;
 pub mod definitions;
+pub mod episode;
 pub mod metadata;
 pub mod qos;
 pub mod reader;

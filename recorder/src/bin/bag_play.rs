@@ -1,0 +1,290 @@
+//! Plays a bag back onto DDS: every recorded message of the pursuit topics and `/rosout`,
+//! republished under its recorded topic name with the table's QoS, at the recorded pace
+//! (scaled by `--rate`). The `experiments` runner builds no DDS, so playing lives here;
+//! `experiments replay` checks a bag without any network (docs/BAGS.md).
+
+use clap::Parser;
+use pursuit_bag::{cdr, Bag};
+use pursuit_msgs::topics::{self, Topic};
+use pursuit_msgs::{
+    CoalitionAssignment, CoalitionInquiry, CoalitionOutcome, EpisodeResult, Hello, InquiryResponse,
+    Move, PayoffMap, WorldState,
+};
+use pursuit_recorder::{deep_publisher, rosout_publisher, Log};
+use ros_node::ros2_client::{Node, Publisher};
+use ros_node::{Exit, Launch, Links, ParamTable, RosNode};
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+use tokio::time::{sleep, sleep_until, Instant};
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "bag_play",
+    about = "Publishes a recorded bag's pursuit topics and /rosout again at the recorded pace",
+    after_help = "ROS arguments go after --ros-args. See docs/BAGS.md."
+)]
+struct Args {
+    /// The bag: its directory or its .mcap file.
+    bag: PathBuf,
+    /// Pace relative to the recording: 2 plays twice as fast, 0.5 at half speed.
+    #[arg(long, value_name = "R", default_value_t = 1.0)]
+    rate: f64,
+    /// Play only this topic (repeatable; recorded names, e.g. /pursuit/world_state).
+    #[arg(long = "topic", value_name = "NAME")]
+    topics: Vec<String>,
+    /// Before the first message, wait until every pursuit topic played has a subscriber
+    /// (`/rosout` is not waited for: its readers are consoles that come and go).
+    #[arg(long)]
+    wait_for_subscribers: bool,
+    /// How long --wait-for-subscribers waits, in seconds.
+    #[arg(long, value_name = "S", default_value_t = 30.0)]
+    wait_timeout_s: f64,
+    /// After the last message, stay this long so reliable readers get what they miss.
+    #[arg(long, value_name = "MS", default_value_t = 1000)]
+    linger_ms: u64,
+}
+
+fn main() -> ExitCode {
+    ros_node::finish("bag_play", run())
+}
+
+/// One message to play: which writer, when (relative to the first), what.
+struct Scheduled {
+    writer: usize,
+    at_ns: u64,
+    payload: Vec<u8>,
+}
+
+fn run() -> Result<(), Exit> {
+    let (args, mut ros) = ros_node::parse_command_line::<Args>()?;
+    // A player's own log lines would mix with the /rosout it plays.
+    ros.rosout_logs = Some(false);
+    if !(args.rate.is_finite() && args.rate > 0.0) {
+        return Err(Exit::usage(format!(
+            "--rate must be a positive number (got {})",
+            args.rate
+        )));
+    }
+    if !(args.wait_timeout_s.is_finite() && args.wait_timeout_s > 0.0) {
+        return Err(Exit::usage("--wait-timeout-s must be positive"));
+    }
+    // The bag is read whole before DDS starts: a bad bag costs no discovery.
+    let bag = Bag::open(&args.bag).map_err(|e| Exit::failure(e.to_string()))?;
+    let (names, plan) = schedule(&bag, &args.topics)?;
+    let launch = Launch::new("bag_play", ros)?;
+    let mut params = ParamTable::new();
+    params
+        .string("bag", &args.bag.display().to_string())
+        .double("rate", args.rate);
+    let rt = ros_node::runtime()?;
+    rt.block_on(async {
+        let mut node = launch.start_node(&params)?;
+        let result = play(&mut node, &args, &names, &plan).await;
+        node.shutdown().await;
+        result
+    })
+}
+
+/// The topics to play (recorded name and type) and the messages in recorded order.
+#[allow(clippy::type_complexity)]
+fn schedule(bag: &Bag, only: &[String]) -> Result<(Vec<(String, String)>, Vec<Scheduled>), Exit> {
+    let mut names: Vec<(String, String)> = Vec::new();
+    let mut index: BTreeMap<String, usize> = BTreeMap::new();
+    let mut plan = Vec::new();
+    let mut skipped: BTreeMap<String, u64> = BTreeMap::new();
+    for m in bag.messages() {
+        let m = m.map_err(|e| Exit::failure(e.to_string()))?;
+        if !only.is_empty() && !only.iter().any(|t| t == m.topic()) {
+            continue;
+        }
+        if table_topic(m.type_name()).is_none() && m.type_name() != pursuit_bag::topics::ROSOUT_TYPE
+        {
+            *skipped
+                .entry(format!("{} ({})", m.topic(), m.type_name()))
+                .or_default() += 1;
+            continue;
+        }
+        let writer = *index.entry(m.topic().to_string()).or_insert_with(|| {
+            names.push((m.topic().to_string(), m.type_name().to_string()));
+            names.len() - 1
+        });
+        plan.push(Scheduled {
+            writer,
+            at_ns: m.log_time(),
+            payload: m.data().to_vec(),
+        });
+    }
+    for (t, n) in skipped {
+        tracing::warn!("{t}: {n} messages skipped, not a type of the pursuit");
+    }
+    for t in only {
+        if !index.contains_key(t) {
+            return Err(Exit::usage(format!(
+                "the bag has no messages on --topic {t}"
+            )));
+        }
+    }
+    // Recorded order is receive order per reader; across topics the receive times decide.
+    plan.sort_by_key(|s| s.at_ns);
+    Ok((names, plan))
+}
+
+/// The table topic of a type name (`pursuit_msgs/msg/X`); every type has one topic.
+fn table_topic(type_name: &str) -> Option<&'static Topic> {
+    let bare = type_name.strip_prefix("pursuit_msgs/msg/")?;
+    topics::ALL.iter().find(|t| t.type_name == bare)
+}
+
+/// A typed writer for one recorded topic.
+enum Writer {
+    Hello(Publisher<Hello>),
+    State(Publisher<WorldState>),
+    Move(Publisher<Move>),
+    Inquiry(Publisher<CoalitionInquiry>),
+    Response(Publisher<InquiryResponse>),
+    Assignment(Publisher<CoalitionAssignment>),
+    PayoffMap(Publisher<PayoffMap>),
+    Outcome(Publisher<CoalitionOutcome>),
+    Result(Publisher<EpisodeResult>),
+    Rosout(Publisher<Log>),
+}
+
+/// Applies `$body` to the writer's publisher, whatever its message type.
+macro_rules! each_writer {
+    ($w:expr, $p:ident => $body:expr) => {
+        match $w {
+            Writer::Hello($p) => $body,
+            Writer::State($p) => $body,
+            Writer::Move($p) => $body,
+            Writer::Inquiry($p) => $body,
+            Writer::Response($p) => $body,
+            Writer::Assignment($p) => $body,
+            Writer::PayoffMap($p) => $body,
+            Writer::Outcome($p) => $body,
+            Writer::Result($p) => $body,
+            Writer::Rosout($p) => $body,
+        }
+    };
+}
+
+/// Decodes a payload as the publisher's type and publishes it.
+fn send<M: serde::Serialize + serde::de::DeserializeOwned>(
+    p: &Publisher<M>,
+    payload: &[u8],
+) -> Result<(), String> {
+    let m: M = cdr::decode(payload).map_err(|e| e.to_string())?;
+    p.publish(m).map_err(|e| format!("not published: {e}"))
+}
+
+impl Writer {
+    fn create(node: &mut RosNode, name: &str, type_name: &str) -> Result<Writer, Exit> {
+        if type_name == pursuit_bag::topics::ROSOUT_TYPE {
+            return Ok(Writer::Rosout(rosout_publisher(node)?));
+        }
+        let t = table_topic(type_name)
+            .ok_or_else(|| Exit::failure(format!("{name}: unknown type {type_name}")))?;
+        Ok(match t.type_name {
+            "Hello" => Writer::Hello(deep_publisher(node, t, name)?),
+            "WorldState" => Writer::State(deep_publisher(node, t, name)?),
+            "Move" => Writer::Move(deep_publisher(node, t, name)?),
+            "CoalitionInquiry" => Writer::Inquiry(deep_publisher(node, t, name)?),
+            "InquiryResponse" => Writer::Response(deep_publisher(node, t, name)?),
+            "CoalitionAssignment" => Writer::Assignment(deep_publisher(node, t, name)?),
+            "PayoffMap" => Writer::PayoffMap(deep_publisher(node, t, name)?),
+            "CoalitionOutcome" => Writer::Outcome(deep_publisher(node, t, name)?),
+            "EpisodeResult" => Writer::Result(deep_publisher(node, t, name)?),
+            other => return Err(Exit::failure(format!("{name}: no writer for {other}"))),
+        })
+    }
+
+    fn publish(&self, payload: &[u8]) -> Result<(), String> {
+        each_writer!(self, p => send(p, payload))
+    }
+
+    /// Adds this writer to `links` as needing one subscriber; `/rosout` is left out (its
+    /// readers are consoles that come and go).
+    fn wanted<'a>(&'a self, links: &mut Links<'a>, node: &'a Node, topic: &Topic) {
+        if !matches!(self, Writer::Rosout(_)) {
+            each_writer!(self, p => {
+                links.writer(node, topic, p, 1);
+            })
+        }
+    }
+}
+
+async fn play(
+    node: &mut RosNode,
+    args: &Args,
+    names: &[(String, String)],
+    plan: &[Scheduled],
+) -> Result<(), Exit> {
+    let writers: Vec<Writer> = names
+        .iter()
+        .map(|(name, ty)| Writer::create(node, name, ty))
+        .collect::<Result<_, _>>()?;
+    let terminated = ros_node::terminated();
+    tokio::pin!(terminated);
+    if args.wait_for_subscribers {
+        let mut links = Links::new();
+        for (w, (_, ty)) in writers.iter().zip(names) {
+            if let Some(t) = table_topic(ty) {
+                w.wanted(&mut links, node.node(), t);
+            }
+        }
+        let limit = Duration::from_secs_f64(args.wait_timeout_s);
+        let short = tokio::select! {
+            code = &mut terminated => return Err(Exit::quiet(code)),
+            short = links.wait(limit) => short,
+        };
+        if !short.is_empty() {
+            return Err(Exit::failure(format!(
+                "no subscriber after {} s: {}",
+                args.wait_timeout_s,
+                short.join(", ")
+            )));
+        }
+    }
+    tracing::info!(
+        "playing {} messages on {} topics at rate {}",
+        plan.len(),
+        writers.len(),
+        args.rate
+    );
+    let start = Instant::now();
+    let first = plan.first().map_or(0, |s| s.at_ns);
+    let mut failed = 0u64;
+    for s in plan {
+        let offset = Duration::from_nanos(s.at_ns - first).div_f64(args.rate);
+        tokio::select! {
+            code = &mut terminated => return Err(Exit::quiet(code)),
+            _ = sleep_until(start + offset) => {}
+        }
+        if let Err(e) = writers[s.writer].publish(&s.payload) {
+            failed += 1;
+            tracing::warn!("{}: {e}", names[s.writer].0);
+        }
+    }
+    let took = start.elapsed();
+    tokio::select! {
+        code = &mut terminated => return Err(Exit::quiet(code)),
+        _ = sleep(Duration::from_millis(args.linger_ms)) => {}
+    }
+    tracing::info!(
+        "played {} messages in {:.3} s{}",
+        plan.len() as u64 - failed,
+        took.as_secs_f64(),
+        if failed > 0 {
+            format!("; {failed} could not be published")
+        } else {
+            String::new()
+        }
+    );
+    if failed > 0 {
+        return Err(Exit::failure(format!(
+            "{failed} messages could not be published"
+        )));
+    }
+    Ok(())
+}
