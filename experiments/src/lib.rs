@@ -9,6 +9,7 @@ pub mod grouping;
 pub mod paired;
 pub mod paper;
 pub mod plots;
+pub mod replay;
 pub mod stats;
 pub mod sweep;
 

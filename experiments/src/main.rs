@@ -127,6 +127,15 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Rebuild an episode from a recorded bag (docs/BAGS.md): check its states against its
+    /// result's trajectory hash, print the result, optionally write its trace.
+    Replay {
+        /// The bag: its directory or its .mcap file.
+        bag: PathBuf,
+        /// Write the JSONL trace here, as `run --trace` writes it (docs/TRACE.md).
+        #[arg(long)]
+        trace: Option<PathBuf>,
+    },
     /// Measure the full experiment and each kernel; prints figures (docs/BENCHMARKS.md).
     #[command(allow_negative_numbers = true)]
     Bench {
@@ -510,6 +519,7 @@ fn run(command: Command) -> Result<(), ExitCode> {
             );
             Ok(())
         }
+        Command::Replay { bag, trace } => replay_bag(&bag, trace.as_deref()),
         Command::Bench {
             scenario,
             runs,
@@ -523,4 +533,47 @@ fn run(command: Command) -> Result<(), ExitCode> {
             })
         }
     }
+}
+
+/// `experiments replay`: a missing bag is bad input (2); a bag that is not a bag, does not
+/// decode or does not reproduce its result's hash is a failure (1), each in one line.
+fn replay_bag(bag: &Path, trace: Option<&Path>) -> Result<(), ExitCode> {
+    use experiments::replay::replay;
+    if !bag.exists() {
+        return Err(usage_error(format!("no bag at {}", bag.display())));
+    }
+    if let Some(path) = trace {
+        prepare_output(path)?;
+    }
+    let fail = |e: &dyn std::fmt::Display| {
+        eprintln!("experiments: replay of {}: {e}", bag.display());
+        ExitCode::FAILURE
+    };
+    let opened = pursuit_bag::Bag::open(bag).map_err(|e| {
+        eprintln!("experiments: {e}");
+        ExitCode::FAILURE
+    })?;
+    let replayed = replay(&opened).map_err(|e| fail(&e))?;
+    if let Some(path) = trace {
+        let mut out = std::io::BufWriter::new(std::fs::File::create(path).map_err(|e| {
+            eprintln!("experiments: cannot create {}: {e}", path.display());
+            ExitCode::FAILURE
+        })?);
+        replayed.write_trace(&mut out).map_err(|e| fail(&e))?;
+        out.flush()
+            .map_err(|e| fail(&format!("writing the trace: {e}")))?;
+    }
+    eprintln!(
+        "experiments: replay: {} states (ticks 0..{}, {} state messages) hash to {}, as the \
+         recorded result says",
+        replayed.states.len(),
+        replayed.states.len() - 1,
+        replayed.state_messages,
+        replayed.result.trajectory_hash
+    );
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&replayed.result).expect("result serialises")
+    );
+    Ok(())
 }
