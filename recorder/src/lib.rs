@@ -11,7 +11,7 @@
 use pursuit_msgs::topics::{Qos, Topic};
 use pursuit_msgs::{RosMessage, PACKAGE};
 use ros_node::ros2_client::dds::rustdds::{no_key::SerializerAdapter, CDRSerializerAdapter};
-use ros_node::ros2_client::{MessageInfo, MessageTypeName, Name, Publisher, Subscription};
+use ros_node::ros2_client::{MessageTypeName, Name, Publisher, Subscription};
 use ros_node::{Exit, RosNode};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
@@ -44,11 +44,15 @@ pub fn payload<M: Serialize>(message: &M) -> Result<Vec<u8>, String> {
     Ok(out)
 }
 
-/// When a sample arrived (ns since the epoch): the reader's reception time, else now.
-pub fn receive_ns(info: &MessageInfo) -> u64 {
-    info.received_timestamp()
-        .and_then(|t| u64::try_from(t.to_nanos()).ok())
-        .unwrap_or_else(now_ns)
+/// When a sample arrived (ns since the epoch): the moment the recorder takes it from its
+/// reader, which is also when it is written. So the bag's log times follow its recorded
+/// order, and a player that plays by log time (as `ros2 bag play` does) keeps that order; the
+/// readers' own reception stamps, taken on RustDDS's threads, interleave differently across
+/// writers.
+pub fn receive_ns(last: &mut u64) -> u64 {
+    // Never backwards, even if the wall clock is stepped during the recording.
+    *last = now_ns().max(*last);
+    *last
 }
 
 pub fn now_ns() -> u64 {

@@ -29,7 +29,9 @@ impl Visit for Check<'_> {
         let sample: T =
             serde_json::from_value(self.value.clone()).map_err(|e| format!("sample value: {e}"))?;
         if received != sample {
-            return Err(format!("rclpy's bytes decode to {received:?}, not {sample:?}"));
+            return Err(format!(
+                "rclpy's bytes decode to {received:?}, not {sample:?}"
+            ));
         }
         let recorded = pursuit_recorder::payload(&received)?;
         if recorded != pursuit_bag::cdr::encode(&received).map_err(|e| e.to_string())? {
@@ -102,6 +104,10 @@ fn recorded_payloads_are_rclpys_bytes() {
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
-    assert_eq!(types.len(), common::TYPE_NAMES.len(), "types covered: {types:?}");
+    assert_eq!(
+        types.len(),
+        common::TYPE_NAMES.len(),
+        "types covered: {types:?}"
+    );
     eprintln!("{} rclpy samples recorded byte for byte", samples.len());
 }

@@ -139,8 +139,8 @@ fn check_parent(path: &Path) -> Result<(), Exit> {
     }
 }
 
-/// One received sample: which stream, and its payload and receive time.
-type Tagged = (usize, Result<(Vec<u8>, u64), String>);
+/// One received sample: which stream, and its payload.
+type Tagged = (usize, Result<Vec<u8>, String>);
 
 fn tagged<'a, M: Serialize + serde::de::DeserializeOwned + 'static>(
     index: usize,
@@ -150,7 +150,7 @@ fn tagged<'a, M: Serialize + serde::de::DeserializeOwned + 'static>(
         .map(move |r: Result<(M, MessageInfo), ReadError>| {
             let sample = r
                 .map_err(|e| format!("not read: {e}"))
-                .and_then(|(m, info)| Ok((payload(&m)?, receive_ns(&info))));
+                .and_then(|(m, _)| payload(&m));
             (index, sample)
         })
         .boxed_local()
@@ -241,13 +241,14 @@ async fn record(node: &mut RosNode, args: &Args, scenario: &Scenario) -> Result<
     let mut stop_at = Instant::now() + Duration::from_secs(100 * 365 * 86_400);
     let mut result_seen = false;
     let mut unread = 0u64;
+    let mut last_ns = 0u64;
     let ended_by = loop {
         tokio::select! {
             _ = &mut terminated => break "a signal",
             _ = sleep_until(stop_at), if result_seen => break "the episode's result",
             Some((index, sample)) = samples.next() => match sample {
-                Ok((bytes, at)) => {
-                    bag.write(ids[index], at, &bytes).map_err(fail)?;
+                Ok(bytes) => {
+                    bag.write(ids[index], receive_ns(&mut last_ns), &bytes).map_err(fail)?;
                     if index == RESULT_INDEX && !result_seen && !args.no_stop_on_result {
                         result_seen = true;
                         stop_at = Instant::now() + Duration::from_millis(args.grace_ms);

@@ -1,0 +1,491 @@
+//! Bags of real runs, each inside its own network namespace: `run_scenario.sh --record` of
+//! the small and the paper scenario gives a bag that rosbags (from the bag's own definitions)
+//! and the mcap reader open and agree on, that holds every tick's state and the result, whose
+//! per-topic counts an independent rclpy subscriber confirms, and that `experiments replay`
+//! turns back into the in-process episode (result, trajectory hash, trace). `bag_play`
+//! publishes a bag again and an rclpy subscriber receives it message for message. The
+//! recorder's and the player's bad input ends in one line before any DDS starts.
+
+mod common;
+
+use common::{read_jsonl, Episode, Fleet};
+use pursuit_bag::Bag;
+use serde_json::Value;
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::process::Command;
+use std::time::Duration;
+use system_tests::{
+    assert_same_result, release_bin, ros_env, ros_tests_enabled, run_scenario, run_scenario_in,
+    venv_python, Scratch,
+};
+use world::Case;
+
+/// `tests/ros/check_bag.py` on `bag`: both readers agree, or the test fails with its line.
+fn check_bag(bag: &Path) -> Value {
+    let mut cmd = Command::new(venv_python());
+    cmd.arg(system_tests::repo_root().join("tests/ros/check_bag.py"))
+        .arg(bag);
+    ros_env(&mut cmd);
+    let out = cmd.output().expect("run check_bag.py");
+    assert!(
+        out.status.success(),
+        "check_bag.py {}: {}",
+        bag.display(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("check_bag.py prints JSON")
+}
+
+/// `experiments replay BAG --trace OUT`: the printed result and the trace lines.
+fn replay(bag: &Path, trace: &Path) -> (Value, Vec<Value>) {
+    let out = Command::new(release_bin("experiments"))
+        .arg("replay")
+        .arg(bag)
+        .arg("--trace")
+        .arg(trace)
+        .output()
+        .expect("run experiments replay");
+    assert!(
+        out.status.success(),
+        "experiments replay {}: {}",
+        bag.display(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let result = serde_json::from_slice(&out.stdout).expect("replay prints the result");
+    (result, read_jsonl(trace))
+}
+
+/// The checks every recorded episode passes: readers agree, every tick and the result are in
+/// the bag, and the replay is the in-process episode.
+fn check_recorded(episode: &Episode, bag: &Path, node_result: &Value, dir: &Scratch) -> Value {
+    let (expected, expected_trace) = episode.in_process();
+    assert_same_result(node_result, &expected.result, &episode.scenario);
+    let report = check_bag(bag);
+    let iterations = expected.result.iterations;
+    let ticks: Vec<u64> = serde_json::from_value(report["ticks"].clone()).unwrap();
+    assert_eq!(
+        ticks,
+        (0..=iterations).collect::<Vec<_>>(),
+        "every tick's state is recorded"
+    );
+    assert_eq!(report["finished"], true);
+    let results = report["results"].as_array().expect("results");
+    assert!(!results.is_empty(), "the result is recorded");
+    assert_eq!(
+        results[0]["trajectory_hash"],
+        expected.result.trajectory_hash.as_str()
+    );
+    let counts = &report["counts"];
+    let count = |t: &str| counts[t].as_u64().unwrap_or(0);
+    // Each state at least once (re-sent ones more often); every live agent moves every tick.
+    assert!(count("/pursuit/world_state") > iterations);
+    assert!(count("/pursuit/moves") >= iterations * u64::from(episode.pursuers()));
+    // Every node says hello at least once, and every round has its assignment.
+    let nodes = 1 + episode.pursuers() + episode.evaders();
+    assert!(count("/pursuit/hello") >= u64::from(nodes), "{counts}");
+    assert!(count("/coalition/assignment") >= u64::from(expected.result.rounds));
+    assert!(count("/coalition/inquiry") >= u64::from(expected.result.rounds));
+    assert!(count("/rosout") > 0, "the nodes' log lines are recorded");
+    assert_eq!(
+        report["mcap"]["metadata_records"],
+        serde_json::json!(["pursuit_scenario", "rosbag2"])
+    );
+
+    protocol_complete(episode, bag, &expected.result);
+
+    let (replayed, trace) = replay(bag, &dir.path("replay.jsonl"));
+    let want = serde_json::to_value(&expected.result).unwrap();
+    assert_eq!(replayed, want, "the replayed result is the in-process one");
+    assert_eq!(trace.len(), expected_trace.len(), "trace lengths differ");
+    for (i, (a, b)) in trace.iter().zip(&expected_trace).enumerate() {
+        assert_eq!(a, b, "replayed trace line {i} differs");
+    }
+    report
+}
+
+/// Nothing the publishers sent is missing from the bag, by the protocol's own accounting:
+/// every node's hello, every live agent's move for every tick, every pursuer's response in
+/// every round, each round's inquiry, assignment and its coalitions' payoff maps, one result.
+/// (The recorder was up before the world started, so it was matched before anything of the
+/// episode was sent; best-effort topics included, since the namespace loses nothing.)
+fn protocol_complete(episode: &Episode, bag: &Path, result: &world::EpisodeResult) {
+    use pursuit_msgs::*;
+    use std::collections::BTreeSet;
+    let bag = Bag::open(bag).expect("bag opens");
+    let mut states: BTreeMap<u64, WorldState> = BTreeMap::new();
+    let mut moves: BTreeMap<u64, BTreeSet<(u8, u32)>> = BTreeMap::new();
+    let mut hellos = BTreeSet::new();
+    let mut responses = BTreeSet::new();
+    let mut inquiries = BTreeSet::new();
+    let mut assignments: BTreeMap<u32, CoalitionAssignment> = BTreeMap::new();
+    let mut maps = BTreeSet::new();
+    let mut results = 0;
+    for m in bag.messages() {
+        let m = m.expect("message reads");
+        let ty = m
+            .type_name()
+            .strip_prefix("pursuit_msgs/msg/")
+            .unwrap_or("");
+        match ty {
+            "WorldState" => {
+                let s: WorldState = m.decode().unwrap();
+                states.entry(s.tick).or_insert(s);
+            }
+            "Move" => {
+                let mv: Move = m.decode().unwrap();
+                moves
+                    .entry(mv.tick)
+                    .or_default()
+                    .insert((mv.role, mv.agent_id));
+            }
+            "Hello" => {
+                let h: Hello = m.decode().unwrap();
+                hellos.insert((h.role, h.id));
+            }
+            "InquiryResponse" => {
+                let r: InquiryResponse = m.decode().unwrap();
+                responses.insert((r.round, r.pursuer_id));
+            }
+            "CoalitionInquiry" => {
+                inquiries.insert(m.decode::<CoalitionInquiry>().unwrap().round);
+            }
+            "CoalitionAssignment" => {
+                let a: CoalitionAssignment = m.decode().unwrap();
+                assignments.entry(a.round).or_insert(a);
+            }
+            "PayoffMap" => {
+                let p: PayoffMap = m.decode().unwrap();
+                maps.insert((p.round, p.group_id));
+            }
+            "EpisodeResult" => results += 1,
+            _ => {}
+        }
+    }
+    assert_eq!(results, 1, "the world publishes its result once");
+    let (p, e) = (episode.pursuers(), episode.evaders());
+    let mut want_hellos: BTreeSet<(u8, u32)> = BTreeSet::from([(Hello::ROLE_ORGANIZER, 0)]);
+    want_hellos.extend((0..p).map(|i| (Hello::ROLE_PURSUER, i)));
+    want_hellos.extend((0..e).map(|i| (Hello::ROLE_EVADER, i)));
+    // The organizer's id is whatever it says; only the pursuers' and evaders' are fixed.
+    let hellos: BTreeSet<(u8, u32)> = hellos
+        .into_iter()
+        .map(|(r, id)| {
+            if r == Hello::ROLE_ORGANIZER {
+                (r, 0)
+            } else {
+                (r, id)
+            }
+        })
+        .collect();
+    assert_eq!(hellos, want_hellos, "every node's hello is recorded");
+    for tick in 0..result.iterations {
+        let state = &states[&tick];
+        let mut live: BTreeSet<(u8, u32)> = (0..p).map(|i| (Move::ROLE_PURSUER, i)).collect();
+        live.extend(
+            state
+                .evaders
+                .iter()
+                .filter(|ev| !ev.captured)
+                .map(|ev| (Move::ROLE_EVADER, ev.id)),
+        );
+        let got = moves.get(&tick).cloned().unwrap_or_default();
+        assert_eq!(
+            got, live,
+            "tick {tick}: every live agent's move is recorded"
+        );
+    }
+    let rounds: BTreeSet<u32> = (0..result.rounds).collect();
+    assert_eq!(inquiries, rounds, "every round's inquiry is recorded");
+    assert_eq!(
+        assignments.keys().copied().collect::<BTreeSet<_>>(),
+        rounds,
+        "every round's assignment is recorded"
+    );
+    let want_responses: BTreeSet<(u32, u32)> = rounds
+        .iter()
+        .flat_map(|&r| (0..p).map(move |i| (r, i)))
+        .collect();
+    assert_eq!(
+        responses, want_responses,
+        "every pursuer's response in every round"
+    );
+    for (round, a) in &assignments {
+        for c in a.coalitions.iter().filter(|c| !c.pursuer_ids.is_empty()) {
+            assert!(
+                maps.contains(&(*round, c.group_id)),
+                "round {round}: no payoff map of group {} recorded",
+                c.group_id
+            );
+        }
+    }
+}
+
+/// The small scenario, recorded, with an rclpy subscriber beside the recorder.
+#[test]
+fn small_scenario_bag_replays_to_the_in_process_episode() {
+    if !ros_tests_enabled("small_scenario_bag_replays_to_the_in_process_episode") {
+        return;
+    }
+    let episode = Episode::shipped("scenarios/small.toml", Case::SofmAgrmf, 3);
+    let mut f = Fleet::new("bag-small");
+    let echo_ready = f.path("echo.ready");
+    let echo_out = f.path("echo.jsonl");
+    f.python(
+        "echo_all",
+        "echo_all.py",
+        &[
+            "--depth",
+            "10000",
+            "--duration",
+            "240",
+            "--linger",
+            "3",
+            "--ready-file",
+            echo_ready.to_str().unwrap(),
+            "--output",
+            echo_out.to_str().unwrap(),
+        ]
+        .map(String::from),
+    );
+    f.wait_for_file(&echo_ready, "echo_all", Duration::from_secs(60));
+    let bag = f.path("bag");
+    let result = f.path("result.json");
+    let args = episode.args(&[
+        "--record",
+        bag.to_str().unwrap(),
+        "--result",
+        result.to_str().unwrap(),
+    ]);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let (status, stdout, stderr) = run_scenario_in(&f.ns, &args, Duration::from_secs(300));
+    assert!(
+        status.success(),
+        "run_scenario.sh --record failed ({status})\nstdout:\n{stdout}\nstderr:\n{stderr}"
+    );
+    let echo = f.wait("echo_all", Duration::from_secs(240));
+    assert!(echo.success(), "echo_all: {}", f.context());
+    let node_result = system_tests::read_json(&result);
+    check_recorded(&episode, &bag, &node_result, &f.dir);
+    // What a second, independent subscriber (rclpy) got is a subset of what the recorder
+    // got: rclpy discovers the nodes later than the recorder, which was up first.
+    let report = check_bag(&bag);
+    let mut seen: BTreeMap<String, u64> = BTreeMap::new();
+    for line in read_jsonl(&echo_out) {
+        *seen
+            .entry(line["topic"].as_str().unwrap().to_string())
+            .or_default() += 1;
+    }
+    for (topic, n) in &seen {
+        let recorded = report["counts"][topic].as_u64().unwrap_or(0);
+        assert!(
+            recorded >= *n,
+            "{topic}: rclpy received {n} messages, the recorder {recorded}"
+        );
+    }
+    assert_eq!(seen.get("/pursuit/result"), Some(&1), "rclpy: {seen:?}");
+}
+
+/// The paper's 44 processes, recorded (the recorder a 45th participant).
+#[test]
+fn paper_scenario_bag_replays_to_the_in_process_episode() {
+    if !ros_tests_enabled("paper_scenario_bag_replays_to_the_in_process_episode") {
+        return;
+    }
+    let episode = Episode::shipped("scenarios/paper.toml", Case::SofmAgrmf, 1);
+    let dir = Scratch::new("bag-paper");
+    let bag = dir.path("bag");
+    let result = dir.path("result.json");
+    let args = episode.args(&[
+        "--record",
+        bag.to_str().unwrap(),
+        "--result",
+        result.to_str().unwrap(),
+    ]);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let (status, stdout, stderr) = run_scenario(&args, Duration::from_secs(900));
+    assert!(
+        status.success(),
+        "run_scenario.sh --record failed ({status})\nstdout:\n{stdout}\nstderr:\n{stderr}"
+    );
+    check_recorded(&episode, &bag, &system_tests::read_json(&result), &dir);
+}
+
+/// A recorded message as JSON, decoded by its type (the shape echo_all.py writes).
+fn as_json(type_name: &str, data: &[u8]) -> Option<Value> {
+    use pursuit_bag::cdr::decode;
+    use pursuit_msgs::*;
+    fn j<T: serde::Serialize + serde::de::DeserializeOwned>(d: &[u8]) -> Value {
+        serde_json::to_value(decode::<T>(d).expect("recorded message decodes")).unwrap()
+    }
+    Some(match type_name.strip_prefix("pursuit_msgs/msg/")? {
+        "Hello" => j::<Hello>(data),
+        "WorldState" => j::<WorldState>(data),
+        "Move" => j::<Move>(data),
+        "CoalitionInquiry" => j::<CoalitionInquiry>(data),
+        "InquiryResponse" => j::<InquiryResponse>(data),
+        "CoalitionAssignment" => j::<CoalitionAssignment>(data),
+        "PayoffMap" => j::<PayoffMap>(data),
+        "CoalitionOutcome" => j::<CoalitionOutcome>(data),
+        "EpisodeResult" => j::<EpisodeResult>(data),
+        _ => return None,
+    })
+}
+
+/// JSON values equal, floats to within the last bit or two: serde_json's fast float parser
+/// may read Python's shortest repr of a double one unit in the last place off.
+fn same(a: &Value, b: &Value) -> bool {
+    match (a, b) {
+        (Value::Number(x), Value::Number(y)) if x.is_f64() || y.is_f64() => {
+            let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+            (x - y).abs() <= 1e-12 * x.abs().max(y.abs()).max(1e-300)
+        }
+        (Value::Array(x), Value::Array(y)) => {
+            x.len() == y.len() && x.iter().zip(y).all(|(a, b)| same(a, b))
+        }
+        (Value::Object(x), Value::Object(y)) => {
+            x.len() == y.len() && x.iter().all(|(k, v)| y.get(k).is_some_and(|w| same(v, w)))
+        }
+        _ => a == b,
+    }
+}
+
+#[test]
+fn a_played_bag_arrives_message_for_message() {
+    if !ros_tests_enabled("a_played_bag_arrives_message_for_message") {
+        return;
+    }
+    let episode = Episode::shipped("scenarios/small.toml", Case::Agrmf, 4);
+    let dir = Scratch::new("bag-play-src");
+    let bag = dir.path("bag");
+    let args = episode.args(&["--record", bag.to_str().unwrap()]);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let (status, _, stderr) = run_scenario(&args, Duration::from_secs(300));
+    assert!(status.success(), "recording failed:\n{stderr}");
+
+    // What the bag holds, per topic, in recorded order.
+    let opened = Bag::open(&bag).expect("the bag opens");
+    let mut want: BTreeMap<String, Vec<Value>> = BTreeMap::new();
+    for m in opened.messages() {
+        let m = m.expect("message reads");
+        if let Some(v) = as_json(m.type_name(), m.data()) {
+            want.entry(m.topic().to_string()).or_default().push(v);
+        }
+    }
+
+    let mut f = Fleet::new("bag-play");
+    let ready = f.path("echo.ready");
+    let out = f.path("echo.jsonl");
+    let mut echo_args: Vec<String> = [
+        "--depth",
+        "10000",
+        "--duration",
+        "120",
+        "--linger",
+        "3",
+        "--ready-file",
+        ready.to_str().unwrap(),
+        "--output",
+        out.to_str().unwrap(),
+    ]
+    .map(String::from)
+    .to_vec();
+    for t in pursuit_msgs::topics::ALL {
+        echo_args.extend(["--ready-min".to_string(), format!("{}=1", t.name)]);
+    }
+    f.python("echo_all", "echo_all.py", &echo_args);
+    f.node(
+        "bag_play",
+        "bag_play",
+        &[
+            bag.display().to_string(),
+            "--wait-for-subscribers".to_string(),
+        ],
+    );
+    let played = f.wait("bag_play", Duration::from_secs(120));
+    assert!(played.success(), "bag_play failed: {}", f.context());
+    let echo = f.wait("echo_all", Duration::from_secs(120));
+    assert!(echo.success(), "echo_all: {}", f.context());
+    let mut got: BTreeMap<String, Vec<Value>> = BTreeMap::new();
+    for line in read_jsonl(&out) {
+        got.entry(line["topic"].as_str().unwrap().to_string())
+            .or_default()
+            .push(line["msg"].clone());
+    }
+    assert_eq!(
+        got.keys().collect::<Vec<_>>(),
+        want.keys().collect::<Vec<_>>(),
+        "topics played"
+    );
+    for (topic, msgs) in &want {
+        let received = &got[topic];
+        assert_eq!(received.len(), msgs.len(), "{topic}: messages received");
+        for (i, (a, b)) in received.iter().zip(msgs).enumerate() {
+            assert!(same(a, b), "{topic}: message {i} differs:\n{a}\n{b}");
+        }
+    }
+}
+
+/// Bad flags and bad bags: one line and exit 2 or 1, before any participant exists (still
+/// run inside a namespace, as everything that links DDS is).
+#[test]
+fn recorder_and_player_refuse_bad_input_in_one_line() {
+    if !ros_tests_enabled("recorder_and_player_refuse_bad_input_in_one_line") {
+        return;
+    }
+    let f = Fleet::new("bag-bad");
+    let full = f.path("full");
+    std::fs::create_dir_all(&full).unwrap();
+    std::fs::write(full.join("x"), "").unwrap();
+    let junk = f.path("junk.mcap");
+    std::fs::write(&junk, "not a bag").unwrap();
+    let cases: Vec<(&str, Vec<String>, i32, &str)> = vec![
+        (
+            "recorder",
+            vec!["--output".into(), full.display().to_string()],
+            2,
+            "not empty",
+        ),
+        ("recorder", vec![], 2, "required"),
+        (
+            "recorder",
+            vec![
+                "--output".into(),
+                f.path("new").display().to_string(),
+                "--compression".into(),
+                "lz5".into(),
+            ],
+            2,
+            "lz5",
+        ),
+        (
+            "bag_play",
+            vec![f.path("missing").display().to_string()],
+            1,
+            "missing",
+        ),
+        (
+            "bag_play",
+            vec![junk.display().to_string()],
+            1,
+            "not an MCAP file",
+        ),
+        (
+            "bag_play",
+            vec![junk.display().to_string(), "--rate".into(), "0".into()],
+            2,
+            "--rate",
+        ),
+    ];
+    for (bin, args, code, needle) in cases {
+        let out =
+            f.ns.command(release_bin(bin))
+                .args(&args)
+                .output()
+                .expect("run");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(code), "{bin} {args:?}: {err}");
+        assert_eq!(err.lines().count(), 1, "{bin} {args:?}: {err}");
+        assert!(err.contains(needle), "{bin} {args:?}: {err}");
+    }
+}
