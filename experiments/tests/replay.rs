@@ -68,7 +68,10 @@ fn bag_of(
     let out = dir.join("bag");
     let mut w = BagWriter::create(&out, &BagOptions::default()).unwrap();
     let state_id = w
-        .add_topic(&BagTopic::from_table(&topics::WORLD_STATE, "/pursuit/world_state"))
+        .add_topic(&BagTopic::from_table(
+            &topics::WORLD_STATE,
+            "/pursuit/world_state",
+        ))
         .unwrap();
     let result_id = w
         .add_topic(&BagTopic::from_table(&topics::RESULT, "/pursuit/result"))
