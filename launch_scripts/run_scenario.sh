@@ -12,8 +12,9 @@
 #   --join-timeout-s S   how long the nodes wait for each other at the start (default: 60)
 #   --log-dir DIR        one log file per node (default: a new directory under /tmp)
 #   --record DIR         record every topic and /rosout into the rosbag2 bag DIR (a new
-#                        directory): the recorder starts first, the world once it is ready,
-#                        and it stops a second after the result (docs/BAGS.md)
+#                        directory): the recorder starts first, then the other nodes, and the
+#                        world once the recorder has matched them; it stops a second after
+#                        the result (docs/BAGS.md)
 #   --netns              run every process in a private network namespace (root only), so no
 #                        DDS traffic leaves this machine; the namespace is deleted at the end
 #   --debug              use the debug build instead of the release build
@@ -174,13 +175,16 @@ printf 'run_scenario.sh: %s pursuers, %s evaders; logs in %s\n' "$PURSUERS" "$EV
 RECORDER_PID=""
 if [[ -n "$RECORD" ]]; then
   # The recorder is given the episode's scenario, case and seed (not the nodes' timing flags)
-  # and must have its readers up before the world's first state: the world starts only once
-  # it has written its ready file.
-  REC_ARGS=(--output "$RECORD" --ready-file "$LOG_DIR/recorder.ready")
+  # and must listen before anything of the episode is sent: it starts first, then the
+  # organizer and the agents, and the world only once the recorder has matched their writers
+  # (its matched file). A participant that discovers the others late would otherwise miss
+  # what they sent before (at a simultaneous start of 45, discovery of one pair can lag by
+  # RustDDS's 10 s announcement period).
+  REC_ARGS=(--output "$RECORD" --ready-file "$LOG_DIR/recorder.ready" --matched-file "$LOG_DIR/recorder.matched")
   for ((i = 0; i < ${#COMMON[@]}; i += 2)); do
     case "${COMMON[i]}" in --scenario | --case | --seed) REC_ARGS+=("${COMMON[i]}" "${COMMON[i + 1]}") ;; esac
   done
-  rm -f "$LOG_DIR/recorder.ready"
+  rm -f "$LOG_DIR/recorder.ready" "$LOG_DIR/recorder.matched"
   start recorder "$BIN_DIR/recorder" "${REC_ARGS[@]}"
   RECORDER_PID="${CHILDREN[-1]}"
   for ((i = 0; i < 300; i++)); do
@@ -191,13 +195,27 @@ if [[ -n "$RECORD" ]]; then
   [[ -f "$LOG_DIR/recorder.ready" ]] || die "the recorder was not ready after 30 s (log: $LOG_DIR/recorder.log)"
   printf 'run_scenario.sh: recording into %s\n' "$RECORD" >&2
 fi
-# The world's log is also followed on stderr (its progress lines).
-"${PREFIX[@]}" "$BIN_DIR/world" "${COMMON[@]}" "${WORLD_ARGS[@]}" 2> >(tee "$LOG_DIR/world.log" >&2) &
-WORLD_PID=$!
-CHILDREN+=("$WORLD_PID")
+start_world() {
+  # The world's log is also followed on stderr (its progress lines).
+  "${PREFIX[@]}" "$BIN_DIR/world" "${COMMON[@]}" "${WORLD_ARGS[@]}" 2> >(tee "$LOG_DIR/world.log" >&2) &
+  WORLD_PID=$!
+  CHILDREN+=("$WORLD_PID")
+}
+[[ -z "$RECORDER_PID" ]] && start_world
 start organizer "$BIN_DIR/organizer" "${COMMON[@]}"
 for ((i = 0; i < PURSUERS; i++)); do start "pursuer_$i" "$BIN_DIR/pursuer" --id "$i" "${COMMON[@]}"; done
 for ((i = 0; i < EVADERS; i++)); do start "evader_$i" "$BIN_DIR/evader" --id "$i" "${COMMON[@]}"; done
+if [[ -n "$RECORDER_PID" ]]; then
+  # The agents wait for the world (their join timeout); 30 s covers a late discovery.
+  for ((i = 0; i < 300; i++)); do
+    [[ -f "$LOG_DIR/recorder.matched" ]] && break
+    kill -0 "$RECORDER_PID" 2>/dev/null || die "the recorder exited: $(tail -n1 "$LOG_DIR/recorder.log")"
+    sleep 0.1
+  done
+  [[ -f "$LOG_DIR/recorder.matched" ]] ||
+    printf 'run_scenario.sh: warning: the recorder has not matched every node after 30 s; the bag may miss what they send first\n' >&2
+  start_world
+fi
 
 wait "$WORLD_PID"
 STATUS=$?

@@ -171,6 +171,23 @@ pub fn resolved(node: &RosNode, topic: &Topic) -> Result<String, Exit> {
         .map_err(|e| Exit::usage(e.to_string()))
 }
 
+/// How many writers of `topic` the nodes other than the world have in an episode of
+/// `pursuers` and `evaders`, read from the topic table's `publishers` column. The world starts
+/// last when recording (run_scenario.sh --record), so the recorder can be matched with every
+/// other node's writers before the episode's first message.
+pub fn writers_before_world(topic: &Topic, pursuers: u32, evaders: u32) -> usize {
+    topic
+        .publishers
+        .split(',')
+        .map(|who| match who.trim() {
+            "organizer" => 1,
+            "pursuers" => pursuers as usize,
+            "evaders" => evaders as usize,
+            _ => 0,
+        })
+        .sum()
+}
+
 /// The scenario record of a bag (see `pursuit_bag::episode`) for a resolved scenario.
 pub fn scenario_record(scenario: &world::Scenario) -> pursuit_bag::episode::ScenarioRecord {
     let w = &scenario.world;
@@ -209,6 +226,17 @@ mod tests {
         let s = WorldState::default();
         assert_eq!(payload(&s).unwrap(), pursuit_bag::cdr::encode(&s).unwrap());
         assert_eq!(payload(&s).unwrap()[..4], pursuit_bag::cdr::CDR_LE_HEADER);
+    }
+
+    #[test]
+    fn writers_come_from_the_table() {
+        use pursuit_msgs::topics;
+        assert_eq!(writers_before_world(&topics::HELLO, 33, 9), 43);
+        assert_eq!(writers_before_world(&topics::MOVES, 33, 9), 42);
+        assert_eq!(writers_before_world(&topics::RESPONSE, 33, 9), 33);
+        assert_eq!(writers_before_world(&topics::PAYOFF_MAP, 33, 9), 1);
+        assert_eq!(writers_before_world(&topics::WORLD_STATE, 33, 9), 0);
+        assert_eq!(writers_before_world(&topics::RESULT, 33, 9), 0);
     }
 
     #[test]

@@ -107,8 +107,9 @@ fn check_recorded(episode: &Episode, bag: &Path, node_result: &Value, dir: &Scra
 /// Nothing the publishers sent is missing from the bag, by the protocol's own accounting:
 /// every node's hello, every live agent's move for every tick, every pursuer's response in
 /// every round, each round's inquiry, assignment and its coalitions' payoff maps, one result.
-/// (The recorder was up before the world started, so it was matched before anything of the
-/// episode was sent; best-effort topics included, since the namespace loses nothing.)
+/// (run_scenario.sh starts the world only once the recorder has matched every other node's
+/// writers, so the recorder listens before anything is sent; best-effort topics included,
+/// since the namespace loses nothing.)
 fn protocol_complete(episode: &Episode, bag: &Path, result: &world::EpisodeResult) {
     use pursuit_msgs::*;
     use std::collections::BTreeSet;

@@ -17,10 +17,11 @@ use pursuit_msgs::{
     Move, PayoffMap, WorldState,
 };
 use pursuit_recorder::{
-    deep_subscription, payload, receive_ns, resolved, rosout_subscription, scenario_record, Log,
+    deep_subscription, payload, receive_ns, resolved, rosout_subscription, scenario_record,
+    writers_before_world, Log,
 };
 use ros_node::ros2_client::{MessageInfo, ReadError, Subscription};
-use ros_node::{Exit, Launch, ParamTable, RosNode};
+use ros_node::{Exit, Launch, Links, ParamTable, RosNode};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -62,6 +63,11 @@ struct Args {
     /// Write this file (JSON: topics recorded) once every reader exists.
     #[arg(long, value_name = "FILE")]
     ready_file: Option<PathBuf>,
+    /// Write this file once every reader has matched the writers of the scenario's organizer,
+    /// pursuers and evaders (the world's are not counted: run_scenario.sh starts the world
+    /// after this file appears, so nothing of the episode is sent before the recorder listens).
+    #[arg(long, value_name = "FILE")]
+    matched_file: Option<PathBuf>,
 }
 
 /// The table's topics in the order of [`Readers::streams`]; `/rosout` comes after them.
@@ -87,7 +93,7 @@ fn run() -> Result<(), Exit> {
     // The recorder's own log stays on stderr: on /rosout it would record itself.
     ros.rosout_logs = Some(false);
     check_output(&args.output)?;
-    if let Some(f) = &args.ready_file {
+    for f in [&args.ready_file, &args.matched_file].into_iter().flatten() {
         check_parent(f)?;
     }
     let scenario = Scenario::resolve(args.scenario.as_deref(), args.case.as_deref(), args.seed)
@@ -186,6 +192,24 @@ impl Readers {
         })
     }
 
+    /// The matches to wait for before the world starts: each table topic's reader against
+    /// the writers every node but the world has.
+    fn links<'a>(&'a self, node: &'a ros_node::ros2_client::Node, s: &Scenario) -> Links<'a> {
+        let (p, e) = (s.agents.pursuers, s.agents.evaders);
+        let n = |t: &Topic| writers_before_world(t, p, e);
+        let mut l = Links::new();
+        l.reader(node, RECORDED[0], &self.hello, n(RECORDED[0]))
+            .reader(node, RECORDED[1], &self.state, n(RECORDED[1]))
+            .reader(node, RECORDED[2], &self.moves, n(RECORDED[2]))
+            .reader(node, RECORDED[3], &self.inquiry, n(RECORDED[3]))
+            .reader(node, RECORDED[4], &self.response, n(RECORDED[4]))
+            .reader(node, RECORDED[5], &self.assignment, n(RECORDED[5]))
+            .reader(node, RECORDED[6], &self.payoff_map, n(RECORDED[6]))
+            .reader(node, RECORDED[7], &self.outcome, n(RECORDED[7]))
+            .reader(node, RECORDED[8], &self.result, n(RECORDED[8]));
+        l
+    }
+
     /// Every reader's samples, tagged with its index in [`RECORDED`] (`/rosout`: 9).
     fn streams(&self) -> Vec<LocalBoxStream<'_, Tagged>> {
         vec![
@@ -204,6 +228,8 @@ impl Readers {
 }
 
 async fn record(node: &mut RosNode, args: &Args, scenario: &Scenario) -> Result<(), Exit> {
+    // The record must follow the same scenario as the nodes: its agent counts decide the
+    // matches awaited, its name and obstacles go into the bag.
     let fail = |e: pursuit_bag::BagError| Exit::failure(e.to_string());
     let mut bag = BagWriter::create(
         &args.output,
@@ -227,8 +253,15 @@ async fn record(node: &mut RosNode, args: &Args, scenario: &Scenario) -> Result<
     let readers = Readers::create(node)?;
     let mut samples = select_all(readers.streams());
     if let Some(f) = &args.ready_file {
-        write_ready(f, ids.len())?;
+        write_ready(f, &serde_json::json!({ "topics": ids.len() }))?;
     }
+    let node = &*node;
+    let mut links = readers.links(node.node(), scenario);
+    let mut matched_pending = args.matched_file.is_some();
+    let since = Instant::now();
+    // An interval, not a sleep per turn of the loop: samples arrive every few milliseconds
+    // during the start (the hellos), and a fresh sleep each turn would never expire.
+    let mut poll = tokio::time::interval(MATCH_POLL);
     tracing::info!(
         "recording {} topics into {} (ready)",
         ids.len(),
@@ -246,6 +279,16 @@ async fn record(node: &mut RosNode, args: &Args, scenario: &Scenario) -> Result<
         tokio::select! {
             _ = &mut terminated => break "a signal",
             _ = sleep_until(stop_at), if result_seen => break "the episode's result",
+            _ = poll.tick(), if matched_pending => {
+                if links.short().is_empty() {
+                    matched_pending = false;
+                    let ms = since.elapsed().as_millis();
+                    if let Some(f) = &args.matched_file {
+                        write_ready(f, &serde_json::json!({ "matched_after_ms": ms }))?;
+                    }
+                    tracing::info!("matched the writers of every node but the world after {ms} ms");
+                }
+            }
             Some((index, sample)) = samples.next() => match sample {
                 Ok(bytes) => {
                     bag.write(ids[index], receive_ns(&mut last_ns), &bytes).map_err(fail)?;
@@ -285,10 +328,13 @@ async fn record(node: &mut RosNode, args: &Args, scenario: &Scenario) -> Result<
     Ok(())
 }
 
+/// How often the matches are looked at until they are complete.
+const MATCH_POLL: Duration = Duration::from_millis(50);
+
 /// Written whole (a temporary file renamed), so a waiting script never reads half of it.
-fn write_ready(path: &Path, topics: usize) -> Result<(), Exit> {
+fn write_ready(path: &Path, content: &serde_json::Value) -> Result<(), Exit> {
     let tmp = path.with_extension("tmp");
-    let text = serde_json::json!({ "topics": topics }).to_string();
+    let text = content.to_string();
     std::fs::write(&tmp, text + "\n")
         .and_then(|()| std::fs::rename(&tmp, path))
         .map_err(|e| Exit::failure(format!("cannot write {}: {e}", path.display())))
