@@ -333,7 +333,9 @@ const MATCH_POLL: Duration = Duration::from_millis(50);
 
 /// Written whole (a temporary file renamed), so a waiting script never reads half of it.
 fn write_ready(path: &Path, content: &serde_json::Value) -> Result<(), Exit> {
-    let tmp = path.with_extension("tmp");
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    let tmp = PathBuf::from(tmp);
     let text = content.to_string();
     std::fs::write(&tmp, text + "\n")
         .and_then(|()| std::fs::rename(&tmp, path))
