@@ -553,7 +553,14 @@ fn replay_bag(bag: &Path, trace: Option<&Path>) -> Result<(), ExitCode> {
         eprintln!("experiments: {e}");
         ExitCode::FAILURE
     })?;
-    let replayed = replay(&opened).map_err(|e| fail(&e))?;
+    let replayed = replay(&opened).map_err(|e| match e {
+        // A bag error names its file already.
+        experiments::replay::ReplayError::Bag(b) => {
+            eprintln!("experiments: {b}");
+            ExitCode::FAILURE
+        }
+        other => fail(&other),
+    })?;
     if let Some(path) = trace {
         let mut out = std::io::BufWriter::new(std::fs::File::create(path).map_err(|e| {
             eprintln!("experiments: cannot create {}: {e}", path.display());
