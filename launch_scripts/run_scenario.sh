@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Runs one episode as separate ROS 2 processes: the world, the organizer, one pursuer per
-# pursuer and one evader per evader of the scenario, each a node of its own over DDS.
+# Runs one episode as ROS 2 nodes over DDS: the world, the organizer, and a node per pursuer and
+# per evader of the scenario. By default each node is a process of its own (the paper's shape).
 #
 # Usage: launch_scripts/run_scenario.sh [OPTIONS]
 #   --scenario FILE      scenario (TOML); default: the paper's setup built into the binaries
@@ -10,7 +10,10 @@
 #   --trace TRACE.jsonl  where the world writes the trace (default: none)
 #   --deadline-ms MS     per-tick deadline of the world (default: the binaries' 2000)
 #   --join-timeout-s S   how long the nodes wait for each other at the start (default: 60)
-#   --log-dir DIR        one log file per node (default: a new directory under /tmp)
+#   --layout L           process (default: one process per node), composed (one process for
+#                        all pursuers and one for all evaders, a node each on one DDS
+#                        participant) or all-in-one (the world's process hosts every node)
+#   --log-dir DIR        one log file per process (default: a new directory under /tmp)
 #   --netns              run every process in a private network namespace (root only), so no
 #                        DDS traffic leaves this machine; the namespace is deleted at the end
 #   --debug              use the debug build instead of the release build
@@ -32,9 +35,10 @@ die() {
 }
 
 SCENARIO="" CASE="" SEED="" RESULT="" TRACE="" DEADLINE="" JOIN="" LOG_DIR="" NETNS=0 PROFILE=release
+LAYOUT=process
 while (($#)); do
   case "$1" in
-  --scenario | --case | --seed | --result | --trace | --deadline-ms | --join-timeout-s | --log-dir)
+  --scenario | --case | --seed | --result | --trace | --deadline-ms | --join-timeout-s | --log-dir | --layout)
     (($# >= 2)) || die "$1 needs a value"
     case "$1" in
     --scenario) SCENARIO="$2" ;;
@@ -45,6 +49,7 @@ while (($#)); do
     --deadline-ms) DEADLINE="$2" ;;
     --join-timeout-s) JOIN="$2" ;;
     --log-dir) LOG_DIR="$2" ;;
+    --layout) LAYOUT="$2" ;;
     esac
     shift 2
     ;;
@@ -56,6 +61,7 @@ while (($#)); do
 done
 [[ -z "$SCENARIO" || -f "$SCENARIO" ]] || die "no scenario file $SCENARIO"
 [[ -z "$SEED" || "$SEED" =~ ^[0-9]+$ ]] || die "--seed must be a non-negative integer"
+[[ "$LAYOUT" =~ ^(process|composed|all-in-one)$ ]] || die "--layout must be process, composed or all-in-one"
 if ((NETNS)) && [[ "$(id -u)" != 0 ]]; then
   die "--netns needs root (ip netns); run as root or without --netns"
 fi
@@ -101,7 +107,7 @@ else
   mkdir -p "$LOG_DIR" || die "cannot create $LOG_DIR"
 fi
 [[ -n "$RESULT" ]] || RESULT="$LOG_DIR/result.json"
-WORLD_ARGS=(--result "$RESULT")
+WORLD_ARGS=(--result "$RESULT" --layout "$LAYOUT")
 [[ -n "$TRACE" ]] && WORLD_ARGS+=(--trace "$TRACE")
 
 # --- children and cleanup ----------------------------------------------------------------
@@ -159,9 +165,19 @@ printf 'run_scenario.sh: %s pursuers, %s evaders; logs in %s\n' "$PURSUERS" "$EV
 "${PREFIX[@]}" "$BIN_DIR/world" "${COMMON[@]}" "${WORLD_ARGS[@]}" 2> >(tee "$LOG_DIR/world.log" >&2) &
 WORLD_PID=$!
 CHILDREN+=("$WORLD_PID")
-start organizer "$BIN_DIR/organizer" "${COMMON[@]}"
-for ((i = 0; i < PURSUERS; i++)); do start "pursuer_$i" "$BIN_DIR/pursuer" --id "$i" "${COMMON[@]}"; done
-for ((i = 0; i < EVADERS; i++)); do start "evader_$i" "$BIN_DIR/evader" --id "$i" "${COMMON[@]}"; done
+case "$LAYOUT" in
+process)
+  start organizer "$BIN_DIR/organizer" "${COMMON[@]}"
+  for ((i = 0; i < PURSUERS; i++)); do start "pursuer_$i" "$BIN_DIR/pursuer" --id "$i" "${COMMON[@]}"; done
+  for ((i = 0; i < EVADERS; i++)); do start "evader_$i" "$BIN_DIR/evader" --id "$i" "${COMMON[@]}"; done
+  ;;
+composed)
+  start organizer "$BIN_DIR/organizer" "${COMMON[@]}"
+  ((PURSUERS > 0)) && start pursuers "$BIN_DIR/pursuer" --ids "0-$((PURSUERS - 1))" "${COMMON[@]}"
+  ((EVADERS > 0)) && start evaders "$BIN_DIR/evader" --ids "0-$((EVADERS - 1))" "${COMMON[@]}"
+  ;;
+all-in-one) ;; # the world's process hosts them all
+esac
 
 wait "$WORLD_PID"
 STATUS=$?

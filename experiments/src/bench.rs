@@ -6,7 +6,9 @@
 //! (3) kernels on the first coalition round of a real episode: one round's memberships,
 //! grouping, coalitions and maps (`plan_round`) per case, one payoff map, one Q-learning solve.
 
-use crate::episode::{run_episode_profiled, EpisodeError, Profile};
+use crate::episode::{
+    run_episode_observed, run_episode_profiled, EpisodeError, Profile, RoundRecorder,
+};
 use crate::paper::{run_paper, PaperPlan};
 use organizer::payoff::{payoff_map, MapLabel, PayoffSource};
 use organizer::round::{plan_round, RoundInput};
@@ -74,13 +76,13 @@ fn profile_case(scenario: &Scenario, case: Case, runs: u64) -> Result<(), Episod
         case.name(),
         wall.as_secs_f64() * 1e3 / runs as f64,
         per(wall, p.iterations),
-        per(p.organizer, p.iterations),
-        per(p.pursuer_round + p.pursuer_move, p.iterations),
-        per(p.pursuer_round, p.iterations),
-        per(p.pursuer_move, p.iterations),
-        per(p.evaders, p.iterations),
-        per(p.world, p.iterations),
-        per(p.organizer, u64::from(p.rounds)),
+        per(p.timings.organizer, p.iterations),
+        per(p.timings.pursuer_round + p.timings.pursuer_move, p.iterations),
+        per(p.timings.pursuer_round, p.iterations),
+        per(p.timings.pursuer_move, p.iterations),
+        per(p.timings.evaders, p.iterations),
+        per(p.timings.world, p.iterations),
+        per(p.timings.organizer, u64::from(p.rounds)),
     );
     Ok(())
 }
@@ -99,14 +101,15 @@ fn median_us(reps: usize, mut f: impl FnMut()) -> f64 {
 }
 
 fn kernels(scenario: &Scenario) -> Result<(), EpisodeError> {
-    let mut p = Profile::default();
     let mut s = scenario.clone();
     s.organizer.case = Case::SofmAgrmf;
-    run_episode_profiled(&s, None, Some(&mut p))?;
-    let Some(inquiry) = p.first_inquiry.clone() else {
+    let mut recorder = RoundRecorder::new(0);
+    run_episode_observed(&s, None, None, Some(&mut recorder))?;
+    let Some(round) = recorder.snapshot() else {
         println!("kernels: the episode held no round");
         return Ok(());
     };
+    let inquiry = &round.inquiry;
     let grid = Grid::with_obstacles(
         s.world.width,
         s.world.height,
@@ -120,7 +123,7 @@ fn kernels(scenario: &Scenario) -> Result<(), EpisodeError> {
         "kernels on the first round of seed {} ({} evaders, {} pursuers):",
         s.seed,
         inquiry.evaders.len(),
-        p.first_responses.len()
+        round.responses.len()
     );
     for case in Case::ALL {
         let mut cfg = s.organizer.clone();
@@ -132,7 +135,7 @@ fn kernels(scenario: &Scenario) -> Result<(), EpisodeError> {
             capture: world::CaptureRule::of(&s.world),
             round: 0,
             evaders: &inquiry.evaders,
-            responses: &p.first_responses,
+            responses: &round.responses,
             previous: &[],
         };
         let mut groups = 0;
@@ -169,7 +172,7 @@ fn kernels(scenario: &Scenario) -> Result<(), EpisodeError> {
         });
         println!("  payoff map (eq. 4), {label:<25} {us:>8.1} us ({cells} cells)");
     }
-    if let Some(map) = p.first_maps.iter().max_by_key(|m| m.values.len()) {
+    if let Some(map) = round.maps.iter().max_by_key(|m| m.values.len()) {
         let us = median_us(20, || {
             std::hint::black_box(QTable::solve(&grid, map, &s.pursuer.qlearning));
         });

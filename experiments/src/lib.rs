@@ -6,6 +6,7 @@ pub mod bench;
 pub mod bound;
 pub mod episode;
 pub mod grouping;
+pub mod network;
 pub mod paired;
 pub mod paper;
 pub mod plots;

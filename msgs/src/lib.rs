@@ -5,6 +5,7 @@
 //! builds for rclpy. [`topics`] names every topic and its QoS in one place.
 
 pub mod idl;
+pub mod message;
 pub mod topics;
 
 /// Implemented by every generated message: its ROS type name and its fields as declared.
@@ -22,6 +23,8 @@ pub trait RosMessage {
 
 /// The ROS 2 package name these types belong to.
 pub const PACKAGE: &str = "pursuit_msgs";
+
+pub use message::Message;
 
 include!(concat!(env!("OUT_DIR"), "/generated.rs"));
 

@@ -6,6 +6,7 @@
 
 pub mod coalition;
 pub mod dbscan;
+pub mod driver;
 pub mod flexibility;
 pub mod grouping;
 pub mod kmeans;
@@ -21,6 +22,7 @@ pub mod round;
 pub use world::schedule;
 pub mod sofm;
 
+pub use driver::{OrganizerConfig, OrganizerDriver};
 pub use machine::{OrganizerMachine, OrganizerOutput, OrganizerRejection};
 pub use round::{plan_round, RoundInput, RoundPlan};
 pub use schedule::{round_due, RoundClock, RoundTrigger};

@@ -13,6 +13,7 @@
 
 pub mod capability;
 pub mod capture;
+pub mod driver;
 pub mod machine;
 pub mod qcache;
 pub mod qlearning;
@@ -26,5 +27,6 @@ pub use world::coalition_checks as validate;
 mod testkit;
 
 pub use capability::Capability;
+pub use driver::PursuerDriver;
 pub use machine::{PursuerMachine, PursuerOutput, PursuerRejection};
 pub use qlearning::QTable;

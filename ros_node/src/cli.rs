@@ -211,6 +211,21 @@ impl CommonArgs {
 pub const BUILTIN_SCENARIO: &str = "builtin:paper";
 
 impl Common {
+    /// The scenario the flags and parameters name (the paper's when none), a bad one as a
+    /// one-line usage error.
+    pub fn load_scenario(&self) -> Result<world::Scenario, Exit> {
+        world::Scenario::resolve(self.scenario.as_deref(), self.case.as_deref(), self.seed)
+            .map_err(Exit::usage)
+    }
+
+    /// The deadline and join timeout the drivers run with.
+    pub fn timeouts(&self) -> world::driver::Timeouts {
+        world::driver::Timeouts {
+            deadline: self.deadline,
+            join_timeout: self.join_timeout,
+        }
+    }
+
     /// The `scenario` parameter as declared.
     pub fn scenario_param(&self) -> String {
         self.scenario
@@ -248,6 +263,54 @@ pub fn agent_id(flag: Option<u32>, ros: &RosArgs, role: &str) -> Result<u32, Exi
             "missing --id: which {role} is this node? (or --ros-args -p agent_id:=N)"
         ))),
     }
+}
+
+/// The ids a pursuer or evader process hosts: `--ids LIST` (`0-32`, `0,3,5-7`), else the one of
+/// [`agent_id`]. Ascending, without repeats.
+pub fn agent_ids(
+    id: Option<u32>,
+    ids: Option<&str>,
+    ros: &RosArgs,
+    role: &str,
+) -> Result<Vec<u32>, Exit> {
+    match (id, ids) {
+        (Some(_), Some(_)) => Err(Exit::usage("give --id or --ids, not both")),
+        (_, Some(list)) => parse_ids(list).map_err(|why| {
+            Exit::usage(format!(
+                "--ids `{list}`: {why} (e.g. --ids 0-32 or --ids 0,3,5-7)"
+            ))
+        }),
+        (id, None) => agent_id(id, ros, role).map(|id| vec![id]),
+    }
+}
+
+/// `0-3,7` as [0, 1, 2, 3, 7].
+pub fn parse_ids(list: &str) -> Result<Vec<u32>, String> {
+    let mut out = std::collections::BTreeSet::new();
+    for part in list.split(',') {
+        let part = part.trim();
+        let num = |s: &str| {
+            s.trim()
+                .parse::<u32>()
+                .map_err(|_| format!("`{s}` is not an id"))
+        };
+        let (from, to) = match part.split_once('-') {
+            Some((a, b)) => (num(a)?, num(b)?),
+            None => (num(part)?, num(part)?),
+        };
+        if from > to {
+            return Err(format!("`{part}` is an empty range"));
+        }
+        if to - from >= 100_000 {
+            return Err(format!("`{part}` is too many agents for one process"));
+        }
+        for i in from..=to {
+            if !out.insert(i) {
+                return Err(format!("id {i} is listed twice"));
+            }
+        }
+    }
+    Ok(out.into_iter().collect())
 }
 
 /// A small runtime: the nodes' work is one event loop, and RustDDS has its own threads.
@@ -347,6 +410,17 @@ mod tests {
         assert_eq!(c.join_timeout, Duration::from_secs(60));
         assert_eq!(c.scenario, Some(PathBuf::from("s.toml")));
         assert_eq!(c.scenario_param(), "s.toml");
+    }
+
+    #[test]
+    fn id_lists() {
+        assert_eq!(parse_ids("0-3,7").unwrap(), [0, 1, 2, 3, 7]);
+        assert_eq!(parse_ids(" 5 ").unwrap(), [5]);
+        assert!(parse_ids("3-1").unwrap_err().contains("empty range"));
+        assert!(parse_ids("1,1").unwrap_err().contains("twice"));
+        assert!(parse_ids("x").unwrap_err().contains("not an id"));
+        assert!(parse_ids("").is_err());
+        assert!(parse_ids("0-4294967295").unwrap_err().contains("too many"));
     }
 
     #[test]

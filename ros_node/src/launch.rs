@@ -10,6 +10,10 @@ use crate::params::{Overrides, ParamTable};
 use crate::ros_args::{NodeArgs, RosArgs};
 use ros2_client::ParameterValue;
 
+/// The gap between the nodes of one process as they are made, and between their endpoints as
+/// the pump makes them (see [`Launch::start_nodes`]).
+pub const NODE_PACING: std::time::Duration = std::time::Duration::from_millis(15);
+
 pub struct Launch {
     pub ros: RosArgs,
     pub node_args: NodeArgs,
@@ -56,17 +60,59 @@ impl Launch {
     /// run inside the tokio runtime.
     pub fn start_node(&self, params: &ParamTable) -> Result<RosNode, Exit> {
         self.report_unused(params);
-        let mut node = RosNode::create(NodeSpec {
-            args: &self.node_args,
-            params,
-            dds: &self.dds,
-            rosout: self.log.rosout,
-        })
-        .map_err(|e| match e {
-            NodeError::Name(_) | NodeError::NodeName { .. } => Exit::usage(e.to_string()),
-            other => Exit::failure(other.to_string()),
-        })?;
+        let context = crate::node::participant(&self.dds).map_err(node_exit)?;
+        let node = self.start_on(&context, &self.node_args, params)?;
         self.rosout.attach(node.rosout_writer(), node.logger_name());
+        Ok(node)
+    }
+
+    /// Creates one node per `(built-in name, params)` on one DDS participant, as a component
+    /// container hosts several nodes: each has its own name (after `--ros-args` remaps aimed at
+    /// it), parameters, parameter services and endpoints. The process's log goes to the first
+    /// one's /rosout. Must run inside the tokio runtime.
+    ///
+    /// The nodes are made [`NODE_PACING`] apart: RustDDS tells its discovery thread of every
+    /// new endpoint through a channel of 1024 commands and drops what does not fit ("Failed to
+    /// inform Discovery about the new endpoint: sending on a full channel"), and an endpoint
+    /// dropped there is never announced, so its peers never match it. A node brings about
+    /// twenty endpoints (its parameter services, /rosout, /parameter_events and the
+    /// protocol's); 33 made at once overflowed the channel.
+    pub async fn start_nodes(&self, nodes: &[(String, ParamTable)]) -> Result<Vec<RosNode>, Exit> {
+        if let Some((_, params)) = nodes.first() {
+            self.report_unused(params);
+        }
+        let context = crate::node::participant(&self.dds).map_err(node_exit)?;
+        let mut out = Vec::with_capacity(nodes.len());
+        for (i, (name, params)) in nodes.iter().enumerate() {
+            if i > 0 {
+                tokio::time::sleep(NODE_PACING).await;
+            }
+            let args = self.ros.for_node(name);
+            out.push(self.start_on(&context, &args, params)?);
+        }
+        if let Some(first) = out.first() {
+            self.rosout
+                .attach(first.rosout_writer(), first.logger_name());
+        }
+        Ok(out)
+    }
+
+    fn start_on(
+        &self,
+        context: &ros2_client::Context,
+        args: &NodeArgs,
+        params: &ParamTable,
+    ) -> Result<RosNode, Exit> {
+        let mut node = RosNode::create_on(
+            context,
+            NodeSpec {
+                args,
+                params,
+                dds: &self.dds,
+                rosout: self.log.rosout,
+            },
+        )
+        .map_err(node_exit)?;
         node.spawn_spinner()
             .map_err(|e| Exit::failure(e.to_string()))?;
         tracing::info!(
@@ -100,6 +146,14 @@ impl Launch {
                 _ => {}
             }
         }
+    }
+}
+
+/// A node that cannot be made: a bad name is the user's (2), anything else DDS trouble (1).
+fn node_exit(e: NodeError) -> Exit {
+    match e {
+        NodeError::Name(_) | NodeError::NodeName { .. } => Exit::usage(e.to_string()),
+        other => Exit::failure(other.to_string()),
     }
 }
 

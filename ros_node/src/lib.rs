@@ -3,35 +3,30 @@
 //! user. `--ros-args` (namespace, node name, remaps, parameters, log level), `ROS_DOMAIN_ID`
 //! and the localhost-only switches, QoS and typed endpoints from the topic table, declared
 //! parameters behind the parameter services, logging to stderr and /rosout, the hello
-//! handshake and the re-send timing. The binaries are thin shells around the role state
-//! machines; everything about being a ROS node lives here.
+//! handshake's links, and the pump that runs the role drivers over DDS. The binaries are thin
+//! shells around the drivers; everything about being a ROS node lives here.
 
 pub mod cli;
 pub mod env;
-pub mod heartbeat;
 pub mod launch;
 pub mod links;
-pub mod liveness;
 pub mod logging;
 pub mod names;
 pub mod node;
 pub mod params;
+pub mod pump;
 pub mod qos;
-pub mod resend;
 pub mod ros_args;
 pub mod stats;
 
 pub use cli::{
-    agent_id, finish, parse_command_line, runtime, terminated, Common, CommonArgs, Exit,
+    agent_id, agent_ids, finish, parse_command_line, runtime, terminated, Common, CommonArgs, Exit,
 };
 pub use env::DdsEnv;
-pub use heartbeat::{Heartbeat, HELLO_PERIOD};
 pub use launch::Launch;
 pub use links::{links_limit, settle, Links};
-pub use liveness::WorldWatch;
 pub use node::{publisher_id, sample, NodeError, RosNode};
 pub use params::{Overrides, ParamTable};
-pub use resend::Backoff;
 pub use ros_args::{split_ros_args, RosArgs, RosArgsError};
 pub use stats::Stamps;
 

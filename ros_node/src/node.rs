@@ -1,5 +1,6 @@
-//! One ROS 2 node of the pursuit: its own DDS participant (domain and interfaces from the
-//! environment), its name and namespace after `--ros-args`, its declared parameters served
+//! One ROS 2 node of the pursuit: on a DDS participant of its own or shared with the other
+//! nodes of its process (domain and interfaces from the environment, like the nodes of an rclcpp
+//! component container), its name and namespace after `--ros-args`, its declared parameters served
 //! through the standard parameter services, and typed publishers and subscriptions built from
 //! the topic table, so no binary spells a topic name, a type name or a QoS by hand.
 
@@ -65,8 +66,28 @@ pub struct RosNode {
 /// How long [`RosNode::shutdown`] waits for the spinner to wind down.
 const SPINNER_STOP: std::time::Duration = std::time::Duration::from_secs(2);
 
+/// A DDS participant and its ROS context, for one node or shared by several.
+pub fn participant(dds: &DdsEnv) -> Result<Context, NodeError> {
+    let mut builder = DomainParticipantBuilder::new(dds.domain_id);
+    if let Some(nets) = dds.only_networks() {
+        builder = builder.with_only_networks(nets);
+    }
+    let participant = builder
+        .build()
+        .map_err(|e| NodeError::Dds(format!("cannot create the participant: {e}")))?;
+    Context::from_domain_participant(participant)
+        .map_err(|e| NodeError::Dds(format!("cannot create the ROS context: {e}")))
+}
+
 impl RosNode {
+    /// A node on a participant of its own.
     pub fn create(spec: NodeSpec<'_>) -> Result<Self, NodeError> {
+        let context = participant(spec.dds)?;
+        Self::create_on(&context, spec)
+    }
+
+    /// A node on `context`'s participant, which other nodes of the process may share.
+    pub fn create_on(context: &Context, spec: NodeSpec<'_>) -> Result<Self, NodeError> {
         let args = spec.args;
         let node_name =
             NodeName::new(&args.namespace, &args.node_name).map_err(|e| NodeError::NodeName {
@@ -75,15 +96,7 @@ impl RosNode {
                 why: e.to_string(),
             })?;
         let remapper = Remapper::new(args)?;
-        let mut builder = DomainParticipantBuilder::new(spec.dds.domain_id);
-        if let Some(nets) = spec.dds.only_networks() {
-            builder = builder.with_only_networks(nets);
-        }
-        let participant = builder
-            .build()
-            .map_err(|e| NodeError::Dds(format!("cannot create the participant: {e}")))?;
-        let context = Context::from_domain_participant(participant)
-            .map_err(|e| NodeError::Dds(format!("cannot create the ROS context: {e}")))?;
+        let context = context.clone();
 
         let mut options = NodeOptions::new()
             .enable_rosout(spec.rosout)

@@ -17,7 +17,7 @@ use ros_node::ros2_client::rcl_interfaces::{
 use ros_node::ros2_client::{
     qos::History, Name, Parameter, ParameterValue, QosProfile, ServiceMapping, ServiceTypeName,
 };
-use ros_node::{split_ros_args, Heartbeat, Launch};
+use ros_node::{split_ros_args, Launch};
 use std::ffi::OsString;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -172,17 +172,17 @@ fn child_talker() {
         let mut node = launch.start_node(&params).expect("node");
         assert_eq!(node.topic_name(&topics::HELLO).unwrap(), "/smoke/chatter");
         let publisher = node.publisher::<Hello>(&topics::HELLO).expect("publisher");
-        let _beat = Heartbeat::start(
-            publisher,
-            Hello {
-                role: Hello::ROLE_PURSUER,
-                id: 3,
-                node_name: node.fully_qualified_name(),
-            },
-            Duration::from_millis(50),
-        );
-        // Runs until the parent kills it.
-        tokio::time::sleep(HANG_GUARD).await;
+        let hello = Hello {
+            role: Hello::ROLE_PURSUER,
+            id: 3,
+            node_name: node.fully_qualified_name(),
+        };
+        // Says hello every 50 ms until the parent kills it.
+        let until = tokio::time::Instant::now() + HANG_GUARD;
+        while tokio::time::Instant::now() < until {
+            publisher.publish(hello.clone()).expect("publish");
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        }
     });
 }
 

@@ -321,8 +321,12 @@ pub fn assert_same_result(
     let timing = got
         .remove("timing")
         .unwrap_or_else(|| panic!("no timing in the node's result: {node}"));
-    let processes = 2 + scenario.agents.pursuers + scenario.agents.evaders;
-    assert_eq!(timing["layout"], "process", "{timing}");
+    let processes = match timing["layout"].as_str() {
+        Some("process") => 2 + scenario.agents.pursuers + scenario.agents.evaders,
+        Some("composed") => 4,
+        Some("all-in-one") => 1,
+        other => panic!("unknown layout {other:?}: {timing}"),
+    };
     assert_eq!(timing["processes"], processes, "{timing}");
     assert!(
         timing["join_s"].as_f64().is_some_and(|s| s >= 0.0),

@@ -21,10 +21,19 @@ enum Network {
 }
 
 fn compare(scenario_file: &str, case: Case, seed: u64, limit: Duration) {
-    compare_on(scenario_file, case, seed, limit, Network::Clean);
+    compare_on(scenario_file, case, seed, limit, Network::Clean, "process");
 }
 
-fn compare_on(scenario_file: &str, case: Case, seed: u64, limit: Duration, network: Network) {
+/// Runs the episode over DDS in `layout` (run_scenario.sh --layout) and compares it with the
+/// in-process run.
+fn compare_on(
+    scenario_file: &str,
+    case: Case,
+    seed: u64,
+    limit: Duration,
+    network: Network,
+    layout: &str,
+) {
     let path = repo_root().join(scenario_file);
     let mut scenario = Scenario::load(&path).expect("shipped scenario");
     scenario.organizer.case = case;
@@ -47,6 +56,8 @@ fn compare_on(scenario_file: &str, case: Case, seed: u64, limit: Duration, netwo
         result.to_str().unwrap(),
         "--trace",
         trace.to_str().unwrap(),
+        "--layout",
+        layout,
     ];
     let (status, stdout, stderr) = match network {
         Network::Clean => run_scenario(&args, limit),
@@ -69,6 +80,7 @@ fn compare_on(scenario_file: &str, case: Case, seed: u64, limit: Duration, netwo
         "run_scenario.sh failed ({status}).\nstdout:\n{stdout}\nstderr:\n{stderr}"
     );
     let got = read_json(&result);
+    assert_eq!(got["timing"]["layout"], layout);
     assert_eq!(got["case"], case.name());
     assert_eq!(got["seed"], seed);
     // Every field but the node's wall-clock `timing`: trajectory hash, iterations, rounds and
@@ -147,6 +159,7 @@ fn small_scenario_is_identical_over_a_lossy_network() {
         3,
         Duration::from_secs(300),
         Network::Lossy(0.03),
+        "process",
     );
 }
 
@@ -159,5 +172,47 @@ fn paper_scenario_is_identical_over_a_lossy_network() {
         1,
         Duration::from_secs(900),
         Network::Lossy(0.01),
+        "process",
+    );
+}
+
+/// The paper's nodes in four processes: the world, the organizer, one process hosting the 33
+/// pursuer nodes and one hosting the 9 evader nodes, each process one DDS participant.
+#[test]
+fn paper_scenario_composed_layout_matches_in_process() {
+    compare_on(
+        "scenarios/paper.toml",
+        Case::SofmAgrmf,
+        1,
+        Duration::from_secs(600),
+        Network::Clean,
+        "composed",
+    );
+}
+
+/// Every node in the world's process, on one participant.
+#[test]
+fn small_scenario_all_in_one_matches_in_process() {
+    compare_on(
+        "scenarios/small.toml",
+        Case::Agrmf,
+        4,
+        Duration::from_secs(300),
+        Network::Clean,
+        "all-in-one",
+    );
+}
+
+/// The composed layout does not wait for its own DDS links (see ros_node::pump); a lossy
+/// network must still end in the same episode.
+#[test]
+fn small_scenario_composed_is_identical_over_a_lossy_network() {
+    compare_on(
+        "scenarios/small.toml",
+        Case::SofmAgrmf,
+        3,
+        Duration::from_secs(300),
+        Network::Lossy(0.03),
+        "composed",
     );
 }

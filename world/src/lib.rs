@@ -6,6 +6,7 @@
 
 pub mod assignment;
 pub mod coalition_checks;
+pub mod driver;
 pub mod grid;
 pub mod machine;
 pub mod moves;

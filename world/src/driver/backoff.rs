@@ -1,5 +1,6 @@
-//! When to re-send. A lost sample under reliable QoS can stall a tick for up to a second (the
-//! writer repairs it on its next heartbeat), so the node that waits re-publishes after about
+//! When to re-send (the world's repeated states, the organizer's repeated rounds). A lost
+//! sample under reliable QoS can stall a tick for up to a second (the writer repairs it on its
+//! next heartbeat), so the node that waits re-publishes after about
 //! twice the normal round trip. Waits that are long for a good reason (a coalition round being
 //! computed) should not turn into a flood of repeats, so the gap doubles up to a cap.
 

@@ -1,0 +1,167 @@
+//! The timed protocol (the drivers' joins, re-sends, deadlines and endings) on the in-memory
+//! pump, in milliseconds and without root: lossy, duplicating and reordering networks must
+//! end in the trajectory of the perfect one; a crashed agent is outlived; a node that never
+//! joins is named. The network-namespace tests in `tests/` remain the end-to-end proof over
+//! DDS.
+
+use experiments::episode::{network_of, run_episode, virtual_limit};
+use experiments::network::{Conditions, NetworkRun};
+use std::path::Path;
+use std::time::{Duration, Instant};
+use world::driver::{Ending, Level};
+use world::{Case, Scenario};
+
+fn scenario(file: &str, case: Case, seed: u64) -> Scenario {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(file);
+    let mut s = Scenario::load(&path).expect("scenario");
+    s.organizer.case = case;
+    s.seed = seed;
+    s
+}
+
+fn run(s: &Scenario, conditions: Conditions) -> NetworkRun {
+    network_of(s, conditions, Instant::now())
+        .run(virtual_limit(s))
+        .expect("no trace to fail")
+}
+
+fn hash(run: &NetworkRun) -> &str {
+    &run.report
+        .as_ref()
+        .expect("the world finished")
+        .result
+        .trajectory_hash
+}
+
+fn every_agent_finished(run: &NetworkRun) {
+    for (name, ending) in &run.endings {
+        assert!(
+            matches!(ending, Some(Ending::Finished | Ending::Result(_))),
+            "{name} ended {ending:?}"
+        );
+    }
+}
+
+#[test]
+fn the_perfect_network_is_the_in_process_run() {
+    let s = scenario("scenarios/small.toml", Case::SofmAgrmf, 3);
+    let net = run(&s, Conditions::PERFECT);
+    assert_eq!(
+        hash(&net),
+        run_episode(&s, None).unwrap().result.trajectory_hash
+    );
+    assert_eq!(net.logs_at(Level::Warn).count(), 0);
+    assert_eq!(net.traffic.lost + net.traffic.duplicated, 0);
+    every_agent_finished(&net);
+}
+
+/// The namespace test's small episode with three deliveries in a hundred lost.
+#[test]
+fn small_episode_survives_loss_with_the_same_trajectory() {
+    let s = scenario("scenarios/small.toml", Case::SofmAgrmf, 3);
+    let want = run(&s, Conditions::PERFECT);
+    let lossy = run(&s, Conditions::lossy(0.03, 7));
+    assert!(lossy.traffic.lost > 0, "{:?}", lossy.traffic);
+    assert_eq!(hash(&lossy), hash(&want));
+    let missed = lossy.report.as_ref().unwrap().result.missed_moves;
+    assert_eq!(missed, 0, "no move may miss its deadline");
+    every_agent_finished(&lossy);
+}
+
+/// The namespace test's paper episode (44 nodes) with one delivery in a hundred lost.
+#[test]
+fn paper_episode_survives_loss_with_the_same_trajectory() {
+    let s = scenario("scenarios/paper.toml", Case::SofmAgrmf, 1);
+    let want = run(&s, Conditions::PERFECT);
+    let lossy = run(&s, Conditions::lossy(0.01, 1));
+    assert!(lossy.traffic.lost > 0);
+    assert_eq!(hash(&lossy), hash(&want));
+    every_agent_finished(&lossy);
+}
+
+/// Late, doubled and reordered deliveries, on every case and several seeds.
+#[test]
+fn delay_duplication_and_reordering_change_nothing() {
+    let conditions = |seed| Conditions {
+        loss: 0.02,
+        duplicate: 0.05,
+        latency: Duration::from_micros(300),
+        jitter: Duration::from_millis(3),
+        repair: Duration::from_millis(40),
+        seed,
+    };
+    for case in Case::ALL {
+        for seed in 1..=3 {
+            let s = scenario("scenarios/small.toml", case, seed);
+            let want = run(&s, Conditions::PERFECT);
+            let rough = run(&s, conditions(seed * 31));
+            assert!(rough.traffic.duplicated > 0);
+            assert_eq!(hash(&rough), hash(&want), "{case} seed {seed}");
+            let (a, b) = (
+                &rough.report.as_ref().unwrap().result,
+                &want.report.as_ref().unwrap().result,
+            );
+            assert_eq!(a.flexibility, b.flexibility, "{case} seed {seed}");
+            assert_eq!(a.rounds, b.rounds, "{case} seed {seed}");
+            every_agent_finished(&rough);
+        }
+    }
+}
+
+/// A pursuer killed mid-run: the world waits one deadline per tick for it, then plays on with
+/// the pursuer standing still; everyone else finishes.
+#[test]
+fn a_crashed_pursuer_is_outlived_and_counted() {
+    let mut s = scenario("scenarios/small.toml", Case::SofmAgrmf, 3);
+    s.world.max_iterations = 40;
+    let mut net = network_of(&s, Conditions::PERFECT, Instant::now());
+    net.crash_at_tick("pursuer_1", 10);
+    let run = net.run(virtual_limit(&s)).unwrap();
+    let result = &run.report.as_ref().expect("the world finished").result;
+    assert!(result.missed_moves > 0);
+    assert!(run.logs_at(Level::Warn).any(|l| l.node == "world"
+        && l.text.contains("no move after")
+        && l.text.contains("pursuer_1")));
+    for (name, ending) in &run.endings {
+        if name != "pursuer_1" {
+            assert!(ending.is_some(), "{name} did not finish");
+        }
+    }
+}
+
+/// A node that never says hello fails the start with its name, after the join timeout.
+#[test]
+fn a_node_that_never_joins_is_named() {
+    let s = scenario("scenarios/small.toml", Case::SofmAgrmf, 3);
+    let mut net = network_of(&s, Conditions::PERFECT, Instant::now());
+    net.crash("evader_1", Duration::ZERO);
+    let run = net.run(virtual_limit(&s)).unwrap();
+    assert!(run.report.is_none());
+    let world = run.endings.iter().find(|(n, _)| n == "world").unwrap();
+    match &world.1 {
+        Some(Ending::Failed(why)) => {
+            assert!(
+                why.contains("join timeout") && why.contains("evader_1"),
+                "{why}"
+            )
+        }
+        other => panic!("the world ended {other:?}"),
+    }
+    // The agents give up too, after their own join timeout.
+    assert!(run
+        .endings
+        .iter()
+        .filter(|(n, _)| n != "evader_1")
+        .all(|(_, e)| matches!(e, Some(Ending::Failed(_)))));
+}
+
+/// A lost result or final state leaves no agent waiting forever: the final state is repeated
+/// and the result is reliable.
+#[test]
+fn every_node_ends_under_heavy_loss() {
+    let s = scenario("scenarios/small.toml", Case::Agrmf, 5);
+    let want = run(&s, Conditions::PERFECT);
+    let lossy = run(&s, Conditions::lossy(0.2, 5));
+    assert_eq!(hash(&lossy), hash(&want));
+    every_agent_finished(&lossy);
+}

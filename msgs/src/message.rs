@@ -1,0 +1,107 @@
+//! Any message of the topic table, as one value: what the role drivers take in and give out,
+//! and what a pump (over DDS or in memory) carries between them. Each variant belongs to one
+//! topic of [`crate::topics`], so a message knows where it is published.
+
+use crate::topics::{self, Topic};
+use crate::{
+    CoalitionAssignment, CoalitionInquiry, CoalitionOutcome, EpisodeResult, Hello, InquiryResponse,
+    Move, PayoffMap, WorldState,
+};
+
+/// Calls `$m!` with every message of the protocol as `Variant(Type)`, so that code needing one
+/// arm per message type (the [`Message`] enum, the DDS pump's typed endpoints) takes the list
+/// from here; the types must be in scope where it is called.
+#[macro_export]
+macro_rules! with_every_message {
+    ($m:ident) => {
+        $m!(
+            Hello(Hello),
+            WorldState(WorldState),
+            Move(Move),
+            Inquiry(CoalitionInquiry),
+            Response(InquiryResponse),
+            Assignment(CoalitionAssignment),
+            PayoffMap(PayoffMap),
+            Outcome(CoalitionOutcome),
+            Result(EpisodeResult),
+        );
+    };
+}
+
+macro_rules! message_enum {
+    ($($variant:ident($ty:ty)),* $(,)?) => {
+        /// One message of the protocol, tagged by its topic.
+        #[derive(Debug, Clone, PartialEq)]
+        pub enum Message {
+            $($variant($ty),)*
+        }
+    };
+}
+
+with_every_message!(message_enum);
+
+impl Message {
+    /// The topic this message is published on.
+    pub fn topic(&self) -> &'static Topic {
+        match self {
+            Message::Hello(_) => &topics::HELLO,
+            Message::WorldState(_) => &topics::WORLD_STATE,
+            Message::Move(_) => &topics::MOVES,
+            Message::Inquiry(_) => &topics::INQUIRY,
+            Message::Response(_) => &topics::RESPONSE,
+            Message::Assignment(_) => &topics::ASSIGNMENT,
+            Message::PayoffMap(_) => &topics::PAYOFF_MAP,
+            Message::Outcome(_) => &topics::OUTCOME,
+            Message::Result(_) => &topics::RESULT,
+        }
+    }
+
+    /// The tick or round the message belongs to (every message but a hello carries one; a
+    /// result belongs to its last tick). Names events in the nodes' timing stamps.
+    pub fn number(&self) -> u64 {
+        match self {
+            Message::Hello(h) => u64::from(h.id),
+            Message::WorldState(s) => s.tick,
+            Message::Move(m) => m.tick,
+            Message::Inquiry(q) => u64::from(q.round),
+            Message::Response(r) => u64::from(r.round),
+            Message::Assignment(a) => u64::from(a.round),
+            Message::PayoffMap(m) => u64::from(m.round),
+            Message::Outcome(o) => u64::from(o.round),
+            Message::Result(r) => r.iterations,
+        }
+    }
+
+    /// A short name of the kind, for logs and stamps: `state`, `move`, `inquiry`, ...
+    pub fn kind(&self) -> &'static str {
+        kind_of(self.topic())
+    }
+}
+
+/// The short name of a topic's messages (see [`Message::kind`]).
+pub fn kind_of(topic: &Topic) -> &'static str {
+    match topic.type_name {
+        "Hello" => "hello",
+        "WorldState" => "state",
+        "Move" => "move",
+        "CoalitionInquiry" => "inquiry",
+        "InquiryResponse" => "response",
+        "CoalitionAssignment" => "assignment",
+        "PayoffMap" => "map",
+        "CoalitionOutcome" => "outcome",
+        "EpisodeResult" => "result",
+        _ => "other",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_topic_has_a_kind() {
+        for t in topics::ALL {
+            assert_ne!(kind_of(t), "other", "{}", t.name);
+        }
+    }
+}

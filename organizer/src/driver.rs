@@ -1,0 +1,294 @@
+//! The organizer's protocol around its machine (see `world::driver`): it feeds the machine
+//! every world state and pursuer response and publishes what the machine returns (outcome,
+//! inquiry, assignment, payoff maps). Repairs: while responses are missing it re-publishes the
+//! round at a doubling gap; when the world repeats the state of a round's opening tick (some
+//! pursuer has not moved, so it may lack the assignment or its map) it re-publishes the round
+//! as well; and a round whose responses are overdue is formed without the silent pursuers,
+//! well before the world's per-tick deadline, so a crashed pursuer stalls one round at most.
+
+use crate::{OrganizerMachine, OrganizerOutput, OrganizerRejection};
+use pursuit_msgs::{topics, Hello, InquiryResponse, Message, WorldState};
+use std::time::{Duration, Instant};
+use world::driver::{
+    AgentLink, Backoff, Driver, Ending, Endpoint, Level, Outbox, Output, Sender, Timeouts,
+};
+use world::Scenario;
+
+impl From<OrganizerOutput> for Message {
+    fn from(o: OrganizerOutput) -> Self {
+        match o {
+            OrganizerOutput::Outcome(m) => Message::Outcome(m),
+            OrganizerOutput::Inquiry(m) => Message::Inquiry(m),
+            OrganizerOutput::Assignment(m) => Message::Assignment(m),
+            OrganizerOutput::PayoffMap(m) => Message::PayoffMap(m),
+        }
+    }
+}
+
+/// How the organizer paces its repairs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct OrganizerConfig {
+    pub timeouts: Timeouts,
+    /// First re-publish of a round whose responses are missing; the gap then doubles up to
+    /// `resend_max`.
+    pub resend: Duration,
+    pub resend_max: Duration,
+}
+
+impl OrganizerConfig {
+    /// The organizer node's defaults.
+    pub fn new(timeouts: Timeouts) -> Self {
+        Self {
+            timeouts,
+            resend: Duration::from_millis(20),
+            resend_max: Duration::from_millis(500),
+        }
+    }
+}
+
+pub struct OrganizerDriver {
+    machine: OrganizerMachine,
+    config: OrganizerConfig,
+    link: AgentLink,
+    out: Outbox,
+    endpoints: Vec<Endpoint>,
+    last_tick: Option<u64>,
+    /// The tick the current round opened on.
+    round_tick: Option<u64>,
+    round_opened: Instant,
+    backoff: Backoff,
+}
+
+impl OrganizerDriver {
+    /// `node_name` is the fully qualified name the hello carries.
+    pub fn new(
+        scenario: &Scenario,
+        config: OrganizerConfig,
+        node_name: &str,
+        now: Instant,
+    ) -> Self {
+        let p = scenario.agents.pursuers as usize;
+        let hello = Hello {
+            role: Hello::ROLE_ORGANIZER,
+            id: 0,
+            node_name: node_name.to_string(),
+        };
+        Self {
+            machine: OrganizerMachine::new(scenario),
+            link: AgentLink::new(hello, config.timeouts, now),
+            out: Outbox::default(),
+            endpoints: vec![
+                Endpoint::read(&topics::WORLD_STATE, 1),
+                Endpoint::read(&topics::RESPONSE, p),
+                Endpoint::read(&topics::RESULT, 0),
+                Endpoint::write(&topics::OUTCOME, p),
+                Endpoint::write(&topics::INQUIRY, p),
+                Endpoint::write(&topics::PAYOFF_MAP, p),
+                // The world counts rounds and flexibility from the assignments too.
+                Endpoint::write(&topics::ASSIGNMENT, p + 1),
+                Endpoint::write(&topics::HELLO, 0),
+            ],
+            last_tick: None,
+            round_tick: None,
+            round_opened: now,
+            backoff: Backoff::new(config.resend, config.resend_max, now),
+            config,
+        }
+    }
+
+    pub fn machine(&self) -> &OrganizerMachine {
+        &self.machine
+    }
+
+    /// A round whose responses are overdue is formed this long after it opened.
+    fn response_deadline(&self) -> Duration {
+        self.config.timeouts.deadline / 2
+    }
+
+    fn publish(&mut self, outputs: Vec<OrganizerOutput>) {
+        for o in outputs {
+            self.out.publish(o.into());
+        }
+    }
+
+    fn on_state(&mut self, now: Instant, state: &WorldState) {
+        self.link.saw_state(now);
+        if state.finished {
+            // Only a state that fits the scenario ends the episode; a malformed one claiming
+            // the end is rejected like any other.
+            match self.machine.on_world_state(state) {
+                Err(e) => self
+                    .out
+                    .log(Level::Warn, format!("tick {}: {e}", state.tick)),
+                Ok(_) => {
+                    self.out.log(
+                        Level::Info,
+                        format!(
+                            "episode finished at tick {}; flexibility {} ({} retargets)",
+                            state.tick,
+                            self.machine.flexibility(),
+                            self.machine.flexibility_retargets()
+                        ),
+                    );
+                    self.out.end(Ending::Finished);
+                }
+            }
+            return;
+        }
+        match self.last_tick {
+            Some(t) if state.tick < t => return,
+            Some(t) if state.tick == t => {
+                // The world asks again at the round's tick: some pursuer may lack the round's
+                // messages. Answered at the backoff's pace, so a slow round is not flooded
+                // while the world keeps asking.
+                if self.round_tick == Some(t) && self.backoff.is_due(now) {
+                    let again = self.machine.resend();
+                    self.publish(again);
+                    self.backoff.fired(now);
+                }
+                return;
+            }
+            _ => {}
+        }
+        self.out.stamp("state", state.tick, now);
+        match self.machine.on_world_state(state) {
+            Ok(out) => {
+                self.last_tick = Some(state.tick);
+                if !out.is_empty() {
+                    self.round_tick = Some(state.tick);
+                    self.round_opened = now;
+                    self.backoff.reset(now);
+                }
+                if let Some(round) = out.iter().find_map(|o| match o {
+                    OrganizerOutput::Inquiry(q) => Some(u64::from(q.round)),
+                    _ => None,
+                }) {
+                    self.out.stamp_of("inquiry", round, Some(state.tick), now);
+                }
+                self.publish(out);
+            }
+            Err(e) => self
+                .out
+                .log(Level::Warn, format!("tick {}: {e}", state.tick)),
+        }
+    }
+
+    fn on_response(&mut self, now: Instant, r: &InquiryResponse, from: Sender) {
+        match self.machine.on_response(r) {
+            Ok(out) => {
+                let round = u64::from(r.round);
+                self.out
+                    .stamp_of("response", round, Some(u64::from(r.pursuer_id)), now);
+                let formed = !out.is_empty();
+                if formed {
+                    self.out.log(Level::Debug, format!("round {round} formed"));
+                    self.out.stamp("formed", round, now);
+                    // Just published: a repeat is due only a full gap later.
+                    self.backoff.reset(now);
+                }
+                self.publish(out);
+                if formed {
+                    self.out.stamp("published", round, now);
+                }
+            }
+            Err(e) => match e {
+                // Repeats and late answers are what re-sending produces.
+                OrganizerRejection::Duplicate(_) => {}
+                OrganizerRejection::WrongRound { got, open } if open.is_none_or(|o| got < o) => {}
+                _ => self.out.log(
+                    Level::Warn,
+                    format!(
+                        "response of pursuer {} for round {} rejected: {e} (publisher {from})",
+                        r.pursuer_id, r.round
+                    ),
+                ),
+            },
+        }
+    }
+}
+
+impl Driver for OrganizerDriver {
+    fn name(&self) -> &str {
+        "organizer"
+    }
+
+    fn endpoints(&self) -> &[Endpoint] {
+        &self.endpoints
+    }
+
+    fn handle(&mut self, now: Instant, message: &Message, from: Sender) {
+        if self.out.is_done() {
+            return;
+        }
+        match message {
+            Message::WorldState(s) => self.on_state(now, s),
+            Message::Response(r) => self.on_response(now, r, from),
+            Message::Result(r) => {
+                self.out.log(
+                    Level::Info,
+                    format!(
+                        "episode result: {} ticks, captured all: {}",
+                        r.iterations, r.captured_all
+                    ),
+                );
+                self.out.end(Ending::Finished);
+            }
+            _ => {}
+        }
+    }
+
+    fn handle_timeout(&mut self, now: Instant) {
+        if self.out.is_done() {
+            return;
+        }
+        self.link.on_timeout(now, &mut self.out);
+        let Some((round, missing)) = self.machine.waiting_for() else {
+            return;
+        };
+        if now >= self.round_opened + self.response_deadline() {
+            self.out.log(
+                Level::Warn,
+                format!(
+                    "round {round}: no response from pursuers {missing:?} within {} ms; \
+                     forming without them",
+                    self.response_deadline().as_millis()
+                ),
+            );
+            let out = self.machine.close_round();
+            // With no response at all nothing forms; look again a deadline later rather than
+            // spin.
+            self.round_opened = now;
+            if !out.is_empty() {
+                self.out.stamp("formed", u64::from(round), now);
+                self.backoff.reset(now);
+            }
+            self.publish(out);
+        } else if self.backoff.is_due(now) {
+            self.out.log(
+                Level::Debug,
+                format!("round {round}: re-publishing, no response yet from pursuers {missing:?}"),
+            );
+            self.out.stamp("resend", u64::from(round), now);
+            let again = self.machine.resend();
+            self.publish(again);
+            self.backoff.fired(now);
+        }
+    }
+
+    fn poll_output(&mut self) -> Option<Output> {
+        self.out.pop()
+    }
+
+    fn poll_timeout(&self) -> Option<Instant> {
+        if self.out.is_done() {
+            return None;
+        }
+        let mut next = self.link.poll_timeout();
+        if self.machine.waiting_for().is_some() {
+            next = next
+                .min(self.backoff.due())
+                .min(self.round_opened + self.response_deadline());
+        }
+        Some(next)
+    }
+}

@@ -1,0 +1,433 @@
+//! The DDS pump: moves messages between DDS and any set of role drivers (`world::driver`)
+//! hosted in this process, each on its own ROS 2 node. It creates every driver's endpoints
+//! from the topic table, waits (bounded) until their DDS links are matched, then runs one
+//! event loop: a received sample goes to its driver's `handle`, the earliest of the drivers'
+//! timeouts wakes the loop for `handle_timeout`, and after each call the driver's outputs are
+//! carried out — published on its node's writers, logged, traced or stamped — until every
+//! driver is done. The protocol lives in the drivers; this is only plumbing, the same for the
+//! world, the organizer, a pursuer, an evader, or many of them in one process.
+
+use crate::cli::Exit;
+use crate::links::{links_limit, settle, Links};
+use crate::node::{NodeError, RosNode};
+use crate::stats::{unix_ns, Stamps};
+use futures::stream::{BoxStream, SelectAll, StreamExt};
+use pursuit_msgs::topics::Topic;
+use pursuit_msgs::{
+    CoalitionAssignment, CoalitionInquiry, CoalitionOutcome, EpisodeResult, Hello, InquiryResponse,
+    Message, Move, PayoffMap, RosMessage, WorldState,
+};
+use ros2_client::{MessageInfo, Node, Publisher, ReadError, Subscription};
+use std::future::Future;
+use std::io::Write;
+use std::pin::Pin;
+use std::time::{Duration, Instant};
+use tokio::time::sleep_until;
+use world::driver::{Direction, Driver, Ending, Level, Output, Sender, Stamp};
+
+/// One driver on its node.
+pub struct Hosted {
+    pub node: RosNode,
+    pub driver: Box<dyn Driver>,
+}
+
+/// What the pump leaves behind: each driver's ending, in the order they were hosted.
+pub struct Pumped {
+    pub endings: Vec<(String, Ending)>,
+}
+
+/// The typed DDS endpoints for every message of the topic table, one enum variant per type.
+macro_rules! endpoints {
+    ($($variant:ident($ty:ty)),* $(,)?) => {
+        enum Writer {
+            $($variant(Publisher<$ty>),)*
+        }
+
+        enum Reader {
+            $($variant(Subscription<$ty>),)*
+        }
+
+        impl Writer {
+            fn create(node: &mut RosNode, topic: &'static Topic) -> Result<Self, NodeError> {
+                $(if topic.type_name == <$ty as RosMessage>::TYPE_NAME {
+                    return Ok(Writer::$variant(node.publisher(topic)?));
+                })*
+                Err(NodeError::Dds(format!("no message type {}", topic.type_name)))
+            }
+
+            fn publish(&self, m: Message) -> Result<(), String> {
+                match (self, m) {
+                    $((Writer::$variant(p), Message::$variant(m)) => {
+                        p.publish(m).map_err(|e| e.to_string())
+                    })*
+                    (_, m) => Err(format!("a {} is not this writer's type", m.kind())),
+                }
+            }
+
+            fn link<'a>(&'a self, links: &mut Links<'a>, node: &'a Node, topic: &Topic, n: usize) {
+                match self {
+                    $(Writer::$variant(p) => {
+                        links.writer(node, topic, p, n);
+                    })*
+                }
+            }
+        }
+
+        impl Reader {
+            fn create(node: &mut RosNode, topic: &'static Topic) -> Result<Self, NodeError> {
+                $(if topic.type_name == <$ty as RosMessage>::TYPE_NAME {
+                    return Ok(Reader::$variant(node.subscription(topic)?));
+                })*
+                Err(NodeError::Dds(format!("no message type {}", topic.type_name)))
+            }
+
+            fn link<'a>(&'a self, links: &mut Links<'a>, node: &'a Node, topic: &Topic, n: usize) {
+                match self {
+                    $(Reader::$variant(s) => {
+                        links.reader(node, topic, s, n);
+                    })*
+                }
+            }
+
+            /// The samples, tagged with the hosted driver they are for.
+            fn stream(&self, to: usize) -> BoxStream<'_, Received> {
+                match self {
+                    $(Reader::$variant(s) => s
+                        .async_stream()
+                        .map(move |r| Received {
+                            to,
+                            sample: r.map(|(m, info)| (Message::$variant(m), info)),
+                        })
+                        .boxed(),)*
+                }
+            }
+        }
+    };
+}
+
+pursuit_msgs::with_every_message!(endpoints);
+
+struct Received {
+    to: usize,
+    sample: Result<(Message, MessageInfo), ReadError>,
+}
+
+/// One hosted driver's writers, by topic name, and what it has come to.
+struct Slot {
+    name: String,
+    writers: Vec<(&'static str, Writer)>,
+    ending: Option<Ending>,
+}
+
+/// Wall-clock nanoseconds of an `Instant`, from one pair of readings taken at the start.
+struct Clock {
+    instant: Instant,
+    unix_ns: u64,
+}
+
+impl Clock {
+    fn now() -> Self {
+        Self {
+            instant: Instant::now(),
+            unix_ns: unix_ns(),
+        }
+    }
+
+    fn unix_ns(&self, at: Instant) -> u64 {
+        match at.checked_duration_since(self.instant) {
+            Some(d) => self.unix_ns + d.as_nanos() as u64,
+            None => self
+                .unix_ns
+                .saturating_sub((self.instant - at).as_nanos() as u64),
+        }
+    }
+}
+
+/// Where the outputs that are not messages go.
+pub struct Sinks<'a, 'w> {
+    pub stamps: &'a mut Stamps,
+    /// The world's JSONL trace.
+    pub trace: Option<&'w mut dyn Write>,
+    /// How long the links may take to match before the drivers start anyway.
+    pub join_timeout: Duration,
+}
+
+/// A whole node process: a tokio runtime, the nodes `(built-in name, parameters)` on one DDS
+/// participant (a composed process when there are several), a driver on each (`driver_of`
+/// gets the node's index and the node), and [`serve`]. `trace` receives the drivers' trace
+/// lines, `linger` is left for reliable delivery at the end.
+pub fn host(
+    launch: &crate::Launch,
+    common: &crate::Common,
+    nodes: &[(String, crate::ParamTable)],
+    driver_of: &dyn Fn(usize, &RosNode) -> Box<dyn Driver>,
+    trace: Option<&mut dyn Write>,
+    linger: Duration,
+) -> Result<Pumped, Exit> {
+    let rt = crate::runtime()?;
+    rt.block_on(async {
+        let nodes = launch.start_nodes(nodes).await?;
+        let hosted = nodes
+            .into_iter()
+            .enumerate()
+            .map(|(i, node)| Hosted {
+                driver: driver_of(i, &node),
+                node,
+            })
+            .collect();
+        serve(hosted, common, trace, linger).await
+    })
+}
+
+/// Runs `hosted` with the stamps and links of `common` (see [`run`]), writes the stamps, and
+/// takes the nodes out of the ROS graph. `linger` is left for reliable delivery of the last
+/// samples (the world's result) before the nodes go.
+pub async fn serve(
+    mut hosted: Vec<Hosted>,
+    common: &crate::Common,
+    trace: Option<&mut dyn Write>,
+    linger: Duration,
+) -> Result<Pumped, Exit> {
+    let mut stamps = Stamps::new(common.stats.clone());
+    let terminated = crate::terminated();
+    tokio::pin!(terminated);
+    let sinks = Sinks {
+        stamps: &mut stamps,
+        trace,
+        join_timeout: common.join_timeout,
+    };
+    let pumped = run(&mut hosted, sinks, terminated.as_mut()).await;
+    if let Err(e) = stamps.write() {
+        tracing::warn!("stats not written: {e}");
+    }
+    if pumped.is_ok() && !linger.is_zero() {
+        tokio::time::sleep(linger).await;
+    }
+    for h in hosted {
+        h.node.shutdown().await;
+    }
+    pumped
+}
+
+impl Pumped {
+    /// The first failure among the endings, as the process's exit.
+    pub fn failure(&self) -> Option<Exit> {
+        self.endings.iter().find_map(|(name, e)| match e {
+            Ending::Failed(why) if self.endings.len() == 1 => Some(Exit::failure(why.clone())),
+            Ending::Failed(why) => Some(Exit::failure(format!("{name}: {why}"))),
+            _ => None,
+        })
+    }
+}
+
+/// Runs `hosted` until every driver is done or `terminated` resolves (then the exit is
+/// quiet with its status). A trace that cannot be written fails the run.
+pub async fn run<F: Future<Output = u8>>(
+    hosted: &mut [Hosted],
+    sinks: Sinks<'_, '_>,
+    mut terminated: Pin<&mut F>,
+) -> Result<Pumped, Exit> {
+    let fail = |e: NodeError| Exit::failure(e.to_string());
+    let mut readers: Vec<Vec<(&'static Topic, usize, Reader)>> = Vec::new();
+    let mut slots: Vec<Slot> = Vec::new();
+    for (i, h) in hosted.iter_mut().enumerate() {
+        if i > 0 {
+            // RustDDS's discovery must keep up with the new endpoints (Launch::start_nodes).
+            tokio::time::sleep(crate::launch::NODE_PACING).await;
+        }
+        let mut rs = Vec::new();
+        let mut ws = Vec::new();
+        for e in h.driver.endpoints().to_vec() {
+            match e.direction {
+                Direction::Read => rs.push((
+                    e.topic,
+                    e.peers,
+                    Reader::create(&mut h.node, e.topic).map_err(fail)?,
+                )),
+                Direction::Write => ws.push((
+                    e.topic.name,
+                    e.peers,
+                    Writer::create(&mut h.node, e.topic).map_err(fail)?,
+                )),
+            }
+        }
+        readers.push(rs);
+        slots.push(Slot {
+            name: h.driver.name().to_string(),
+            writers: ws.into_iter().map(|(n, _, w)| (n, w)).collect(),
+            ending: None,
+        });
+    }
+    // The links of the hosted node, matched before its driver starts (bounded: the protocol's
+    // re-sends cover a link that is late). A process hosting several nodes on one participant
+    // does not wait: ros2-client counts no matches for the endpoints of such nodes (they stay
+    // at 0 while samples flow), and its links are waited for from the other end anyway — by
+    // the world (states to every agent, moves from every agent) and the organizer (the round's
+    // topics to and from every pursuer), each alone on its participant in every layout but
+    // all-in-one, where nothing is remote. Peers hosted in the same process never count.
+    if hosted.len() == 1 {
+        let local = |i: usize, topic: &Topic, facing: Direction| {
+            hosted
+                .iter()
+                .enumerate()
+                .filter(|(j, h)| {
+                    *j != i
+                        && h.driver
+                            .endpoints()
+                            .iter()
+                            .any(|e| e.topic.name == topic.name && e.direction == facing)
+                })
+                .count()
+        };
+        let mut links = Links::new();
+        for (i, h) in hosted.iter().enumerate() {
+            let node = h.node.node();
+            for (topic, peers, r) in &readers[i] {
+                let remote = peers.saturating_sub(local(i, topic, Direction::Write));
+                if remote > 0 {
+                    r.link(&mut links, node, topic, remote);
+                }
+            }
+            for e in h.driver.endpoints() {
+                let remote = e.peers.saturating_sub(local(i, e.topic, Direction::Read));
+                if e.direction == Direction::Write && remote > 0 {
+                    if let Some((_, w)) = slots[i].writers.iter().find(|(n, _)| *n == e.topic.name)
+                    {
+                        w.link(&mut links, node, e.topic, remote);
+                    }
+                }
+            }
+        }
+        let who = slots[0].name.clone();
+        settle(
+            &mut links,
+            links_limit(sinks.join_timeout),
+            terminated.as_mut(),
+            &who,
+        )
+        .await?;
+    }
+    let clock = Clock::now();
+    let Sinks {
+        stamps, mut trace, ..
+    } = sinks;
+    stamps.mark("links", 0);
+    let mut incoming: SelectAll<BoxStream<'_, Received>> = SelectAll::new();
+    for (i, rs) in readers.iter().enumerate() {
+        for (_, _, r) in rs {
+            incoming.push(r.stream(i));
+        }
+    }
+    let prefix = hosted.len() > 1;
+    let mut out = Carry {
+        slots: &mut slots,
+        stamps,
+        trace: &mut trace,
+        clock: &clock,
+        prefix,
+    };
+    let far = || Instant::now() + Duration::from_secs(3600);
+    loop {
+        if out.slots.iter().all(|s| s.ending.is_some()) {
+            break;
+        }
+        let next = hosted
+            .iter()
+            .zip(out.slots.iter())
+            .filter(|(_, s)| s.ending.is_none())
+            .filter_map(|(h, _)| h.driver.poll_timeout())
+            .min()
+            .unwrap_or_else(far);
+        tokio::select! {
+            code = &mut terminated => {
+                tracing::warn!("stopped by signal before the episode ended");
+                return Err(Exit::quiet(code));
+            }
+            Some(r) = incoming.next() => {
+                let i = r.to;
+                if out.slots[i].ending.is_some() {
+                    continue;
+                }
+                match r.sample {
+                    Ok((m, info)) => {
+                        let from = Sender(info.publisher_gid().to_bytes16());
+                        hosted[i].driver.handle(Instant::now(), &m, from);
+                    }
+                    Err(e) => tracing::warn!("{}: sample not read: {e}", out.slots[i].name),
+                }
+                out.drain(i, hosted[i].driver.as_mut())?;
+            }
+            _ = sleep_until(next.into()) => {
+                let now = Instant::now();
+                for (i, h) in hosted.iter_mut().enumerate() {
+                    if out.slots[i].ending.is_none()
+                        && h.driver.poll_timeout().is_some_and(|t| t <= now)
+                    {
+                        h.driver.handle_timeout(now);
+                        out.drain(i, h.driver.as_mut())?;
+                    }
+                }
+            }
+        }
+    }
+    Ok(Pumped {
+        endings: slots
+            .into_iter()
+            .map(|s| (s.name, s.ending.unwrap_or(Ending::Finished)))
+            .collect(),
+    })
+}
+
+/// Carries out a driver's outputs.
+struct Carry<'s, 'w> {
+    slots: &'s mut [Slot],
+    stamps: &'s mut Stamps,
+    trace: &'s mut Option<&'w mut dyn Write>,
+    clock: &'s Clock,
+    /// Whether log lines name their node (several nodes share the process's log).
+    prefix: bool,
+}
+
+impl Carry<'_, '_> {
+    fn drain(&mut self, i: usize, driver: &mut dyn Driver) -> Result<(), Exit> {
+        while let Some(o) = driver.poll_output() {
+            let slot = &mut self.slots[i];
+            match o {
+                Output::Publish(m) => {
+                    let name = m.topic().name;
+                    let kind = m.kind();
+                    match slot.writers.iter().find(|(n, _)| *n == name) {
+                        Some((_, w)) => {
+                            if let Err(e) = w.publish(m) {
+                                tracing::warn!("{}: {kind} not published: {e}", slot.name);
+                            }
+                        }
+                        None => {
+                            tracing::warn!("{}: has no writer on {name}; {kind} dropped", slot.name)
+                        }
+                    }
+                }
+                Output::Log(level, text) => {
+                    let who = if self.prefix { slot.name.as_str() } else { "" };
+                    let sep = if self.prefix { ": " } else { "" };
+                    match level {
+                        Level::Debug => tracing::debug!("{who}{sep}{text}"),
+                        Level::Info => tracing::info!("{who}{sep}{text}"),
+                        Level::Warn => tracing::warn!("{who}{sep}{text}"),
+                    }
+                }
+                Output::Trace(line) => {
+                    if let Some(w) = self.trace.as_deref_mut() {
+                        writeln!(w, "{line}")
+                            .map_err(|e| Exit::failure(format!("writing the trace: {e}")))?;
+                    }
+                }
+                Output::Stamp(Stamp { event, n, of, at }) => {
+                    self.stamps.record(event, n, of, self.clock.unix_ns(at));
+                }
+                Output::Done(ending) => slot.ending = Some(ending),
+            }
+        }
+        Ok(())
+    }
+}

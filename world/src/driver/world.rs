@@ -1,0 +1,653 @@
+//! The world's protocol: wait until every expected node has said hello, then run the episode
+//! in lockstep. Each tick publishes the state, collects one move per live agent into a
+//! `MoveBook` (and, on a tick that opens a coalition round, the round's assignment), steps the
+//! `WorldMachine` and publishes the next state. Lost samples are repaired by re-publishing a
+//! state whose moves are late (agents answer a repeat by re-sending); an agent still silent at
+//! the per-tick deadline stays in place for that tick. At the end the final state goes out a
+//! few times (the agents end on it), then the result.
+
+use super::{Backoff, Driver, Ending, Endpoint, Level, Outbox, Output, Report, Sender, Timeouts};
+use crate::coalition_checks::{self, Counts};
+use crate::moves::{MoveBook, MoveRejection};
+use crate::result::{EpisodeResult, Timing};
+use crate::rules::Side;
+use crate::schedule::RoundLedger;
+use crate::{Scenario, WorldMachine};
+use pursuit_msgs::{topics, CoalitionAssignment, Hello, Message, Move, WorldState};
+use std::collections::BTreeSet;
+use std::time::{Duration, Instant};
+
+/// How the world paces its repairs and reports.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WorldConfig {
+    pub timeouts: Timeouts,
+    /// Least wait before re-publishing a state whose moves are missing; the first wait is
+    /// twice the recent typical tick when that is longer, and the gap then doubles up to
+    /// `resend_max`.
+    pub resend: Duration,
+    pub resend_max: Duration,
+    /// A progress line every this many ticks, 0 for none.
+    pub progress_every: u64,
+    /// How the nodes are laid out and in how many processes, for the result's `timing`.
+    pub layout: String,
+    pub processes: u32,
+}
+
+impl WorldConfig {
+    /// The world node's defaults.
+    pub fn new(timeouts: Timeouts) -> Self {
+        Self {
+            timeouts,
+            resend: Duration::from_millis(10),
+            resend_max: Duration::from_millis(250),
+            progress_every: 50,
+            layout: "process".to_string(),
+            processes: 0,
+        }
+    }
+}
+
+/// How often the final state is published before the result (the agents end on it).
+const FINAL_REPEATS: u32 = 3;
+const FINAL_GAP: Duration = Duration::from_millis(50);
+/// Weight of the newest tick in the moving average of tick times.
+const TYPICAL_WEIGHT: f64 = 0.1;
+
+/// Who has said hello.
+struct Roster {
+    organizer: bool,
+    pursuers: Vec<bool>,
+    evaders: Vec<bool>,
+    strangers: BTreeSet<(u8, u32)>,
+    last: String,
+}
+
+impl Roster {
+    fn new(scenario: &Scenario) -> Self {
+        Self {
+            organizer: false,
+            pursuers: vec![false; scenario.agents.pursuers as usize],
+            evaders: vec![false; scenario.agents.evaders as usize],
+            strangers: BTreeSet::new(),
+            last: String::new(),
+        }
+    }
+
+    fn expected(&self) -> usize {
+        1 + self.pursuers.len() + self.evaders.len()
+    }
+
+    /// Records a hello: `None` for one that names no expected node, else whether it is the
+    /// node's first.
+    fn mark(&mut self, h: &Hello) -> Option<bool> {
+        let slot = match h.role {
+            Hello::ROLE_ORGANIZER => Some(&mut self.organizer),
+            Hello::ROLE_PURSUER => self.pursuers.get_mut(h.id as usize),
+            Hello::ROLE_EVADER => self.evaders.get_mut(h.id as usize),
+            _ => None,
+        };
+        slot.map(|s| !std::mem::replace(s, true))
+    }
+
+    fn is_complete(&self) -> bool {
+        self.organizer && self.pursuers.iter().chain(&self.evaders).all(|s| *s)
+    }
+
+    fn missing(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        if !self.organizer {
+            out.push("organizer".to_string());
+        }
+        let each = |v: &[bool], name: &str| -> Vec<String> {
+            v.iter()
+                .enumerate()
+                .filter(|(_, seen)| !**seen)
+                .map(|(i, _)| format!("{name}_{i}"))
+                .collect()
+        };
+        out.extend(each(&self.pursuers, "pursuer"));
+        out.extend(each(&self.evaders, "evader"));
+        out
+    }
+
+    fn missing_text(&self) -> String {
+        let m = self.missing();
+        const SHOWN: usize = 12;
+        if m.len() <= SHOWN {
+            m.join(", ")
+        } else {
+            format!("{} and {} more", m[..SHOWN].join(", "), m.len() - SHOWN)
+        }
+    }
+}
+
+/// One tick being played: its state, the moves in so far and the repair timers.
+struct Tick {
+    state: WorldState,
+    book: MoveBook,
+    started: Instant,
+    backoff: Backoff,
+    deadline: Instant,
+    /// The coalition round this tick opens and whose assignment is not in yet.
+    awaited: Option<u32>,
+    /// Whether the state had to be re-published.
+    late: bool,
+}
+
+enum Phase {
+    Joining {
+        deadline: Instant,
+    },
+    Ticking(Box<Tick>),
+    /// The final state has gone out `sent` times; the next repeat (or the result) at `next`.
+    Finishing {
+        sent: u32,
+        next: Instant,
+    },
+    Done,
+}
+
+/// Counters reported at the end.
+#[derive(Debug, Default, Clone)]
+pub struct WorldStats {
+    /// Wall time of each tick, from publishing its state to having its moves, in ms.
+    pub tick_ms: Vec<f64>,
+    pub republished: u64,
+    pub late_ticks: u64,
+    /// Moves refused (not the echoes of re-sending).
+    pub rejected_moves: u64,
+    /// Assignments refused: malformed, or ahead of the schedule.
+    pub rejected_assignments: u64,
+}
+
+pub struct WorldDriver {
+    scenario: Scenario,
+    config: WorldConfig,
+    machine: WorldMachine,
+    rounds: RoundLedger,
+    roster: Roster,
+    phase: Phase,
+    out: Outbox,
+    stats: WorldStats,
+    /// A moving average of the recent ticks that needed no re-send, for the first re-send.
+    typical_tick: Option<Duration>,
+    launched: Instant,
+    joined: Option<Instant>,
+    first_tick: Option<Duration>,
+    last_tick_end: Option<Instant>,
+    endpoints: Vec<Endpoint>,
+}
+
+impl WorldDriver {
+    /// A world that starts waiting for hellos at `now`; `launched` is when its process
+    /// started, from which the result's `timing` counts the join.
+    pub fn new(scenario: &Scenario, config: WorldConfig, launched: Instant, now: Instant) -> Self {
+        let agents = (scenario.agents.pursuers + scenario.agents.evaders) as usize;
+        let endpoints = vec![
+            Endpoint::read(&topics::HELLO, 1 + agents),
+            Endpoint::read(&topics::MOVES, agents),
+            Endpoint::read(&topics::ASSIGNMENT, 1),
+            Endpoint::write(&topics::WORLD_STATE, 1 + agents),
+            Endpoint::write(&topics::RESULT, 0),
+        ];
+        let roster = Roster::new(scenario);
+        let mut out = Outbox::default();
+        out.log(
+            Level::Info,
+            format!(
+                "episode `{}` ({}, seed {}): waiting for {} nodes",
+                scenario.name,
+                scenario.organizer.case,
+                scenario.seed,
+                roster.expected()
+            ),
+        );
+        Self {
+            machine: WorldMachine::new(scenario),
+            rounds: RoundLedger::new(scenario.organizer.reorganize_on_capture),
+            roster,
+            phase: Phase::Joining {
+                deadline: now + config.timeouts.join_timeout,
+            },
+            out,
+            stats: WorldStats::default(),
+            typical_tick: None,
+            launched,
+            joined: None,
+            first_tick: None,
+            last_tick_end: None,
+            endpoints,
+            scenario: scenario.clone(),
+            config,
+        }
+    }
+
+    /// The machine, for the pump's checks and the in-process runner's bound.
+    pub fn machine(&self) -> &WorldMachine {
+        &self.machine
+    }
+
+    pub fn stats(&self) -> &WorldStats {
+        &self.stats
+    }
+
+    /// Rounds given up on (their assignment never came before the tick's deadline).
+    pub fn rounds(&self) -> &RoundLedger {
+        &self.rounds
+    }
+
+    fn on_hello(&mut self, now: Instant, h: &Hello, from: Sender) {
+        if !matches!(self.phase, Phase::Joining { .. }) {
+            return;
+        }
+        match self.roster.mark(h) {
+            Some(true) => self.roster.last = h.node_name.clone(),
+            Some(false) => {}
+            None => {
+                if self.roster.strangers.insert((h.role, h.id)) {
+                    self.out.log(
+                        Level::Warn,
+                        format!(
+                            "hello from a node this scenario does not have: role {} id {} `{}` \
+                             (publisher {from})",
+                            h.role, h.id, h.node_name
+                        ),
+                    );
+                }
+            }
+        }
+        if self.roster.is_complete() {
+            self.join(now);
+        }
+    }
+
+    fn join(&mut self, now: Instant) {
+        self.joined = Some(now);
+        self.out.stamp("hellos", 0, now);
+        self.out.stamp("joined", 0, now);
+        self.out.log(
+            Level::Info,
+            format!(
+                "all {} nodes joined after {:.3} s (the last hello from {})",
+                self.roster.expected(),
+                (now - self.launched).as_secs_f64(),
+                self.roster.last
+            ),
+        );
+        let header = self.machine.trace_header(
+            self.scenario.organizer.case.name(),
+            self.scenario.seed,
+            &self.scenario.name,
+        );
+        self.out.push(Output::Trace(header));
+        self.out.push(Output::Trace(self.machine.trace_line(&[])));
+        self.open_tick(now);
+    }
+
+    /// Publishes the machine's current state and starts waiting for its answers, or, when it
+    /// is the final state, starts the final repeats.
+    fn open_tick(&mut self, now: Instant) {
+        let state = self.machine.state();
+        if state.finished {
+            self.phase = Phase::Finishing { sent: 0, next: now };
+            self.on_finishing(now);
+            return;
+        }
+        self.out.stamp("state", state.tick, now);
+        self.out.publish(Message::WorldState(state.clone()));
+        let awaited = self.rounds.awaited(&state);
+        self.phase = Phase::Ticking(Box::new(Tick {
+            book: self.machine.move_book(),
+            started: now,
+            backoff: Backoff::new(self.first_resend(), self.config.resend_max, now),
+            deadline: now + self.config.timeouts.deadline,
+            awaited,
+            late: false,
+            state,
+        }));
+        self.close_tick_if_complete(now);
+    }
+
+    /// Re-publishing a state makes every agent answer again, so doing it before the answers
+    /// could normally have arrived only adds load: on a busy machine (forty processes on two
+    /// cores) the normal tick is several milliseconds. The first re-send therefore waits twice
+    /// the recent typical tick, and never less than the configured least wait.
+    fn first_resend(&self) -> Duration {
+        let adaptive = self.typical_tick.map_or(Duration::ZERO, |t| t * 2);
+        adaptive.max(self.config.resend).min(self.config.resend_max)
+    }
+
+    fn on_move(&mut self, now: Instant, m: &Move, from: Sender) {
+        let Phase::Ticking(tick) = &mut self.phase else {
+            return;
+        };
+        match tick.book.accept(m) {
+            Ok(()) => {}
+            // The expected echoes of re-sending: repeats, and answers to an earlier tick's
+            // state that arrive after the world moved on.
+            Err(MoveRejection::Duplicate) => {}
+            Err(MoveRejection::WrongTick { got, expected }) if got < expected => {}
+            Err(e) => {
+                self.stats.rejected_moves += 1;
+                self.out.log(
+                    Level::Warn,
+                    format!(
+                        "tick {}: move from {} rejected: {e}",
+                        tick.book.tick(),
+                        sender(m, from)
+                    ),
+                );
+            }
+        }
+        self.close_tick_if_complete(now);
+    }
+
+    fn on_assignment(&mut self, now: Instant, a: &CoalitionAssignment, from: Sender) {
+        if matches!(self.phase, Phase::Done) {
+            return;
+        }
+        let counts = Counts {
+            pursuers: self.scenario.agents.pursuers,
+            evaders: self.scenario.agents.evaders,
+        };
+        if let Err(e) = coalition_checks::assignment(counts, a) {
+            self.stats.rejected_assignments += 1;
+            self.out.log(
+                Level::Warn,
+                format!(
+                    "assignment of round {} rejected: {e} (publisher {from})",
+                    a.round
+                ),
+            );
+            return;
+        }
+        if !self.rounds.record(a) {
+            self.stats.rejected_assignments += 1;
+            self.out.log(
+                Level::Warn,
+                format!(
+                    "assignment of round {} ignored: the next round to open is {} (publisher \
+                     {from})",
+                    a.round,
+                    self.rounds.next_round()
+                ),
+            );
+            return;
+        }
+        if let Phase::Ticking(tick) = &mut self.phase {
+            tick.awaited = self.rounds.awaited(&tick.state);
+        }
+        self.close_tick_if_complete(now);
+    }
+
+    fn close_tick_if_complete(&mut self, now: Instant) {
+        let Phase::Ticking(tick) = &self.phase else {
+            return;
+        };
+        if tick.book.is_complete() && tick.awaited.is_none() {
+            self.close_tick(now);
+        }
+    }
+
+    /// Steps the machine with the moves in (the silent agents stay in place) and opens the
+    /// next tick.
+    fn close_tick(&mut self, now: Instant) {
+        let Phase::Ticking(tick) = std::mem::replace(&mut self.phase, Phase::Done) else {
+            return;
+        };
+        self.stats.late_ticks += u64::from(tick.late);
+        self.out.stamp("tick", tick.state.tick, now);
+        let took = now - tick.started;
+        self.stats.tick_ms.push(took.as_secs_f64() * 1e3);
+        // A late tick's time is the repair's, not the round trip's: averaging it in would
+        // delay the next repair, slowing the next tick further (at 1% loss this fed back to a
+        // median tick of over 100 ms in the paper's setup).
+        if !tick.late {
+            self.typical_tick = Some(match self.typical_tick {
+                None => took,
+                Some(t) => t.mul_f64(1.0 - TYPICAL_WEIGHT) + took.mul_f64(TYPICAL_WEIGHT),
+            });
+        }
+        let report = self.machine.step(&tick.book);
+        let joined = self.joined.unwrap_or(now);
+        if self.first_tick.is_none() {
+            let d = now - joined;
+            self.first_tick = Some(d);
+            self.out.log(
+                Level::Info,
+                format!(
+                    "first tick done {:.1} ms after the join",
+                    d.as_secs_f64() * 1e3
+                ),
+            );
+        }
+        self.last_tick_end = Some(now);
+        for id in &report.captured {
+            self.out.log(
+                Level::Info,
+                format!("tick {}: evader {id} captured", self.machine.tick()),
+            );
+        }
+        self.out
+            .push(Output::Trace(self.machine.trace_line(&report.captured)));
+        self.progress(now - joined);
+        self.open_tick(now);
+    }
+
+    fn on_tick_timeout(&mut self, now: Instant) {
+        let Phase::Ticking(tick) = &mut self.phase else {
+            return;
+        };
+        if now >= tick.deadline {
+            if !tick.book.is_complete() {
+                self.out.log(
+                    Level::Warn,
+                    format!(
+                        "tick {}: no move after {} ms from {}; they stay in place",
+                        tick.state.tick,
+                        self.config.timeouts.deadline.as_millis(),
+                        describe_missing(&tick.book.missing())
+                    ),
+                );
+            }
+            if let Some(round) = tick.awaited {
+                self.out.log(
+                    Level::Warn,
+                    format!(
+                        "tick {}: no assignment of round {round} after {} ms; the result's \
+                         flexibility counts and rounds may miss it",
+                        tick.state.tick,
+                        self.config.timeouts.deadline.as_millis()
+                    ),
+                );
+                self.rounds.give_up(round);
+            }
+            self.close_tick(now);
+        } else if tick.backoff.is_due(now) {
+            self.out.stamp("resend", tick.state.tick, now);
+            self.out.publish(Message::WorldState(tick.state.clone()));
+            self.stats.republished += 1;
+            tick.late = true;
+            tick.backoff.fired(now);
+        }
+    }
+
+    fn on_finishing(&mut self, now: Instant) {
+        let Phase::Finishing { sent, next } = &mut self.phase else {
+            return;
+        };
+        if now < *next {
+            return;
+        }
+        if *sent < FINAL_REPEATS {
+            *sent += 1;
+            *next = now + FINAL_GAP;
+            self.out.publish(Message::WorldState(self.machine.state()));
+            return;
+        }
+        self.phase = Phase::Done;
+        // The same function builds the in-process runner's result, so both count alike.
+        let result = EpisodeResult::of(&self.scenario, self.machine.outcome(), &self.rounds);
+        self.out.publish(Message::Result(result.clone().into()));
+        let timing = self.timing(&result);
+        self.summary(&result, &timing, now);
+        self.out
+            .end(Ending::Result(Box::new(Report { result, timing })));
+    }
+
+    fn progress(&mut self, since_join: Duration) {
+        let tick = self.machine.tick();
+        let every = self.config.progress_every;
+        if every == 0 || !tick.is_multiple_of(every) {
+            return;
+        }
+        let captured = self
+            .machine
+            .evaders()
+            .iter()
+            .filter(|e| e.captured_at.is_some())
+            .count();
+        self.out.log(
+            Level::Info,
+            format!(
+                "tick {tick}: {captured}/{} evaders captured, flexibility {}, {} missed moves, \
+                 {:.1} ticks/s",
+                self.machine.evaders().len(),
+                self.rounds.flexibility(),
+                self.machine.outcome().missed_moves,
+                tick as f64 / since_join.as_secs_f64().max(1e-9)
+            ),
+        );
+    }
+
+    /// The start-up and tick figures of the result file. The ticks run from the join to the
+    /// last tick's end, the first tick from the join to its end: the first tick still carries
+    /// the last of discovery, so the rate leaves it out.
+    fn timing(&self, result: &EpisodeResult) -> Timing {
+        let joined = self.joined.unwrap_or(self.launched);
+        let ticks_time = self
+            .last_tick_end
+            .map_or(Duration::ZERO, |end| end - joined);
+        let later_ticks = result.iterations.saturating_sub(1);
+        let ticks_per_s = self
+            .first_tick
+            .and_then(|first| ticks_time.checked_sub(first))
+            .filter(|d| later_ticks > 0 && !d.is_zero())
+            .map(|d| later_ticks as f64 / d.as_secs_f64());
+        Timing {
+            join_s: (joined - self.launched).as_secs_f64(),
+            first_tick_ms: self.first_tick.map(|d| d.as_secs_f64() * 1e3),
+            ticks_per_s,
+            layout: self.config.layout.clone(),
+            processes: self.config.processes,
+        }
+    }
+
+    fn summary(&mut self, result: &EpisodeResult, timing: &Timing, now: Instant) {
+        let mut sorted = self.stats.tick_ms.clone();
+        sorted.sort_by(f64::total_cmp);
+        let pct = |q: f64| {
+            sorted
+                .get(((sorted.len() as f64 - 1.0) * q).round() as usize)
+                .copied()
+                .unwrap_or(0.0)
+        };
+        self.out.log(
+            Level::Info,
+            format!(
+                "episode done: {} ticks, {}/{} captured, flexibility {} ({} retargets), {} \
+                 missed moves; join {:.3} s, first tick {:.1} ms, {:.1} ticks/s, tick median \
+                 {:.2} ms p99 {:.2} ms max {:.1} ms, {} re-published states on {} late ticks, {} \
+                 rejected moves, {} rejected assignments, total {:.2} s",
+                result.iterations,
+                result.evaders_captured,
+                self.machine.evaders().len(),
+                result.flexibility,
+                result.flexibility_retargets,
+                result.missed_moves,
+                timing.join_s,
+                timing.first_tick_ms.unwrap_or(0.0),
+                timing.ticks_per_s.unwrap_or(0.0),
+                pct(0.5),
+                pct(0.99),
+                pct(1.0),
+                self.stats.republished,
+                self.stats.late_ticks,
+                self.stats.rejected_moves,
+                self.stats.rejected_assignments,
+                (now - self.launched).as_secs_f64()
+            ),
+        );
+    }
+}
+
+impl Driver for WorldDriver {
+    fn name(&self) -> &str {
+        "world"
+    }
+
+    fn endpoints(&self) -> &[Endpoint] {
+        &self.endpoints
+    }
+
+    fn handle(&mut self, now: Instant, message: &Message, from: Sender) {
+        match message {
+            Message::Hello(h) => self.on_hello(now, h, from),
+            Message::Move(m) => self.on_move(now, m, from),
+            Message::Assignment(a) => self.on_assignment(now, a, from),
+            // Not the world's inputs (a pump delivers only what the endpoints name).
+            _ => {}
+        }
+    }
+
+    fn handle_timeout(&mut self, now: Instant) {
+        match &self.phase {
+            Phase::Joining { deadline } if now >= *deadline => {
+                let why = format!(
+                    "join timeout after {:.0} s: no hello from {}",
+                    self.config.timeouts.join_timeout.as_secs_f64(),
+                    self.roster.missing_text()
+                );
+                self.phase = Phase::Done;
+                self.out.end(Ending::Failed(why));
+            }
+            Phase::Ticking(_) => self.on_tick_timeout(now),
+            Phase::Finishing { .. } => self.on_finishing(now),
+            _ => {}
+        }
+    }
+
+    fn poll_output(&mut self) -> Option<Output> {
+        self.out.pop()
+    }
+
+    fn poll_timeout(&self) -> Option<Instant> {
+        match &self.phase {
+            Phase::Joining { deadline } => Some(*deadline),
+            Phase::Ticking(t) => Some(t.backoff.due().min(t.deadline)),
+            Phase::Finishing { next, .. } => Some(*next),
+            Phase::Done => None,
+        }
+    }
+}
+
+fn sender(m: &Move, from: Sender) -> String {
+    let who = match m.role {
+        Move::ROLE_PURSUER => format!("pursuer {}", m.agent_id),
+        Move::ROLE_EVADER => format!("evader {}", m.agent_id),
+        // Neither a pursuer nor an evader: say what the sample claimed, role and id apart.
+        role => format!("an agent of unknown role {role} (id {})", m.agent_id),
+    };
+    format!("{who} (publisher {from})")
+}
+
+fn describe_missing(missing: &[(Side, u32)]) -> String {
+    let names: Vec<String> = missing
+        .iter()
+        .map(|(side, id)| match side {
+            Side::Pursuer => format!("pursuer_{id}"),
+            Side::Evader => format!("evader_{id}"),
+        })
+        .collect();
+    names.join(", ")
+}
