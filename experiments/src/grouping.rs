@@ -17,7 +17,7 @@ type DrawResult<T> = Result<T, Box<dyn std::error::Error>>;
 
 /// Tableau 10 without its grey: nine hues that stay apart from each other (and, mostly, under
 /// the common colour-vision deficiencies), one per group. Grey is kept for "in no group".
-const GROUP_COLOURS: [RGBColor; 9] = [
+pub(crate) const GROUP_COLOURS: [RGBColor; 9] = [
     RGBColor(78, 121, 167),
     RGBColor(242, 142, 43),
     RGBColor(225, 87, 89),
@@ -28,8 +28,8 @@ const GROUP_COLOURS: [RGBColor; 9] = [
     RGBColor(255, 157, 167),
     RGBColor(156, 117, 95),
 ];
-const UNGROUPED: RGBColor = RGBColor(150, 150, 150);
-const OUTLINE: RGBColor = RGBColor(40, 40, 40);
+pub(crate) const UNGROUPED: RGBColor = RGBColor(150, 150, 150);
+pub(crate) const OUTLINE: RGBColor = RGBColor(40, 40, 40);
 const GRID_MINOR: RGBColor = RGBColor(236, 236, 236);
 const GRID_MAJOR: RGBColor = RGBColor(205, 205, 205);
 const OBSTACLE: RGBColor = RGBColor(90, 90, 90);
@@ -39,10 +39,10 @@ const WIDTH: u32 = 820;
 const TITLE_FONT: u32 = 20;
 const SUBTITLE_FONT: u32 = 15;
 const LEGEND_FONT: u32 = 15;
-const AXIS_FONT: u32 = 12;
+pub(crate) const AXIS_FONT: u32 = 12;
 /// The most opaque a payoff map gets (at its own peak): light enough that agents on top of
 /// it, and a second map overlapping it, stay visible.
-const MAP_ALPHA: f64 = 0.8;
+pub(crate) const MAP_ALPHA: f64 = 0.8;
 /// Legend entries after the groups: ungrouped, captured, the map's shading.
 const LEGEND_NOTES: usize = 3;
 
@@ -115,7 +115,7 @@ fn groups(snap: &RoundSnapshot) -> Vec<Group> {
 }
 
 /// Black or white, whichever reads better on `c` (by its perceived lightness).
-fn ink_on(c: RGBColor) -> RGBColor {
+pub(crate) fn ink_on(c: RGBColor) -> RGBColor {
     let RGBColor(r, g, b) = c;
     let luma = 0.299 * f64::from(r) + 0.587 * f64::from(g) + 0.114 * f64::from(b);
     if luma > 150.0 {
@@ -127,35 +127,35 @@ fn ink_on(c: RGBColor) -> RGBColor {
 
 /// Maps grid cells to pixels: square cells, y growing downwards as on the grid itself.
 #[derive(Clone, Copy)]
-struct Board {
-    left: i32,
-    top: i32,
-    cell: f64,
-    width: u32,
-    height: u32,
+pub(crate) struct Board {
+    pub(crate) left: i32,
+    pub(crate) top: i32,
+    pub(crate) cell: f64,
+    pub(crate) width: u32,
+    pub(crate) height: u32,
 }
 
 impl Board {
-    fn x(&self, gx: f64) -> i32 {
+    pub(crate) fn x(&self, gx: f64) -> i32 {
         self.left + (gx * self.cell).round() as i32
     }
-    fn y(&self, gy: f64) -> i32 {
+    pub(crate) fn y(&self, gy: f64) -> i32 {
         self.top + (gy * self.cell).round() as i32
     }
     /// The pixel rectangle of cell (x, y).
-    fn cell_rect(&self, x: i32, y: i32) -> [(i32, i32); 2] {
+    pub(crate) fn cell_rect(&self, x: i32, y: i32) -> [(i32, i32); 2] {
         [
             (self.x(f64::from(x)), self.y(f64::from(y))),
             (self.x(f64::from(x + 1)), self.y(f64::from(y + 1))),
         ]
     }
-    fn centre(&self, x: i32, y: i32) -> (i32, i32) {
+    pub(crate) fn centre(&self, x: i32, y: i32) -> (i32, i32) {
         (self.x(f64::from(x) + 0.5), self.y(f64::from(y) + 0.5))
     }
-    fn right(&self) -> i32 {
+    pub(crate) fn right(&self) -> i32 {
         self.x(f64::from(self.width))
     }
-    fn bottom(&self) -> i32 {
+    pub(crate) fn bottom(&self) -> i32 {
         self.y(f64::from(self.height))
     }
 }
@@ -387,7 +387,7 @@ fn title(
 
 /// The grid lines (every cell when cells are big enough to tell apart, every tenth darker),
 /// the obstacles, the border and cell numbers every ten cells.
-fn draw_grid(
+pub(crate) fn draw_grid(
     root: &DrawingArea<BitMapBackend, Shift>,
     board: &Board,
     scenario: &Scenario,

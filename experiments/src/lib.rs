@@ -2,6 +2,7 @@
 //! episodes with traces, the reference bound and the benchmarks. Every agent is still its own
 //! state machine; only the transport is a function call instead of DDS.
 
+pub mod animation;
 pub mod bench;
 pub mod bound;
 pub mod episode;
@@ -9,6 +10,7 @@ pub mod grouping;
 pub mod paired;
 pub mod paper;
 pub mod plots;
+pub mod render;
 pub mod stats;
 pub mod sweep;
 

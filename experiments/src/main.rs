@@ -127,6 +127,39 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Draw an episode from its trace: an animated GIF (--out) and/or PNG frames (--png).
+    Render {
+        /// The JSONL trace (docs/TRACE.md) of `run --trace` or of the multi-process world.
+        #[arg(long)]
+        trace: PathBuf,
+        /// The scenario the trace was run with (default: scenarios/<its name>.toml, or the
+        /// built-in paper setup). Coalitions and maps are recomputed from it and checked
+        /// against every position of the trace.
+        #[arg(long)]
+        scenario: Option<PathBuf>,
+        /// Write the animation here (GIF).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Write these ticks side by side here (PNG); see --ticks.
+        #[arg(long)]
+        png: Option<PathBuf>,
+        /// Ticks for --png: comma-separated numbers or `last` (default: four spread evenly).
+        #[arg(long)]
+        ticks: Option<String>,
+        /// Panels per row of --png.
+        #[arg(long, default_value_t = 4)]
+        columns: usize,
+        /// Shade the payoff map of this evader's group (default: the group with the most free
+        /// evaders).
+        #[arg(long, value_name = "ID")]
+        map_of_evader: Option<u32>,
+        /// Animation: draw every N-th tick (and the last).
+        #[arg(long, default_value_t = 1, value_name = "N")]
+        every: usize,
+        /// Animation: milliseconds a frame (the last is held 2 s).
+        #[arg(long, default_value_t = 200)]
+        delay_ms: u32,
+    },
     /// Measure the full experiment and each kernel; prints figures (docs/BENCHMARKS.md).
     #[command(allow_negative_numbers = true)]
     Bench {
@@ -510,6 +543,27 @@ fn run(command: Command) -> Result<(), ExitCode> {
             );
             Ok(())
         }
+        Command::Render {
+            trace,
+            scenario,
+            out,
+            png,
+            ticks,
+            columns,
+            map_of_evader,
+            every,
+            delay_ms,
+        } => render(RenderArgs {
+            trace,
+            scenario,
+            out,
+            png,
+            ticks,
+            columns,
+            map_of_evader,
+            every,
+            delay_ms,
+        }),
         Command::Bench {
             scenario,
             runs,
@@ -523,4 +577,79 @@ fn run(command: Command) -> Result<(), ExitCode> {
             })
         }
     }
+}
+
+struct RenderArgs {
+    trace: PathBuf,
+    scenario: Option<PathBuf>,
+    out: Option<PathBuf>,
+    png: Option<PathBuf>,
+    ticks: Option<String>,
+    columns: usize,
+    map_of_evader: Option<u32>,
+    every: usize,
+    delay_ms: u32,
+}
+
+fn render(a: RenderArgs) -> Result<(), ExitCode> {
+    use experiments::render::{film, parse_ticks, scenario_of, Reel, RenderError, Style, Trace};
+    let fail = |e: RenderError| {
+        if e.is_bad_input() {
+            usage_error(e)
+        } else {
+            eprintln!("experiments: {e}");
+            ExitCode::FAILURE
+        }
+    };
+    if a.out.is_none() && a.png.is_none() {
+        return Err(usage_error(
+            "render needs --out FILE.gif, --png FILE.png or both",
+        ));
+    }
+    if a.every == 0 {
+        return Err(usage_error("--every must be at least 1"));
+    }
+    if a.ticks.is_some() && a.png.is_none() {
+        return Err(usage_error(
+            "--ticks chooses the frames of --png; give --png too",
+        ));
+    }
+    for path in [&a.out, &a.png].into_iter().flatten() {
+        prepare_output(path)?;
+    }
+    let trace = Trace::read(&a.trace).map_err(fail)?;
+    let ticks = parse_ticks(a.ticks.as_deref(), trace.last_tick()).map_err(fail)?;
+    let scenario = scenario_of(&trace, a.scenario.as_deref()).map_err(fail)?;
+    if let Some(e) = a.map_of_evader {
+        if e >= scenario.agents.evaders {
+            return Err(usage_error(format!(
+                "--map-of-evader {e}: the scenario has evaders 0 to {}",
+                scenario.agents.evaders.saturating_sub(1)
+            )));
+        }
+    }
+    let film = film(&trace, &scenario).map_err(fail)?;
+    let style = Style {
+        map_of_evader: a.map_of_evader,
+    };
+    let reel = Reel::new(&trace, &film, &scenario, style);
+    if let Some(path) = &a.png {
+        reel.png(path, &ticks, a.columns).map_err(fail)?;
+        println!("wrote {} (ticks {ticks:?})", path.display());
+    }
+    if let Some(path) = &a.out {
+        let mut buffer = Vec::new();
+        reel.gif(&mut buffer, a.every, a.delay_ms).map_err(fail)?;
+        std::fs::write(path, &buffer).map_err(|e| {
+            eprintln!("experiments: cannot write {}: {e}", path.display());
+            ExitCode::FAILURE
+        })?;
+        println!(
+            "wrote {} ({} ticks, {} KiB)",
+            path.display(),
+            trace.ticks.len(),
+            buffer.len() / 1024
+        );
+    }
+    Ok(())
 }
