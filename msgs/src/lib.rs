@@ -8,7 +8,11 @@ pub mod idl;
 pub mod topics;
 
 /// Implemented by every generated message: its ROS type name and its fields as declared.
+/// Messages of other packages (the standard types of `ros_std_msgs`) implement it too, with
+/// their own [`RosMessage::PACKAGE`], so that the nodes create topics for them the same way.
 pub trait RosMessage {
+    /// The ROS 2 package the type belongs to.
+    const PACKAGE: &'static str = PACKAGE;
     /// The bare type name, e.g. `WorldState`.
     const TYPE_NAME: &'static str;
     /// `(field name, ROS type)` in declaration order; arrays end in `[]`.
@@ -16,7 +20,7 @@ pub trait RosMessage {
 
     /// The fully qualified ROS 2 name, e.g. `pursuit_msgs/msg/WorldState`.
     fn ros_type_name() -> String {
-        format!("{PACKAGE}/msg/{}", Self::TYPE_NAME)
+        format!("{}/msg/{}", Self::PACKAGE, Self::TYPE_NAME)
     }
 }
 
