@@ -9,7 +9,7 @@ use crate::params::ParamTable;
 use crate::qos::profile;
 use crate::ros_args::NodeArgs;
 use pursuit_msgs::topics::Topic;
-use pursuit_msgs::{RosMessage, PACKAGE};
+use pursuit_msgs::RosMessage;
 use ros2_client::dds::rustdds::DomainParticipantBuilder;
 use ros2_client::log::Log;
 use ros2_client::{
@@ -165,7 +165,7 @@ impl RosNode {
         &self,
         topic: &Topic,
     ) -> Result<ros2_client::dds::rustdds::Topic, NodeError> {
-        if M::TYPE_NAME != topic.type_name {
+        if M::PACKAGE != topic.package || M::TYPE_NAME != topic.type_name {
             return Err(NodeError::TypeMismatch {
                 topic: topic.name,
                 expected: topic.type_name,
@@ -180,7 +180,7 @@ impl RosNode {
         self.node
             .create_topic(
                 &name,
-                MessageTypeName::new(PACKAGE, M::TYPE_NAME),
+                MessageTypeName::new(M::PACKAGE, M::TYPE_NAME),
                 &profile(&topic.qos),
             )
             .map_err(|e| NodeError::Dds(format!("cannot create topic {fqn}: {e}")))
