@@ -27,11 +27,14 @@ pub struct Qos {
     pub depth: i32,
 }
 
-/// One topic: its name (relative, so a node namespace applies), type, QoS, publishers and
-/// subscribers (for documentation and the graph checks).
+/// One topic: its name (relative, so a node namespace applies), type (package and name), QoS,
+/// publishers and subscribers (for documentation and the graph checks).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Topic {
     pub name: &'static str,
+    /// The type's package: `pursuit_msgs` for the protocol, a standard package for the
+    /// visualization topics.
+    pub package: &'static str,
     pub type_name: &'static str,
     pub qos: Qos,
     pub publishers: &'static str,
@@ -76,6 +79,7 @@ const LATCHED_QOS: Qos = Qos {
 
 pub const HELLO: Topic = Topic {
     name: "pursuit/hello",
+    package: crate::PACKAGE,
     type_name: "Hello",
     qos: MANY_QOS,
     publishers: "organizer, pursuers, evaders",
@@ -83,6 +87,7 @@ pub const HELLO: Topic = Topic {
 };
 pub const WORLD_STATE: Topic = Topic {
     name: "pursuit/world_state",
+    package: crate::PACKAGE,
     type_name: "WorldState",
     qos: TICK_QOS,
     publishers: "world",
@@ -90,6 +95,7 @@ pub const WORLD_STATE: Topic = Topic {
 };
 pub const MOVES: Topic = Topic {
     name: "pursuit/moves",
+    package: crate::PACKAGE,
     type_name: "Move",
     qos: MOVES_QOS,
     publishers: "pursuers, evaders",
@@ -97,6 +103,7 @@ pub const MOVES: Topic = Topic {
 };
 pub const INQUIRY: Topic = Topic {
     name: "coalition/inquiry",
+    package: crate::PACKAGE,
     type_name: "CoalitionInquiry",
     qos: STATE_QOS,
     publishers: "organizer",
@@ -104,6 +111,7 @@ pub const INQUIRY: Topic = Topic {
 };
 pub const RESPONSE: Topic = Topic {
     name: "coalition/response",
+    package: crate::PACKAGE,
     type_name: "InquiryResponse",
     qos: MANY_QOS,
     publishers: "pursuers",
@@ -111,6 +119,7 @@ pub const RESPONSE: Topic = Topic {
 };
 pub const ASSIGNMENT: Topic = Topic {
     name: "coalition/assignment",
+    package: crate::PACKAGE,
     type_name: "CoalitionAssignment",
     qos: STATE_QOS,
     publishers: "organizer",
@@ -118,6 +127,7 @@ pub const ASSIGNMENT: Topic = Topic {
 };
 pub const PAYOFF_MAP: Topic = Topic {
     name: "coalition/payoff_map",
+    package: crate::PACKAGE,
     type_name: "PayoffMap",
     qos: MANY_QOS,
     publishers: "organizer",
@@ -125,6 +135,7 @@ pub const PAYOFF_MAP: Topic = Topic {
 };
 pub const OUTCOME: Topic = Topic {
     name: "coalition/outcome",
+    package: crate::PACKAGE,
     type_name: "CoalitionOutcome",
     qos: STATE_QOS,
     publishers: "organizer",
@@ -132,11 +143,66 @@ pub const OUTCOME: Topic = Topic {
 };
 pub const RESULT: Topic = Topic {
     name: "pursuit/result",
+    package: crate::PACKAGE,
     type_name: "EpisodeResult",
     qos: LATCHED_QOS,
     publishers: "world",
     subscribers: "organizer, pursuers, evaders",
 };
+
+/// The visualizer's topics keep their last sample for late joiners (RViz's map display asks
+/// for transient local by default, and a reader that asks more than the writer offers never
+/// matches); a transient-local writer serves volatile readers too.
+const VIZ_QOS: Qos = Qos {
+    reliability: Reliability::Reliable,
+    durability: Durability::TransientLocal,
+    depth: 1,
+};
+
+pub const MARKERS: Topic = Topic {
+    name: "pursuit/markers",
+    package: "visualization_msgs",
+    type_name: "MarkerArray",
+    qos: VIZ_QOS,
+    publishers: "visualizer",
+    subscribers: "RViz, Foxglove",
+};
+pub const MAP: Topic = Topic {
+    name: "pursuit/map",
+    package: "nav_msgs",
+    type_name: "OccupancyGrid",
+    qos: VIZ_QOS,
+    publishers: "visualizer",
+    subscribers: "RViz, Foxglove",
+};
+/// One topic per group: [`payoff_grid_name`] gives group k's name (`pursuit/payoff/group_k`).
+pub const PAYOFF_GRID: Topic = Topic {
+    name: "pursuit/payoff/group_<k>",
+    package: "nav_msgs",
+    type_name: "OccupancyGrid",
+    qos: VIZ_QOS,
+    publishers: "visualizer",
+    subscribers: "RViz, Foxglove",
+};
+/// Absolute: tf2 listens on `/tf_static` whatever the namespace. Depth 1 would drop an
+/// earlier transform of another broadcaster, but the visualizer sends one message holding
+/// every transform it has, as tf2's static broadcaster does.
+pub const TF_STATIC: Topic = Topic {
+    name: "/tf_static",
+    package: "tf2_msgs",
+    type_name: "TFMessage",
+    qos: VIZ_QOS,
+    publishers: "visualizer",
+    subscribers: "RViz, Foxglove",
+};
+
+/// The name of group `group`'s payoff grid topic.
+pub fn payoff_grid_name(group: u32) -> String {
+    PAYOFF_GRID.name.replace("<k>", &group.to_string())
+}
+
+/// The visualizer's topics (docs/PROTOCOL.md, "Visualization"), apart from the protocol's.
+pub const VIZ: &[Topic] = &[MARKERS, MAP, PAYOFF_GRID, TF_STATIC];
 
 /// All topics, in the order the docs list them.
 pub const ALL: &[Topic] = &[
@@ -153,10 +219,19 @@ pub const ALL: &[Topic] = &[
 
 /// The topic table as docs/PROTOCOL.md shows it (a test keeps the two equal).
 pub fn markdown_table() -> String {
+    table(ALL)
+}
+
+/// The visualizer's topic table as docs/PROTOCOL.md shows it.
+pub fn viz_markdown_table() -> String {
+    table(VIZ)
+}
+
+fn table(topics: &[Topic]) -> String {
     let mut s = String::from(
         "| topic | type | QoS | published by | subscribed by |\n|---|---|---|---|---|\n",
     );
-    for t in ALL {
+    for t in topics {
         let rel = match t.qos.reliability {
             Reliability::Reliable => "reliable",
             Reliability::BestEffort => "best effort",
@@ -166,8 +241,13 @@ pub fn markdown_table() -> String {
             Durability::TransientLocal => "transient local",
         };
         s.push_str(&format!(
-            "| `/{}` | `pursuit_msgs/msg/{}` | {rel}, {dur}, keep last {} | {} | {} |\n",
-            t.name, t.type_name, t.qos.depth, t.publishers, t.subscribers
+            "| `/{}` | `{}/msg/{}` | {rel}, {dur}, keep last {} | {} | {} |\n",
+            t.name.trim_start_matches('/'),
+            t.package,
+            t.type_name,
+            t.qos.depth,
+            t.publishers,
+            t.subscribers
         ));
     }
     s

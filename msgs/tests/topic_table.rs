@@ -10,7 +10,13 @@ fn protocol_doc_lists_the_topic_table() {
         doc.contains(&table),
         "docs/PROTOCOL.md must contain exactly:\n{table}"
     );
+    let viz = pursuit_msgs::topics::viz_markdown_table();
+    assert!(
+        doc.contains(&viz),
+        "docs/PROTOCOL.md must contain exactly:\n{viz}"
+    );
     for t in pursuit_msgs::topics::ALL {
+        assert_eq!(t.package, pursuit_msgs::PACKAGE, "{}", t.name);
         assert!(
             pursuit_msgs::MESSAGE_FILES
                 .iter()
