@@ -29,7 +29,7 @@ use pursuit_msgs::{
     CoalitionAssignment, CoalitionInquiry, CoalitionOutcome, InquiryResponse, Move, PayoffMap,
     WorldState,
 };
-use world::scenario::{BlockedMove, CaptureStep, MapUse, Split};
+use world::scenario::{BlockedMove, CaptureStep, MapUse};
 use world::schedule::{round_due, RoundClock};
 use world::{Action, Cell, Grid, Scenario, StateView};
 
@@ -418,18 +418,7 @@ impl PursuerMachine {
             .coalitions
             .iter()
             .find(|c| c.pursuer_ids.contains(&self.id));
-        let split = coalition.map(|c| {
-            let t = match (cfg.map_use, cfg.split) {
-                (MapUse::Whole, _) => targets::nearest_targets(view, &c.pursuer_ids, &c.evader_ids),
-                (MapUse::Split, Split::ClosestPairs) => {
-                    targets::targets(view, &c.pursuer_ids, &c.evader_ids)
-                }
-                (MapUse::Split, Split::Bottleneck) => {
-                    targets::bottleneck_targets(view, &c.pursuer_ids, &c.evader_ids)
-                }
-            };
-            (c, t)
-        });
+        let split = coalition.map(|c| (c, targets::of_coalition(view, cfg, c)));
         let target = split.as_ref().and_then(|(c, t)| {
             let k = c.pursuer_ids.iter().position(|&p| p == self.id)?;
             let e = view.evaders.get(t[k]? as usize)?;

@@ -2,8 +2,23 @@
 //! pursuers; the pursuers divide the evaders among themselves, each by the same rule on the
 //! same state, so they agree without a message.
 
+use pursuit_msgs::Coalition;
 use world::assignment::{bottleneck_assignment, Demand};
+use world::scenario::{MapUse, PursuerConfig, Split};
 use world::{Cell, EvaderView, StateView, Surroundings};
+
+/// Each coalition member's target evader, in `c.pursuer_ids` order, by the rule the scenario
+/// sets (`pursuer.map_use` and `pursuer.split`): what every member computes for itself, and
+/// what the visualizer draws.
+pub fn of_coalition(view: &StateView, cfg: &PursuerConfig, c: &Coalition) -> Vec<Option<u32>> {
+    match (cfg.map_use, cfg.split) {
+        (MapUse::Whole, _) => nearest_targets(view, &c.pursuer_ids, &c.evader_ids),
+        (MapUse::Split, Split::ClosestPairs) => targets(view, &c.pursuer_ids, &c.evader_ids),
+        (MapUse::Split, Split::Bottleneck) => {
+            bottleneck_targets(view, &c.pursuer_ids, &c.evader_ids)
+        }
+    }
+}
 
 /// The group's live evader nearest to `from` (Manhattan), ties to the lowest id.
 pub fn nearest_evader(view: &StateView, evaders: &[u32], from: Cell) -> Option<(EvaderView, u32)> {
