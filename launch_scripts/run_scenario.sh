@@ -11,6 +11,11 @@
 #   --deadline-ms MS     per-tick deadline of the world (default: the binaries' 2000)
 #   --join-timeout-s S   how long the nodes wait for each other at the start (default: 60)
 #   --log-dir DIR        one log file per node (default: a new directory under /tmp)
+#   --viz                also start the visualizer node, which publishes the episode for RViz2
+#                        and Foxglove (/pursuit/markers, /pursuit/map, /pursuit/payoff/group_<k>,
+#                        /tf_static; rviz/pursuit.rviz, docs/RUNNING.md)
+#   --viz-linger S       the visualizer stays S seconds after the result (default 0), still
+#                        serving the last picture to viewers; the script waits for it
 #   --netns              run every process in a private network namespace (root only), so no
 #                        DDS traffic leaves this machine; the namespace is deleted at the end
 #   --debug              use the debug build instead of the release build
@@ -32,9 +37,10 @@ die() {
 }
 
 SCENARIO="" CASE="" SEED="" RESULT="" TRACE="" DEADLINE="" JOIN="" LOG_DIR="" NETNS=0 PROFILE=release
+VIZ=0 VIZ_LINGER=""
 while (($#)); do
   case "$1" in
-  --scenario | --case | --seed | --result | --trace | --deadline-ms | --join-timeout-s | --log-dir)
+  --scenario | --case | --seed | --result | --trace | --deadline-ms | --join-timeout-s | --log-dir | --viz-linger)
     (($# >= 2)) || die "$1 needs a value"
     case "$1" in
     --scenario) SCENARIO="$2" ;;
@@ -45,10 +51,12 @@ while (($#)); do
     --deadline-ms) DEADLINE="$2" ;;
     --join-timeout-s) JOIN="$2" ;;
     --log-dir) LOG_DIR="$2" ;;
+    --viz-linger) VIZ=1 && VIZ_LINGER="$2" ;;
     esac
     shift 2
     ;;
   --netns) NETNS=1 && shift ;;
+  --viz) VIZ=1 && shift ;;
   --debug) PROFILE=debug && shift ;;
   -h | --help) usage && exit 0 ;;
   *) die "unknown option $1 (see --help)" ;;
@@ -56,6 +64,8 @@ while (($#)); do
 done
 [[ -z "$SCENARIO" || -f "$SCENARIO" ]] || die "no scenario file $SCENARIO"
 [[ -z "$SEED" || "$SEED" =~ ^[0-9]+$ ]] || die "--seed must be a non-negative integer"
+[[ -z "$VIZ_LINGER" || "$VIZ_LINGER" =~ ^[0-9]+(\.[0-9]+)?$ ]] || die "--viz-linger must be a number of seconds"
+((VIZ)) && BINS+=(visualizer)
 if ((NETNS)) && [[ "$(id -u)" != 0 ]]; then
   die "--netns needs root (ip netns); run as root or without --netns"
 fi
@@ -70,7 +80,7 @@ needs_build() {
   done
   # Any source, manifest or message definition newer than the oldest binary.
   newest="$(cd "$REPO" && find Cargo.toml Cargo.lock msgs world organizer pursuer evader nodes \
-    ros_node \( -name '*.rs' -o -name '*.toml' -o -name '*.msg' \) \
+    ros_node ros_std_msgs viz \( -name '*.rs' -o -name '*.toml' -o -name '*.msg' \) \
     -newer "$BIN_DIR/$(oldest_bin)" -print -quit 2>/dev/null)"
   [[ -n "$newest" ]]
 }
@@ -155,6 +165,13 @@ start() { # start NAME CMD...: runs CMD in the background, its stderr and stdout
 }
 
 printf 'run_scenario.sh: %s pursuers, %s evaders; logs in %s\n' "$PURSUERS" "$EVADERS" "$LOG_DIR" >&2
+# The visualizer first, so that it is listening by the first state and the first round.
+if ((VIZ)); then
+  VIZ_ARGS=()
+  [[ -n "$VIZ_LINGER" ]] && VIZ_ARGS+=(--linger-s "$VIZ_LINGER")
+  start visualizer "$BIN_DIR/visualizer" "${COMMON[@]}" "${VIZ_ARGS[@]}"
+  VIZ_PID="${CHILDREN[-1]}"
+fi
 # The world's log is also followed on stderr (its progress lines).
 "${PREFIX[@]}" "$BIN_DIR/world" "${COMMON[@]}" "${WORLD_ARGS[@]}" 2> >(tee "$LOG_DIR/world.log" >&2) &
 WORLD_PID=$!
@@ -169,10 +186,17 @@ if ((STATUS == 0)); then
   # The agents exit on the final state; give them a moment before the cleanup stops them.
   for ((i = 0; i < 20; i++)); do
     alive=0
-    for pid in "${CHILDREN[@]:1}"; do kill -0 "$pid" 2>/dev/null && alive=1; done
+    for pid in "${CHILDREN[@]}"; do
+      [[ "$pid" == "$WORLD_PID" || "$pid" == "${VIZ_PID:-}" ]] && continue
+      kill -0 "$pid" 2>/dev/null && alive=1
+    done
     ((alive)) || break
     sleep 0.1
   done
+  if ((VIZ)) && [[ -n "$VIZ_LINGER" ]]; then
+    printf 'run_scenario.sh: the visualizer stays %s s\n' "$VIZ_LINGER" >&2
+    wait "$VIZ_PID"
+  fi
   cat "$RESULT"
 else
   printf 'run_scenario.sh: the world exited with status %s; node logs in %s\n' "$STATUS" "$LOG_DIR" >&2
