@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Runs one episode as separate ROS 2 processes: the world, the organizer, one pursuer per
-# pursuer and one evader per evader of the scenario, each a node of its own over DDS.
+# Runs one episode as ROS 2 nodes over DDS: the world, the organizer, and a node per pursuer and
+# per evader of the scenario. By default each node is a process of its own (the paper's shape).
 #
 # Usage: launch_scripts/run_scenario.sh [OPTIONS]
 #   --scenario FILE      scenario (TOML); default: the paper's setup built into the binaries
@@ -10,11 +10,19 @@
 #   --trace TRACE.jsonl  where the world writes the trace (default: none)
 #   --deadline-ms MS     per-tick deadline of the world (default: the binaries' 2000)
 #   --join-timeout-s S   how long the nodes wait for each other at the start (default: 60)
-#   --log-dir DIR        one log file per node (default: a new directory under /tmp)
+#   --layout L           process (default: one process per node), composed (one process for
+#                        all pursuers and one for all evaders, a node each on one DDS
+#                        participant) or all-in-one (the world's process hosts every node)
+#   --log-dir DIR        one log file per process (default: a new directory under /tmp)
 #   --record DIR         record every topic and /rosout into the rosbag2 bag DIR (a new
-#                        directory): the recorder starts first, then the other nodes, and the
-#                        world once the recorder has matched them; it stops a second after
-#                        the result (docs/BAGS.md)
+#                        directory): the recorder starts first, then the nodes, and the world
+#                        holds the episode until the recorder has matched every node's
+#                        writers; it stops a second after the result (docs/BAGS.md)
+#   --viz                also start the visualizer node, which publishes the episode for RViz2
+#                        and Foxglove (/pursuit/markers, /pursuit/map, /pursuit/payoff/group_<k>,
+#                        /tf_static; rviz/pursuit.rviz, docs/RUNNING.md)
+#   --viz-linger S       the visualizer stays S seconds after the result (default 0), still
+#                        serving the last picture to viewers; the script waits for it
 #   --netns              run every process in a private network namespace (root only), so no
 #                        DDS traffic leaves this machine; the namespace is deleted at the end
 #   --debug              use the debug build instead of the release build
@@ -35,10 +43,11 @@ die() {
   exit 2
 }
 
-SCENARIO="" CASE="" SEED="" RESULT="" TRACE="" DEADLINE="" JOIN="" LOG_DIR="" RECORD="" NETNS=0 PROFILE=release
+SCENARIO="" CASE="" SEED="" RESULT="" TRACE="" DEADLINE="" JOIN="" LOG_DIR="" NETNS=0 PROFILE=release
+LAYOUT=process VIZ=0 VIZ_LINGER="" RECORD=""
 while (($#)); do
   case "$1" in
-  --scenario | --case | --seed | --result | --trace | --deadline-ms | --join-timeout-s | --log-dir | --record)
+  --scenario | --case | --seed | --result | --trace | --deadline-ms | --join-timeout-s | --log-dir | --layout | --viz-linger | --record)
     (($# >= 2)) || die "$1 needs a value"
     case "$1" in
     --scenario) SCENARIO="$2" ;;
@@ -49,11 +58,14 @@ while (($#)); do
     --deadline-ms) DEADLINE="$2" ;;
     --join-timeout-s) JOIN="$2" ;;
     --log-dir) LOG_DIR="$2" ;;
+    --layout) LAYOUT="$2" ;;
+    --viz-linger) VIZ=1 && VIZ_LINGER="$2" ;;
     --record) RECORD="$2" ;;
     esac
     shift 2
     ;;
   --netns) NETNS=1 && shift ;;
+  --viz) VIZ=1 && shift ;;
   --debug) PROFILE=debug && shift ;;
   -h | --help) usage && exit 0 ;;
   *) die "unknown option $1 (see --help)" ;;
@@ -61,8 +73,13 @@ while (($#)); do
 done
 [[ -z "$SCENARIO" || -f "$SCENARIO" ]] || die "no scenario file $SCENARIO"
 [[ -z "$SEED" || "$SEED" =~ ^[0-9]+$ ]] || die "--seed must be a non-negative integer"
-if [[ -n "$RECORD" && -e "$RECORD" && -n "$(ls -A "$RECORD" 2>/dev/null)" ]]; then
-  die "--record $RECORD exists and is not empty; a bag is written into a new directory"
+[[ "$LAYOUT" =~ ^(process|composed|all-in-one)$ ]] || die "--layout must be process, composed or all-in-one"
+[[ -z "$VIZ_LINGER" || "$VIZ_LINGER" =~ ^[0-9]+(\.[0-9]+)?$ ]] || die "--viz-linger must be a number of seconds"
+((VIZ)) && BINS+=(visualizer)
+if [[ -n "$RECORD" ]]; then
+  [[ -e "$RECORD" && -n "$(ls -A "$RECORD" 2>/dev/null)" ]] &&
+    die "--record $RECORD exists and is not empty; a bag is written into a new directory"
+  BINS+=(recorder)
 fi
 if ((NETNS)) && [[ "$(id -u)" != 0 ]]; then
   die "--netns needs root (ip netns); run as root or without --netns"
@@ -78,7 +95,7 @@ needs_build() {
   done
   # Any source, manifest or message definition newer than the oldest binary.
   newest="$(cd "$REPO" && find Cargo.toml Cargo.lock msgs world organizer pursuer evader nodes \
-    ros_node \( -name '*.rs' -o -name '*.toml' -o -name '*.msg' \) \
+    ros_node ros_std_msgs viz bag \( -name '*.rs' -o -name '*.toml' -o -name '*.msg' \) \
     -newer "$BIN_DIR/$(oldest_bin)" -print -quit 2>/dev/null)"
   [[ -n "$newest" ]]
 }
@@ -88,15 +105,6 @@ if needs_build; then
   build=(cargo build --manifest-path "$REPO/Cargo.toml" -p pursuit_nodes)
   [[ "$PROFILE" == release ]] && build+=(--release)
   for b in "${BINS[@]}"; do build+=(--bin "$b"); done
-  "${build[@]}" >&2 || die "build failed"
-fi
-# The recorder is its own package (pursuit_recorder), built only for --record.
-if [[ -n "$RECORD" ]] && { [[ ! -x "$BIN_DIR/recorder" ]] ||
-  [[ -n "$(cd "$REPO" && find Cargo.toml Cargo.lock msgs world bag recorder ros_node \( -name '*.rs' -o -name '*.toml' -o -name '*.msg' \) \
-    -newer "$BIN_DIR/recorder" -print -quit 2>/dev/null)" ]]; }; then
-  printf 'run_scenario.sh: building the recorder (%s)\n' "$PROFILE" >&2
-  build=(cargo build --manifest-path "$REPO/Cargo.toml" -p pursuit_recorder --bin recorder)
-  [[ "$PROFILE" == release ]] && build+=(--release)
   "${build[@]}" >&2 || die "build failed"
 fi
 
@@ -118,8 +126,15 @@ else
   mkdir -p "$LOG_DIR" || die "cannot create $LOG_DIR"
 fi
 [[ -n "$RESULT" ]] || RESULT="$LOG_DIR/result.json"
-WORLD_ARGS=(--result "$RESULT")
+WORLD_ARGS=(--result "$RESULT" --layout "$LAYOUT")
 [[ -n "$TRACE" ]] && WORLD_ARGS+=(--trace "$TRACE")
+if [[ -n "$RECORD" ]]; then
+  # The world holds the episode (its nodes and endpoints up, nothing sent) until the recorder
+  # has matched the writers of every node, whichever process hosts them: with all-in-one the
+  # world's own process hosts them all, so it cannot simply start after the match.
+  rm -f "$LOG_DIR/recorder.ready" "$LOG_DIR/recorder.matched"
+  WORLD_ARGS+=(--hold-until "$LOG_DIR/recorder.matched")
+fi
 
 # --- children and cleanup ----------------------------------------------------------------
 # Each child runs in its own process group (job control), so stopping a group also stops
@@ -174,18 +189,10 @@ start() { # start NAME CMD...: runs CMD in the background, its stderr and stdout
 printf 'run_scenario.sh: %s pursuers, %s evaders; logs in %s\n' "$PURSUERS" "$EVADERS" "$LOG_DIR" >&2
 RECORDER_PID=""
 if [[ -n "$RECORD" ]]; then
-  # The recorder is given the episode's scenario, case and seed (not the nodes' timing flags)
-  # and must listen before anything of the episode is sent: it starts first, then the
-  # organizer and the agents, and the world only once the recorder has matched their writers
-  # (its matched file). A participant that discovers the others late would otherwise miss
-  # what they sent before (at a simultaneous start of 45, discovery of one pair can lag by
-  # RustDDS's 10 s announcement period).
+  # The recorder is given the episode's scenario, case and seed and listens before any node
+  # starts (a participant that discovers the others late would miss what they sent before).
   REC_ARGS=(--output "$RECORD" --ready-file "$LOG_DIR/recorder.ready" --matched-file "$LOG_DIR/recorder.matched")
-  for ((i = 0; i < ${#COMMON[@]}; i += 2)); do
-    case "${COMMON[i]}" in --scenario | --case | --seed) REC_ARGS+=("${COMMON[i]}" "${COMMON[i + 1]}") ;; esac
-  done
-  rm -f "$LOG_DIR/recorder.ready" "$LOG_DIR/recorder.matched"
-  start recorder "$BIN_DIR/recorder" "${REC_ARGS[@]}"
+  start recorder "$BIN_DIR/recorder" "${COMMON[@]}" "${REC_ARGS[@]}"
   RECORDER_PID="${CHILDREN[-1]}"
   for ((i = 0; i < 300; i++)); do
     [[ -f "$LOG_DIR/recorder.ready" ]] && break
@@ -195,27 +202,30 @@ if [[ -n "$RECORD" ]]; then
   [[ -f "$LOG_DIR/recorder.ready" ]] || die "the recorder was not ready after 30 s (log: $LOG_DIR/recorder.log)"
   printf 'run_scenario.sh: recording into %s\n' "$RECORD" >&2
 fi
-start_world() {
-  # The world's log is also followed on stderr (its progress lines).
-  "${PREFIX[@]}" "$BIN_DIR/world" "${COMMON[@]}" "${WORLD_ARGS[@]}" 2> >(tee "$LOG_DIR/world.log" >&2) &
-  WORLD_PID=$!
-  CHILDREN+=("$WORLD_PID")
-}
-[[ -z "$RECORDER_PID" ]] && start_world
-start organizer "$BIN_DIR/organizer" "${COMMON[@]}"
-for ((i = 0; i < PURSUERS; i++)); do start "pursuer_$i" "$BIN_DIR/pursuer" --id "$i" "${COMMON[@]}"; done
-for ((i = 0; i < EVADERS; i++)); do start "evader_$i" "$BIN_DIR/evader" --id "$i" "${COMMON[@]}"; done
-if [[ -n "$RECORDER_PID" ]]; then
-  # The agents wait for the world (their join timeout); 30 s covers a late discovery.
-  for ((i = 0; i < 300; i++)); do
-    [[ -f "$LOG_DIR/recorder.matched" ]] && break
-    kill -0 "$RECORDER_PID" 2>/dev/null || die "the recorder exited: $(tail -n1 "$LOG_DIR/recorder.log")"
-    sleep 0.1
-  done
-  [[ -f "$LOG_DIR/recorder.matched" ]] ||
-    printf 'run_scenario.sh: warning: the recorder has not matched every node after 30 s; the bag may miss what they send first\n' >&2
-  start_world
+# The visualizer first, so that it is listening by the first state and the first round.
+if ((VIZ)); then
+  VIZ_ARGS=()
+  [[ -n "$VIZ_LINGER" ]] && VIZ_ARGS+=(--linger-s "$VIZ_LINGER")
+  start visualizer "$BIN_DIR/visualizer" "${COMMON[@]}" "${VIZ_ARGS[@]}"
+  VIZ_PID="${CHILDREN[-1]}"
 fi
+# The world's log is also followed on stderr (its progress lines).
+"${PREFIX[@]}" "$BIN_DIR/world" "${COMMON[@]}" "${WORLD_ARGS[@]}" 2> >(tee "$LOG_DIR/world.log" >&2) &
+WORLD_PID=$!
+CHILDREN+=("$WORLD_PID")
+case "$LAYOUT" in
+process)
+  start organizer "$BIN_DIR/organizer" "${COMMON[@]}"
+  for ((i = 0; i < PURSUERS; i++)); do start "pursuer_$i" "$BIN_DIR/pursuer" --id "$i" "${COMMON[@]}"; done
+  for ((i = 0; i < EVADERS; i++)); do start "evader_$i" "$BIN_DIR/evader" --id "$i" "${COMMON[@]}"; done
+  ;;
+composed)
+  start organizer "$BIN_DIR/organizer" "${COMMON[@]}"
+  ((PURSUERS > 0)) && start pursuers "$BIN_DIR/pursuer" --ids "0-$((PURSUERS - 1))" "${COMMON[@]}"
+  ((EVADERS > 0)) && start evaders "$BIN_DIR/evader" --ids "0-$((EVADERS - 1))" "${COMMON[@]}"
+  ;;
+all-in-one) ;; # the world's process hosts them all
+esac
 
 wait "$WORLD_PID"
 STATUS=$?
@@ -241,10 +251,17 @@ if ((STATUS == 0)); then
   # The agents exit on the final state; give them a moment before the cleanup stops them.
   for ((i = 0; i < 20; i++)); do
     alive=0
-    for pid in "${CHILDREN[@]:1}"; do kill -0 "$pid" 2>/dev/null && alive=1; done
+    for pid in "${CHILDREN[@]}"; do
+      [[ "$pid" == "$WORLD_PID" || "$pid" == "${VIZ_PID:-}" || "$pid" == "$RECORDER_PID" ]] && continue
+      kill -0 "$pid" 2>/dev/null && alive=1
+    done
     ((alive)) || break
     sleep 0.1
   done
+  if ((VIZ)) && [[ -n "$VIZ_LINGER" ]]; then
+    printf 'run_scenario.sh: the visualizer stays %s s\n' "$VIZ_LINGER" >&2
+    wait "$VIZ_PID"
+  fi
   cat "$RESULT"
 else
   printf 'run_scenario.sh: the world exited with status %s; node logs in %s\n' "$STATUS" "$LOG_DIR" >&2

@@ -3,8 +3,9 @@
 //! A bag is a directory with `metadata.yaml` (rosbag2_bagfile_information version 9, storage
 //! `mcap`) and one MCAP file in rosbag2's layout, so `ros2 bag info` / `ros2 bag play`
 //! (Jazzy, Kilted), rosbags and the MCAP tools read it. The recorder and player binaries
-//! (`pursuit_recorder`) move messages between DDS and this crate; `experiments replay` reads
-//! bags with it alone. docs/BAGS.md describes the format and the tools.
+//! (`recorder` and `bag_play` of `pursuit_nodes`) move messages between DDS and this crate;
+//! `experiments replay` reads bags with it alone. docs/BAGS.md describes the format and the
+//! tools.
 
 pub mod cdr;
 pub mod definitions;

@@ -3,8 +3,7 @@
 
 use crate::definitions::type_hash;
 use crate::qos::OfferedQos;
-use pursuit_msgs::topics::{Durability, Reliability, Topic};
-use pursuit_msgs::PACKAGE;
+use pursuit_msgs::topics::{Durability, Qos, Reliability, Topic};
 use std::time::Duration;
 
 /// One topic as the bag describes it.
@@ -24,6 +23,11 @@ pub const ROSOUT: &str = "/rosout";
 /// Its type.
 pub const ROSOUT_TYPE: &str = "rcl_interfaces/msg/Log";
 
+/// A table topic's type as a bag names it: `pkg/msg/Type`.
+pub fn type_of(topic: &Topic) -> String {
+    format!("{}/msg/{}", topic.package, topic.type_name)
+}
+
 /// What every ros2-client node's /rosout writer offers (`builtin_topics::rosout::QOS`):
 /// reliable, transient local, keep last 1, samples live 10 s. rclcpp's differs only in depth.
 pub const ROSOUT_QOS: OfferedQos = OfferedQos {
@@ -34,14 +38,19 @@ pub const ROSOUT_QOS: OfferedQos = OfferedQos {
 };
 
 impl BagTopic {
-    /// A topic of the table under its resolved name (namespace and remapping applied).
+    /// A topic of the table under its resolved name (namespace and remapping applied; for
+    /// the visualizer's payoff grids, the group's own topic).
     pub fn from_table(topic: &Topic, resolved_name: &str) -> BagTopic {
-        let type_name = format!("{PACKAGE}/msg/{}", topic.type_name);
+        BagTopic::new(resolved_name, &type_of(topic), &topic.qos)
+    }
+
+    /// A topic of type `type_name` (`pkg/msg/Type`) whose publishers offer `qos`.
+    pub fn new(name: &str, type_name: &str, qos: &Qos) -> BagTopic {
         BagTopic {
-            name: resolved_name.to_string(),
-            type_hash: type_hash(&type_name),
-            type_name,
-            offered_qos: vec![(&topic.qos).into()],
+            name: name.to_string(),
+            type_hash: type_hash(type_name),
+            type_name: type_name.to_string(),
+            offered_qos: vec![qos.into()],
         }
     }
 

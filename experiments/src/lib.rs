@@ -2,13 +2,16 @@
 //! episodes with traces, the reference bound and the benchmarks. Every agent is still its own
 //! state machine; only the transport is a function call instead of DDS.
 
+pub mod animation;
 pub mod bench;
 pub mod bound;
 pub mod episode;
 pub mod grouping;
+pub mod network;
 pub mod paired;
 pub mod paper;
 pub mod plots;
+pub mod render;
 pub mod replay;
 pub mod stats;
 pub mod sweep;

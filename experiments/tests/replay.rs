@@ -2,19 +2,23 @@
 //! episode publishes, written as a recorder writes them, replay to the episode's own result and
 //! trace; a bag whose states and result disagree, or that is not a bag, is refused in one line.
 
-use experiments::episode::{run_episode_observed, Observer};
+use experiments::episode::run_episode_observed;
+use experiments::network::{Observer, Role};
 use experiments::replay::{replay, ReplayError};
 use pursuit_bag::episode::{ScenarioRecord, SCENARIO_RECORD};
 use pursuit_bag::{cdr, Bag, BagOptions, BagTopic, BagWriter};
-use pursuit_msgs::{topics, EpisodeResult as ResultMsg, WorldState};
+use pursuit_msgs::{topics, EpisodeResult as ResultMsg, Message, WorldState};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use world::{Case, Scenario, WorldMachine};
 
+/// Every state the world publishes (the final one repeated, as it goes out).
 struct States(Vec<WorldState>);
 impl Observer for States {
-    fn on_world_state(&mut self, state: &WorldState) {
-        self.0.push(state.clone());
+    fn on_publish(&mut self, _from: Role, message: &Message) {
+        if let Message::WorldState(state) = message {
+            self.0.push(state.clone());
+        }
     }
 }
 
@@ -56,8 +60,8 @@ fn record_of(s: &Scenario) -> ScenarioRecord {
     }
 }
 
-/// A bag of the episode: every state (the final one three times, as the world sends it), the
-/// given result, and the scenario record if `record`.
+/// A bag of the episode: the states given (an episode's as its world published them, the
+/// final one repeated), the given result, and the scenario record if `record`.
 fn bag_of(
     dir: &Path,
     s: &Scenario,
@@ -81,8 +85,7 @@ fn bag_of(
             .unwrap();
     }
     let mut t = 1_000_000u64;
-    let last = states.last().unwrap();
-    for st in states.iter().chain([last, last]) {
+    for st in states {
         t += 1000;
         w.write(state_id, t, &cdr::encode(st).unwrap()).unwrap();
     }
@@ -108,7 +111,12 @@ fn an_episodes_states_replay_to_its_result_and_trace() {
     let r = replay(&Bag::open(&bag).unwrap()).unwrap();
     assert_eq!(r.result, result);
     assert_eq!(r.states.len() as u64, result.iterations + 1);
-    assert_eq!(r.state_messages, r.states.len() as u64 + 2);
+    // Every copy the world published is read: the final state goes out a few times.
+    assert_eq!(r.state_messages, states.len() as u64);
+    assert!(
+        r.state_messages > r.states.len() as u64,
+        "the final repeats"
+    );
     let mut out = Vec::new();
     r.write_trace(&mut out).unwrap();
     assert_eq!(String::from_utf8(out).unwrap(), trace);
@@ -156,14 +164,14 @@ fn missing_ticks_conflicts_and_missing_records_are_named() {
     let msg: ResultMsg = result.into();
 
     let mut gap = states.clone();
-    gap.remove(5);
+    gap.retain(|s| s.tick != 5);
     let bag = bag_of(&dir.0, &s, &gap, msg.clone(), true);
     let e = replay(&Bag::open(&bag).unwrap()).err().unwrap();
     assert!(matches!(e, ReplayError::Gap { missing: 5, .. }), "{e}");
     std::fs::remove_dir_all(&bag).unwrap();
 
-    let unfinished = &states[..states.len() - 1];
-    let bag = bag_of(&dir.0, &s, unfinished, msg.clone(), true);
+    let unfinished: Vec<WorldState> = states.iter().filter(|s| !s.finished).cloned().collect();
+    let bag = bag_of(&dir.0, &s, &unfinished, msg.clone(), true);
     let e = replay(&Bag::open(&bag).unwrap()).err().unwrap();
     assert!(matches!(e, ReplayError::Unfinished(_)), "{e}");
     std::fs::remove_dir_all(&bag).unwrap();

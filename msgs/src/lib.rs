@@ -5,10 +5,15 @@
 //! builds for rclpy. [`topics`] names every topic and its QoS in one place.
 
 pub mod idl;
+pub mod message;
 pub mod topics;
 
 /// Implemented by every generated message: its ROS type name and its fields as declared.
+/// Messages of other packages (the standard types of `ros_std_msgs`) implement it too, with
+/// their own [`RosMessage::PACKAGE`], so that the nodes create topics for them the same way.
 pub trait RosMessage {
+    /// The ROS 2 package the type belongs to.
+    const PACKAGE: &'static str = PACKAGE;
     /// The bare type name, e.g. `WorldState`.
     const TYPE_NAME: &'static str;
     /// `(field name, ROS type)` in declaration order; arrays end in `[]`.
@@ -16,12 +21,14 @@ pub trait RosMessage {
 
     /// The fully qualified ROS 2 name, e.g. `pursuit_msgs/msg/WorldState`.
     fn ros_type_name() -> String {
-        format!("{PACKAGE}/msg/{}", Self::TYPE_NAME)
+        format!("{}/msg/{}", Self::PACKAGE, Self::TYPE_NAME)
     }
 }
 
 /// The ROS 2 package name these types belong to.
 pub const PACKAGE: &str = "pursuit_msgs";
+
+pub use message::Message;
 
 include!(concat!(env!("OUT_DIR"), "/generated.rs"));
 

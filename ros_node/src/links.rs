@@ -67,8 +67,20 @@ impl<'a> Links<'a> {
         publisher: &'a Publisher<M>,
         readers: usize,
     ) -> &mut Self {
+        self.writer_named(node, topic.name, publisher, readers)
+    }
+
+    /// As [`Self::writer`], for a topic the table does not name (`name` is what the log
+    /// shows).
+    pub fn writer_named<M: serde::Serialize>(
+        &mut self,
+        node: &'a Node,
+        name: &str,
+        publisher: &'a Publisher<M>,
+        readers: usize,
+    ) -> &mut Self {
         self.links.push(Link {
-            what: format!("{} writer", topic.name),
+            what: format!("{name} writer"),
             expected: readers,
             matched_any: Box::new(move || {
                 publisher
@@ -91,8 +103,19 @@ impl<'a> Links<'a> {
         subscription: &'a Subscription<M>,
         writers: usize,
     ) -> &mut Self {
+        self.reader_named(node, topic.name, subscription, writers)
+    }
+
+    /// As [`Self::reader`], for a topic the table does not name.
+    pub fn reader_named<M: 'static>(
+        &mut self,
+        node: &'a Node,
+        name: &str,
+        subscription: &'a Subscription<M>,
+        writers: usize,
+    ) -> &mut Self {
         self.links.push(Link {
-            what: format!("{} reader", topic.name),
+            what: format!("{name} reader"),
             expected: writers,
             matched_any: Box::new(move || {
                 subscription

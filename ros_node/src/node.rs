@@ -1,5 +1,6 @@
-//! One ROS 2 node of the pursuit: its own DDS participant (domain and interfaces from the
-//! environment), its name and namespace after `--ros-args`, its declared parameters served
+//! One ROS 2 node of the pursuit: on a DDS participant of its own or shared with the other
+//! nodes of its process (domain and interfaces from the environment, like the nodes of an rclcpp
+//! component container), its name and namespace after `--ros-args`, its declared parameters served
 //! through the standard parameter services, and typed publishers and subscriptions built from
 //! the topic table, so no binary spells a topic name, a type name or a QoS by hand.
 
@@ -8,8 +9,8 @@ use crate::names::{resolve, NameError, Remapper};
 use crate::params::ParamTable;
 use crate::qos::profile;
 use crate::ros_args::NodeArgs;
-use pursuit_msgs::topics::Topic;
-use pursuit_msgs::{RosMessage, PACKAGE};
+use pursuit_msgs::topics::{Qos, Topic};
+use pursuit_msgs::RosMessage;
 use ros2_client::dds::rustdds::DomainParticipantBuilder;
 use ros2_client::log::Log;
 use ros2_client::{
@@ -65,8 +66,28 @@ pub struct RosNode {
 /// How long [`RosNode::shutdown`] waits for the spinner to wind down.
 const SPINNER_STOP: std::time::Duration = std::time::Duration::from_secs(2);
 
+/// A DDS participant and its ROS context, for one node or shared by several.
+pub fn participant(dds: &DdsEnv) -> Result<Context, NodeError> {
+    let mut builder = DomainParticipantBuilder::new(dds.domain_id);
+    if let Some(nets) = dds.only_networks() {
+        builder = builder.with_only_networks(nets);
+    }
+    let participant = builder
+        .build()
+        .map_err(|e| NodeError::Dds(format!("cannot create the participant: {e}")))?;
+    Context::from_domain_participant(participant)
+        .map_err(|e| NodeError::Dds(format!("cannot create the ROS context: {e}")))
+}
+
 impl RosNode {
+    /// A node on a participant of its own.
     pub fn create(spec: NodeSpec<'_>) -> Result<Self, NodeError> {
+        let context = participant(spec.dds)?;
+        Self::create_on(&context, spec)
+    }
+
+    /// A node on `context`'s participant, which other nodes of the process may share.
+    pub fn create_on(context: &Context, spec: NodeSpec<'_>) -> Result<Self, NodeError> {
         let args = spec.args;
         let node_name =
             NodeName::new(&args.namespace, &args.node_name).map_err(|e| NodeError::NodeName {
@@ -75,15 +96,7 @@ impl RosNode {
                 why: e.to_string(),
             })?;
         let remapper = Remapper::new(args)?;
-        let mut builder = DomainParticipantBuilder::new(spec.dds.domain_id);
-        if let Some(nets) = spec.dds.only_networks() {
-            builder = builder.with_only_networks(nets);
-        }
-        let participant = builder
-            .build()
-            .map_err(|e| NodeError::Dds(format!("cannot create the participant: {e}")))?;
-        let context = Context::from_domain_participant(participant)
-            .map_err(|e| NodeError::Dds(format!("cannot create the ROS context: {e}")))?;
+        let context = context.clone();
 
         let mut options = NodeOptions::new()
             .enable_rosout(spec.rosout)
@@ -157,32 +170,39 @@ impl RosNode {
 
     /// The fully qualified, remapped name of a topic of the table.
     pub fn topic_name(&self, topic: &Topic) -> Result<String, NameError> {
-        let fqn = resolve(topic.name, &self.namespace, &self.name)?;
+        self.resolve_name(topic.name)
+    }
+
+    /// The fully qualified, remapped name of a topic name (relative ones in the node's
+    /// namespace), for topics outside the table's static names (one per group).
+    pub fn resolve_name(&self, name: &str) -> Result<String, NameError> {
+        let fqn = resolve(name, &self.namespace, &self.name)?;
         Ok(self.remapper.apply(&fqn).to_string())
     }
 
-    fn dds_topic<M: RosMessage>(
-        &self,
-        topic: &Topic,
-    ) -> Result<ros2_client::dds::rustdds::Topic, NodeError> {
-        if M::TYPE_NAME != topic.type_name {
+    fn check_type<M: RosMessage>(topic: &Topic) -> Result<(), NodeError> {
+        if M::PACKAGE != topic.package || M::TYPE_NAME != topic.type_name {
             return Err(NodeError::TypeMismatch {
                 topic: topic.name,
                 expected: topic.type_name,
                 got: M::TYPE_NAME,
             });
         }
-        let fqn = self.topic_name(topic)?;
-        let name = Name::parse(&fqn).map_err(|e| NameError {
-            name: fqn.clone(),
+        Ok(())
+    }
+
+    fn dds_topic(
+        &self,
+        fqn: &str,
+        type_name: MessageTypeName,
+        qos: &Qos,
+    ) -> Result<ros2_client::dds::rustdds::Topic, NodeError> {
+        let name = Name::parse(fqn).map_err(|e| NameError {
+            name: fqn.to_string(),
             why: e.to_string(),
         })?;
         self.node
-            .create_topic(
-                &name,
-                MessageTypeName::new(PACKAGE, M::TYPE_NAME),
-                &profile(&topic.qos),
-            )
+            .create_topic(&name, type_name, &profile(qos))
             .map_err(|e| NodeError::Dds(format!("cannot create topic {fqn}: {e}")))
     }
 
@@ -190,20 +210,47 @@ impl RosNode {
         &mut self,
         topic: &Topic,
     ) -> Result<Publisher<M>, NodeError> {
-        let t = self.dds_topic::<M>(topic)?;
-        self.node
-            .create_publisher(&t, Some(profile(&topic.qos)))
-            .map_err(|e| NodeError::Dds(format!("cannot publish on {}: {e}", topic.name)))
+        Self::check_type::<M>(topic)?;
+        let fqn = self.topic_name(topic)?;
+        let type_name = MessageTypeName::new(M::PACKAGE, M::TYPE_NAME);
+        self.publisher_as(&fqn, type_name, &topic.qos)
     }
 
     pub fn subscription<M: RosMessage + DeserializeOwned + 'static>(
         &mut self,
         topic: &Topic,
     ) -> Result<Subscription<M>, NodeError> {
-        let t = self.dds_topic::<M>(topic)?;
+        Self::check_type::<M>(topic)?;
+        let fqn = self.topic_name(topic)?;
+        let type_name = MessageTypeName::new(M::PACKAGE, M::TYPE_NAME);
+        self.subscription_as(&fqn, type_name, &topic.qos)
+    }
+
+    /// A writer on the fully qualified topic `fqn` of `type_name` with `qos`, for what the
+    /// topic table does not name: a bag's recorded topics, `/rosout`.
+    pub fn publisher_as<M: Serialize>(
+        &mut self,
+        fqn: &str,
+        type_name: MessageTypeName,
+        qos: &Qos,
+    ) -> Result<Publisher<M>, NodeError> {
+        let t = self.dds_topic(fqn, type_name, qos)?;
         self.node
-            .create_subscription(&t, Some(profile(&topic.qos)))
-            .map_err(|e| NodeError::Dds(format!("cannot subscribe to {}: {e}", topic.name)))
+            .create_publisher(&t, Some(profile(qos)))
+            .map_err(|e| NodeError::Dds(format!("cannot publish on {fqn}: {e}")))
+    }
+
+    /// A reader of the fully qualified topic `fqn` (see [`Self::publisher_as`]).
+    pub fn subscription_as<M: DeserializeOwned + 'static>(
+        &mut self,
+        fqn: &str,
+        type_name: MessageTypeName,
+        qos: &Qos,
+    ) -> Result<Subscription<M>, NodeError> {
+        let t = self.dds_topic(fqn, type_name, qos)?;
+        self.node
+            .create_subscription(&t, Some(profile(qos)))
+            .map_err(|e| NodeError::Dds(format!("cannot subscribe to {fqn}: {e}")))
     }
 
     /// Runs the node's background work (graph bookkeeping, parameter services) on the current

@@ -3,7 +3,7 @@
 //! For every sample of the rclpy fixture (tests/ros/cdr_fixture.py: rclpy's own
 //! serialization, through rosidl and rmw_fastrtps; the system test runner passes its path in
 //! `PURSUIT_CDR_FIXTURE`), the recorder's path is taken: rclpy's bytes are decoded as a
-//! subscription would, and serialized again with `pursuit_recorder::payload`, the serializer
+//! subscription would, and serialized again with `pursuit_nodes::bag::payload`, the serializer
 //! of ros2-client's publishers. The result must equal rclpy's bytes in every data byte (the
 //! alignment padding rmw_fastrtps leaves uninitialised, and the tail it pads fixed-size bodies
 //! with, carry no data; msgs/tests/common computes which bytes those are from the `.msg`
@@ -33,7 +33,7 @@ impl Visit for Check<'_> {
                 "rclpy's bytes decode to {received:?}, not {sample:?}"
             ));
         }
-        let recorded = pursuit_recorder::payload(&received)?;
+        let recorded = pursuit_nodes::bag::payload(&received)?;
         if recorded != pursuit_bag::cdr::encode(&received).map_err(|e| e.to_string())? {
             return Err("the recorder's and the bag codec's bytes differ".into());
         }

@@ -1,8 +1,11 @@
 //! The recorder: a ROS 2 node that subscribes to every topic of the table and `/rosout` and
-//! writes what arrives to a rosbag2 bag (docs/BAGS.md). It publishes nothing of the protocol
-//! (no hello: the world's roster does not know it), so a run with it is the same episode as a
-//! run without. Start it before the world: once its readers exist it writes `--ready-file`,
-//! and launch_scripts/run_scenario.sh --record waits for that file before launching the world.
+//! writes what arrives to a rosbag2 bag
+//! (docs/BAGS.md). It publishes nothing of the protocol (no hello: the world's roster does not
+//! know it), so a run with it is the same episode as a run without. It is not a protocol role
+//! and runs its own loop, not the pump. Start it first: once its readers exist it writes
+//! `--ready-file`, once they have matched the writers of every node of the episode
+//! `--matched-file`; launch_scripts/run_scenario.sh --record starts the nodes after the first
+//! and holds the world's episode until the second (`world --hold-until`).
 //!
 //! It stops by itself a grace period after the episode's result, or on SIGINT/SIGTERM; either
 //! way the bag is finished (MCAP summary, metadata.yaml) and the exit status is 0.
@@ -11,18 +14,15 @@ use clap::Parser;
 use futures::stream::{select_all, LocalBoxStream, StreamExt};
 use pursuit_bag::episode::SCENARIO_RECORD;
 use pursuit_bag::{BagCompression, BagOptions, BagTopic, BagWriter, TopicId};
-use pursuit_msgs::topics::{self, Topic};
-use pursuit_msgs::{
-    CoalitionAssignment, CoalitionInquiry, CoalitionOutcome, EpisodeResult, Hello, InquiryResponse,
-    Move, PayoffMap, WorldState,
+use pursuit_msgs::topics::{self, Qos, Topic};
+use pursuit_nodes::bag::{
+    deep, payload, receive_ns, rosout_qos, scenario_record, with_type, Nodes, OfType,
 };
-use pursuit_recorder::{
-    deep_subscription, payload, receive_ns, resolved, rosout_subscription, scenario_record,
-    writers_before_world, Log,
-};
-use ros_node::ros2_client::{MessageInfo, ReadError, Subscription};
-use ros_node::{Exit, Launch, Links, ParamTable, RosNode};
+use ros_node::ros2_client::{MessageTypeName, Node, Subscription};
+use ros_node::{CommonArgs, Exit, Launch, Links, NodeError, ParamTable, RosNode};
+use serde::de::DeserializeOwned;
 use serde::Serialize;
+use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Duration;
@@ -40,16 +40,6 @@ struct Args {
     /// The bag directory to write (must not exist, or be empty).
     #[arg(long, short, value_name = "DIR")]
     output: PathBuf,
-    /// The episode's scenario file (TOML), as given to the nodes; default: the paper's
-    /// setup. Its name and obstacles go into the bag, for the trace of a replay.
-    #[arg(long, value_name = "FILE")]
-    scenario: Option<PathBuf>,
-    /// The episode's case, as given to the nodes.
-    #[arg(long, value_name = "NAME")]
-    case: Option<String>,
-    /// The episode's seed, as given to the nodes.
-    #[arg(long, value_name = "N")]
-    seed: Option<u64>,
     /// Chunk compression: none (rosbag2's default) or zstd.
     #[arg(long, value_name = "KIND", default_value = "none")]
     compression: BagCompression,
@@ -63,26 +53,16 @@ struct Args {
     /// Write this file (JSON: topics recorded) once every reader exists.
     #[arg(long, value_name = "FILE")]
     ready_file: Option<PathBuf>,
-    /// Write this file once every reader has matched the writers of the scenario's organizer,
-    /// pursuers and evaders (the world's are not counted: run_scenario.sh starts the world
-    /// after this file appears, so nothing of the episode is sent before the recorder listens).
+    /// Write this file once every reader has matched the writers of every node of the
+    /// scenario (the world, the organizer, each pursuer and evader; counted from the topic table, whichever process hosts them) and a hello
+    /// has come from every node that says hello.
     #[arg(long, value_name = "FILE")]
     matched_file: Option<PathBuf>,
+    /// The episode's scenario, case and seed, as given to the nodes. Its agent counts decide
+    /// the matches awaited; its name and obstacles go into the bag, for the trace of a replay.
+    #[command(flatten)]
+    common: CommonArgs,
 }
-
-/// The table's topics in the order of [`Readers::streams`]; `/rosout` comes after them.
-const RECORDED: [&Topic; 9] = [
-    &topics::HELLO,
-    &topics::WORLD_STATE,
-    &topics::MOVES,
-    &topics::INQUIRY,
-    &topics::RESPONSE,
-    &topics::ASSIGNMENT,
-    &topics::PAYOFF_MAP,
-    &topics::OUTCOME,
-    &topics::RESULT,
-];
-const RESULT_INDEX: usize = 8;
 
 fn main() -> ExitCode {
     ros_node::finish("recorder", run())
@@ -96,15 +76,13 @@ fn run() -> Result<(), Exit> {
     for f in [&args.ready_file, &args.matched_file].into_iter().flatten() {
         check_parent(f)?;
     }
-    let scenario = Scenario::resolve(args.scenario.as_deref(), args.case.as_deref(), args.seed)
-        .map_err(Exit::usage)?;
     let launch = Launch::new("recorder", ros)?;
+    let common = args.common.resolve(&launch.overrides)?;
+    let scenario = common.load_scenario()?;
     let mut params = ParamTable::new();
+    pursuit_nodes::params::shared(&mut params, &common, &scenario);
     params
         .string("output", &args.output.display().to_string())
-        .string("scenario_name", &scenario.name)
-        .string("case", scenario.organizer.case.name())
-        .unsigned("seed", scenario.seed)
         .int("grace_ms", args.grace_ms as i64);
     let rt = ros_node::runtime()?;
     rt.block_on(async {
@@ -145,92 +123,95 @@ fn check_parent(path: &Path) -> Result<(), Exit> {
     }
 }
 
-/// One received sample: which stream, and its payload.
-type Tagged = (usize, Result<Vec<u8>, String>);
-
-fn tagged<'a, M: Serialize + serde::de::DeserializeOwned + 'static>(
-    index: usize,
-    sub: &'a Subscription<M>,
-) -> LocalBoxStream<'a, Tagged> {
-    sub.async_stream()
-        .map(move |r: Result<(M, MessageInfo), ReadError>| {
-            let sample = r
-                .map_err(|e| format!("not read: {e}"))
-                .and_then(|(m, _)| payload(&m));
-            (index, sample)
-        })
-        .boxed_local()
+/// One recorded topic.
+struct Recorded {
+    /// Fully qualified (namespace and remaps applied).
+    name: String,
+    /// `pkg/msg/Type`.
+    type_name: String,
+    /// What its publishers offer (the table's), as the bag describes it.
+    qos: Qos,
+    /// The writers to match before `--matched-file`.
+    writers: usize,
 }
 
-/// The readers, one per recorded topic.
-struct Readers {
-    hello: Subscription<Hello>,
-    state: Subscription<WorldState>,
-    moves: Subscription<Move>,
-    inquiry: Subscription<CoalitionInquiry>,
-    response: Subscription<InquiryResponse>,
-    assignment: Subscription<CoalitionAssignment>,
-    payoff_map: Subscription<PayoffMap>,
-    outcome: Subscription<CoalitionOutcome>,
-    result: Subscription<EpisodeResult>,
-    rosout: Subscription<Log>,
+/// What the recorder records: the table's topics, then `/rosout`.
+fn recorded(node: &RosNode, scenario: &Scenario) -> Result<Vec<Recorded>, Exit> {
+    let who = Nodes {
+        pursuers: scenario.agents.pursuers,
+        evaders: scenario.agents.evaders,
+    };
+    let usage = |e: ros_node::names::NameError| Exit::usage(e.to_string());
+    let of_table = |t: &Topic, name: &str| -> Result<Recorded, Exit> {
+        Ok(Recorded {
+            name: node.resolve_name(name).map_err(usage)?,
+            type_name: pursuit_bag::topics::type_of(t),
+            qos: t.qos,
+            writers: who.writers_of(t),
+        })
+    };
+    let mut out = Vec::new();
+    for t in topics::ALL {
+        out.push(of_table(t, t.name)?);
+    }
+    let rosout = BagTopic::rosout();
+    out.push(Recorded {
+        name: rosout.name,
+        type_name: rosout.type_name,
+        qos: rosout_qos(),
+        // Not waited for: every node has one, and a late log line is no gap in the episode.
+        writers: 0,
+    });
+    Ok(out)
 }
 
-impl Readers {
-    fn create(node: &mut RosNode) -> Result<Readers, Exit> {
-        Ok(Readers {
-            hello: deep_subscription(node, RECORDED[0])?,
-            state: deep_subscription(node, RECORDED[1])?,
-            moves: deep_subscription(node, RECORDED[2])?,
-            inquiry: deep_subscription(node, RECORDED[3])?,
-            response: deep_subscription(node, RECORDED[4])?,
-            assignment: deep_subscription(node, RECORDED[5])?,
-            payoff_map: deep_subscription(node, RECORDED[6])?,
-            outcome: deep_subscription(node, RECORDED[7])?,
-            result: deep_subscription(node, RECORDED[RESULT_INDEX])?,
-            rosout: rosout_subscription(node)?,
-        })
+/// A received sample: its writer and its bytes.
+type Sample = Result<([u8; 16], Vec<u8>), String>;
+
+/// A reader of one recorded topic, whatever its type: its samples as the publisher's bytes.
+trait Tap {
+    fn samples(&self) -> LocalBoxStream<'_, Sample>;
+    fn link<'a>(&'a self, links: &mut Links<'a>, node: &'a Node, name: &str, writers: usize);
+}
+
+impl<M: Serialize + DeserializeOwned + 'static> Tap for Subscription<M> {
+    fn samples(&self) -> LocalBoxStream<'_, Sample> {
+        self.async_stream()
+            .map(|r| {
+                let (m, info) = r.map_err(|e| format!("not read: {e}"))?;
+                Ok((info.publisher_gid().to_bytes16(), payload(&m)?))
+            })
+            .boxed_local()
     }
 
-    /// The matches to wait for before the world starts: each table topic's reader against
-    /// the writers every node but the world has.
-    fn links<'a>(&'a self, node: &'a ros_node::ros2_client::Node, s: &Scenario) -> Links<'a> {
-        let (p, e) = (s.agents.pursuers, s.agents.evaders);
-        let n = |t: &Topic| writers_before_world(t, p, e);
-        let mut l = Links::new();
-        l.reader(node, RECORDED[0], &self.hello, n(RECORDED[0]))
-            .reader(node, RECORDED[1], &self.state, n(RECORDED[1]))
-            .reader(node, RECORDED[2], &self.moves, n(RECORDED[2]))
-            .reader(node, RECORDED[3], &self.inquiry, n(RECORDED[3]))
-            .reader(node, RECORDED[4], &self.response, n(RECORDED[4]))
-            .reader(node, RECORDED[5], &self.assignment, n(RECORDED[5]))
-            .reader(node, RECORDED[6], &self.payoff_map, n(RECORDED[6]))
-            .reader(node, RECORDED[7], &self.outcome, n(RECORDED[7]))
-            .reader(node, RECORDED[8], &self.result, n(RECORDED[8]));
-        l
+    fn link<'a>(&'a self, links: &mut Links<'a>, node: &'a Node, name: &str, writers: usize) {
+        links.reader_named(node, name, self, writers);
     }
+}
 
-    /// Every reader's samples, tagged with its index in [`RECORDED`] (`/rosout`: 9).
-    fn streams(&self) -> Vec<LocalBoxStream<'_, Tagged>> {
-        vec![
-            tagged(0, &self.hello),
-            tagged(1, &self.state),
-            tagged(2, &self.moves),
-            tagged(3, &self.inquiry),
-            tagged(4, &self.response),
-            tagged(5, &self.assignment),
-            tagged(6, &self.payoff_map),
-            tagged(7, &self.outcome),
-            tagged(RESULT_INDEX, &self.result),
-            tagged(RECORDED.len(), &self.rosout),
-        ]
+/// Creates the deep reader of one recorded topic.
+struct Subscribe<'a> {
+    node: &'a mut RosNode,
+    topic: &'a Recorded,
+}
+
+impl OfType for Subscribe<'_> {
+    type Out = Result<Box<dyn Tap>, NodeError>;
+    fn of<M: Serialize + DeserializeOwned + 'static>(
+        self,
+        type_name: MessageTypeName,
+    ) -> Self::Out {
+        let qos = deep(&self.topic.qos);
+        let sub = self
+            .node
+            .subscription_as::<M>(&self.topic.name, type_name, &qos)?;
+        Ok(Box::new(sub))
     }
 }
 
 async fn record(node: &mut RosNode, args: &Args, scenario: &Scenario) -> Result<(), Exit> {
-    // The record must follow the same scenario as the nodes: its agent counts decide the
-    // matches awaited, its name and obstacles go into the bag.
     let fail = |e: pursuit_bag::BagError| Exit::failure(e.to_string());
+    let topics = recorded(node, scenario)?;
     let mut bag = BagWriter::create(
         &args.output,
         &BagOptions {
@@ -242,21 +223,50 @@ async fn record(node: &mut RosNode, args: &Args, scenario: &Scenario) -> Result<
     bag.add_metadata(SCENARIO_RECORD, scenario_record(scenario).entries())
         .map_err(fail)?;
     let mut ids: Vec<TopicId> = Vec::new();
-    for t in RECORDED {
-        let name = resolved(node, t)?;
+    let mut taps: Vec<Box<dyn Tap>> = Vec::new();
+    for t in &topics {
         ids.push(
-            bag.add_topic(&BagTopic::from_table(t, &name))
+            bag.add_topic(&BagTopic::new(&t.name, &t.type_name, &t.qos))
                 .map_err(fail)?,
         );
+        let tap = with_type(
+            &t.type_name,
+            Subscribe {
+                node: &mut *node,
+                topic: t,
+            },
+        )
+        .ok_or_else(|| Exit::failure(format!("{}: no reader for {}", t.name, t.type_name)))?
+        .map_err(|e| Exit::failure(e.to_string()))?;
+        taps.push(tap);
     }
-    ids.push(bag.add_topic(&BagTopic::rosout()).map_err(fail)?);
-    let readers = Readers::create(node)?;
-    let mut samples = select_all(readers.streams());
+    let index_of = |t: &Topic| {
+        let name = pursuit_bag::topics::type_of(t);
+        topics.iter().position(|r| r.type_name == name)
+    };
+    let result_index = index_of(&topics::RESULT).expect("the result is recorded");
+    let hello_index = index_of(&topics::HELLO).expect("the hellos are recorded");
+    // Matched, and heard: a hello from every node that says hello. Every agent and the
+    // organizer repeat theirs until the first state, so one arrives after the match, and it
+    // shows that their participant knows the recorder's readers too (a writer sends only to
+    // the readers it has matched).
+    let hello_writers = topics[hello_index].writers;
+    let mut heard: BTreeSet<[u8; 16]> = BTreeSet::new();
+    let mut samples = select_all(
+        taps.iter()
+            .enumerate()
+            .map(|(i, tap)| tap.samples().map(move |s| (i, s)).boxed_local()),
+    );
     if let Some(f) = &args.ready_file {
         write_ready(f, &serde_json::json!({ "topics": ids.len() }))?;
     }
     let node = &*node;
-    let mut links = readers.links(node.node(), scenario);
+    let mut links = Links::new();
+    for (t, tap) in topics.iter().zip(&taps) {
+        if t.writers > 0 {
+            tap.link(&mut links, node.node(), &t.name, t.writers);
+        }
+    }
     let mut matched_pending = args.matched_file.is_some();
     let since = Instant::now();
     // An interval, not a sleep per turn of the loop: samples arrive every few milliseconds
@@ -280,27 +290,31 @@ async fn record(node: &mut RosNode, args: &Args, scenario: &Scenario) -> Result<
             _ = &mut terminated => break "a signal",
             _ = sleep_until(stop_at), if result_seen => break "the episode's result",
             _ = poll.tick(), if matched_pending => {
-                if links.short().is_empty() {
+                if heard.len() >= hello_writers && links.short().is_empty() {
                     matched_pending = false;
                     let ms = since.elapsed().as_millis();
                     if let Some(f) = &args.matched_file {
                         write_ready(f, &serde_json::json!({ "matched_after_ms": ms }))?;
                     }
-                    tracing::info!("matched the writers of every node but the world after {ms} ms");
+                    tracing::info!(
+                        "matched the writers of every node and heard every hello after {ms} ms"
+                    );
                 }
             }
             Some((index, sample)) = samples.next() => match sample {
-                Ok(bytes) => {
+                Ok((writer, bytes)) => {
                     bag.write(ids[index], receive_ns(&mut last_ns), &bytes).map_err(fail)?;
-                    if index == RESULT_INDEX && !result_seen && !args.no_stop_on_result {
+                    if index == hello_index && matched_pending {
+                        heard.insert(writer);
+                    }
+                    if index == result_index && !result_seen && !args.no_stop_on_result {
                         result_seen = true;
                         stop_at = Instant::now() + Duration::from_millis(args.grace_ms);
                     }
                 }
                 Err(e) => {
                     unread += 1;
-                    let topic = RECORDED.get(index).map_or("rosout", |t| t.name);
-                    tracing::warn!("{topic}: sample {e}");
+                    tracing::warn!("{}: sample {e}", topics[index].name);
                 }
             },
         }
@@ -340,19 +354,4 @@ fn write_ready(path: &Path, content: &serde_json::Value) -> Result<(), Exit> {
     std::fs::write(&tmp, text + "\n")
         .and_then(|()| std::fs::rename(&tmp, path))
         .map_err(|e| Exit::failure(format!("cannot write {}: {e}", path.display())))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn every_topic_of_the_table_is_recorded() {
-        let mut recorded: Vec<&str> = RECORDED.iter().map(|t| t.name).collect();
-        let mut all: Vec<&str> = topics::ALL.iter().map(|t| t.name).collect();
-        recorded.sort_unstable();
-        all.sort_unstable();
-        assert_eq!(recorded, all);
-        assert_eq!(RECORDED[RESULT_INDEX].name, topics::RESULT.name);
-    }
 }

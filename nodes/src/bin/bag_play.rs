@@ -1,18 +1,16 @@
 //! Plays a bag back onto DDS: every recorded message of the pursuit topics and `/rosout`,
-//! republished under its recorded topic name with the table's QoS, at the recorded pace
-//! (scaled by `--rate`). The `experiments` runner builds no DDS, so playing lives here;
-//! `experiments replay` checks a bag without any network (docs/BAGS.md).
+//! republished under its recorded topic name with the table's QoS, at the recorded pace (scaled by `--rate`). The `experiments` runner builds no DDS, so playing
+//! lives here; `experiments replay` checks a bag without any network (docs/BAGS.md). Like the
+//! recorder it is no protocol role and runs its own loop.
 
 use clap::Parser;
 use pursuit_bag::{cdr, Bag};
-use pursuit_msgs::topics::{self, Topic};
-use pursuit_msgs::{
-    CoalitionAssignment, CoalitionInquiry, CoalitionOutcome, EpisodeResult, Hello, InquiryResponse,
-    Move, PayoffMap, WorldState,
-};
-use pursuit_recorder::{deep_publisher, rosout_publisher, Log};
-use ros_node::ros2_client::{Node, Publisher};
-use ros_node::{Exit, Launch, Links, ParamTable, RosNode};
+use pursuit_msgs::topics::Qos;
+use pursuit_nodes::bag::{played_qos, with_type, OfType};
+use ros_node::ros2_client::{MessageTypeName, Node, Publisher};
+use ros_node::{Exit, Launch, Links, NodeError, ParamTable, RosNode};
+use serde::de::DeserializeOwned;
+use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -22,7 +20,7 @@ use tokio::time::{sleep, sleep_until, Instant};
 #[derive(Debug, Parser)]
 #[command(
     name = "bag_play",
-    about = "Publishes a recorded bag's pursuit topics and /rosout again at the recorded pace",
+    about = "Publishes a recorded bag's topics and /rosout again at the recorded pace",
     after_help = "ROS arguments go after --ros-args. See docs/BAGS.md."
 )]
 struct Args {
@@ -99,8 +97,7 @@ fn schedule(bag: &Bag, only: &[String]) -> Result<(Vec<(String, String)>, Vec<Sc
         if !only.is_empty() && !only.iter().any(|t| t == m.topic()) {
             continue;
         }
-        if table_topic(m.type_name()).is_none() && m.type_name() != pursuit_bag::topics::ROSOUT_TYPE
-        {
+        if played_qos(m.type_name()).is_none() {
             *skipped
                 .entry(format!("{} ({})", m.topic(), m.type_name()))
                 .or_default() += 1;
@@ -131,87 +128,51 @@ fn schedule(bag: &Bag, only: &[String]) -> Result<(Vec<(String, String)>, Vec<Sc
     Ok((names, plan))
 }
 
-/// The table topic of a type name (`pursuit_msgs/msg/X`); every type has one topic.
-fn table_topic(type_name: &str) -> Option<&'static Topic> {
-    let bare = type_name.strip_prefix("pursuit_msgs/msg/")?;
-    topics::ALL.iter().find(|t| t.type_name == bare)
+/// A writer of one played topic, whatever its type: it publishes recorded payloads.
+trait Outlet {
+    fn publish(&self, payload: &[u8]) -> Result<(), String>;
+    fn link<'a>(&'a self, links: &mut Links<'a>, node: &'a Node, name: &str);
 }
 
-/// A typed writer for one recorded topic.
-enum Writer {
-    Hello(Publisher<Hello>),
-    State(Publisher<WorldState>),
-    Move(Publisher<Move>),
-    Inquiry(Publisher<CoalitionInquiry>),
-    Response(Publisher<InquiryResponse>),
-    Assignment(Publisher<CoalitionAssignment>),
-    PayoffMap(Publisher<PayoffMap>),
-    Outcome(Publisher<CoalitionOutcome>),
-    Result(Publisher<EpisodeResult>),
-    Rosout(Publisher<Log>),
-}
-
-/// Applies `$body` to the writer's publisher, whatever its message type.
-macro_rules! each_writer {
-    ($w:expr, $p:ident => $body:expr) => {
-        match $w {
-            Writer::Hello($p) => $body,
-            Writer::State($p) => $body,
-            Writer::Move($p) => $body,
-            Writer::Inquiry($p) => $body,
-            Writer::Response($p) => $body,
-            Writer::Assignment($p) => $body,
-            Writer::PayoffMap($p) => $body,
-            Writer::Outcome($p) => $body,
-            Writer::Result($p) => $body,
-            Writer::Rosout($p) => $body,
-        }
-    };
-}
-
-/// Decodes a payload as the publisher's type and publishes it.
-fn send<M: serde::Serialize + serde::de::DeserializeOwned>(
-    p: &Publisher<M>,
-    payload: &[u8],
-) -> Result<(), String> {
-    let m: M = cdr::decode(payload).map_err(|e| e.to_string())?;
-    p.publish(m).map_err(|e| format!("not published: {e}"))
-}
-
-impl Writer {
-    fn create(node: &mut RosNode, name: &str, type_name: &str) -> Result<Writer, Exit> {
-        if type_name == pursuit_bag::topics::ROSOUT_TYPE {
-            return Ok(Writer::Rosout(rosout_publisher(node)?));
-        }
-        let t = table_topic(type_name)
-            .ok_or_else(|| Exit::failure(format!("{name}: unknown type {type_name}")))?;
-        Ok(match t.type_name {
-            "Hello" => Writer::Hello(deep_publisher(node, t, name)?),
-            "WorldState" => Writer::State(deep_publisher(node, t, name)?),
-            "Move" => Writer::Move(deep_publisher(node, t, name)?),
-            "CoalitionInquiry" => Writer::Inquiry(deep_publisher(node, t, name)?),
-            "InquiryResponse" => Writer::Response(deep_publisher(node, t, name)?),
-            "CoalitionAssignment" => Writer::Assignment(deep_publisher(node, t, name)?),
-            "PayoffMap" => Writer::PayoffMap(deep_publisher(node, t, name)?),
-            "CoalitionOutcome" => Writer::Outcome(deep_publisher(node, t, name)?),
-            "EpisodeResult" => Writer::Result(deep_publisher(node, t, name)?),
-            other => return Err(Exit::failure(format!("{name}: no writer for {other}"))),
-        })
-    }
-
+impl<M: Serialize + DeserializeOwned> Outlet for Publisher<M> {
+    /// Decodes the payload as the publisher's type and publishes it.
     fn publish(&self, payload: &[u8]) -> Result<(), String> {
-        each_writer!(self, p => send(p, payload))
+        let m: M = cdr::decode(payload).map_err(|e| e.to_string())?;
+        Publisher::publish(self, m).map_err(|e| format!("not published: {e}"))
     }
 
-    /// Adds this writer to `links` as needing one subscriber; `/rosout` is left out (its
-    /// readers are consoles that come and go).
-    fn wanted<'a>(&'a self, links: &mut Links<'a>, node: &'a Node, topic: &Topic) {
-        if !matches!(self, Writer::Rosout(_)) {
-            each_writer!(self, p => {
-                links.writer(node, topic, p, 1);
-            })
-        }
+    fn link<'a>(&'a self, links: &mut Links<'a>, node: &'a Node, name: &str) {
+        links.writer_named(node, name, self, 1);
     }
+}
+
+/// Creates the deep writer of one played topic under its recorded name.
+struct Advertise<'a> {
+    node: &'a mut RosNode,
+    name: &'a str,
+    qos: Qos,
+}
+
+impl OfType for Advertise<'_> {
+    type Out = Result<Box<dyn Outlet>, NodeError>;
+    fn of<M: Serialize + DeserializeOwned + 'static>(
+        self,
+        type_name: MessageTypeName,
+    ) -> Self::Out {
+        let p = self
+            .node
+            .publisher_as::<M>(self.name, type_name, &self.qos)?;
+        Ok(Box::new(p))
+    }
+}
+
+/// The writer of a recorded topic.
+fn outlet(node: &mut RosNode, name: &str, type_name: &str) -> Result<Box<dyn Outlet>, Exit> {
+    let unknown = || Exit::failure(format!("{name}: no writer for {type_name}"));
+    let qos = played_qos(type_name).ok_or_else(unknown)?;
+    with_type(type_name, Advertise { node, name, qos })
+        .ok_or_else(unknown)?
+        .map_err(|e| Exit::failure(e.to_string()))
 }
 
 async fn play(
@@ -220,17 +181,18 @@ async fn play(
     names: &[(String, String)],
     plan: &[Scheduled],
 ) -> Result<(), Exit> {
-    let writers: Vec<Writer> = names
+    let writers: Vec<Box<dyn Outlet>> = names
         .iter()
-        .map(|(name, ty)| Writer::create(node, name, ty))
+        .map(|(name, ty)| outlet(node, name, ty))
         .collect::<Result<_, _>>()?;
     let terminated = ros_node::terminated();
     tokio::pin!(terminated);
     if args.wait_for_subscribers {
         let mut links = Links::new();
-        for (w, (_, ty)) in writers.iter().zip(names) {
-            if let Some(t) = table_topic(ty) {
-                w.wanted(&mut links, node.node(), t);
+        for (w, (name, ty)) in writers.iter().zip(names) {
+            // Not /rosout: its readers are consoles that come and go.
+            if ty != pursuit_bag::topics::ROSOUT_TYPE {
+                w.link(&mut links, node.node(), name);
             }
         }
         let limit = Duration::from_secs_f64(args.wait_timeout_s);
