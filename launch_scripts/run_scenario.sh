@@ -14,10 +14,11 @@
 #                        all pursuers and one for all evaders, a node each on one DDS
 #                        participant) or all-in-one (the world's process hosts every node)
 #   --log-dir DIR        one log file per process (default: a new directory under /tmp)
-#   --record DIR         record every topic and /rosout into the rosbag2 bag DIR (a new
-#                        directory): the recorder starts first, then the nodes, and the world
-#                        holds the episode until the recorder has matched every node's
-#                        writers; it stops a second after the result (docs/BAGS.md)
+#   --record DIR         record every topic and /rosout (with --viz the visualizer's topics
+#                        too) into the rosbag2 bag DIR (a new directory): the recorder starts
+#                        first, then the nodes, and the world holds the episode until the
+#                        recorder has matched every node's writers; it stops a second after
+#                        the result (docs/BAGS.md)
 #   --viz                also start the visualizer node, which publishes the episode for RViz2
 #                        and Foxglove (/pursuit/markers, /pursuit/map, /pursuit/payoff/group_<k>,
 #                        /tf_static; rviz/pursuit.rviz, docs/RUNNING.md)
@@ -192,6 +193,7 @@ if [[ -n "$RECORD" ]]; then
   # The recorder is given the episode's scenario, case and seed and listens before any node
   # starts (a participant that discovers the others late would miss what they sent before).
   REC_ARGS=(--output "$RECORD" --ready-file "$LOG_DIR/recorder.ready" --matched-file "$LOG_DIR/recorder.matched")
+  ((VIZ)) && REC_ARGS+=(--viz)
   start recorder "$BIN_DIR/recorder" "${COMMON[@]}" "${REC_ARGS[@]}"
   RECORDER_PID="${CHILDREN[-1]}"
   for ((i = 0; i < 300; i++)); do

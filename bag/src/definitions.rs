@@ -5,9 +5,11 @@
 //!
 //! The order is rosbag2's (`LocalMessageDefinitionSource::get_full_text`): depth first, each
 //! type's dependencies in sorted order, every dependency once. The `pursuit_msgs` texts are the
-//! package's own `.msg` files (`pursuit_msgs::MESSAGE_FILES`), byte for byte.
+//! package's own `.msg` files (`pursuit_msgs::MESSAGE_FILES`), byte for byte; the standard types
+//! the visualizer publishes (`ros_std_msgs`) are written from their field lists.
 
-use pursuit_msgs::{MESSAGE_FILES, PACKAGE};
+use pursuit_msgs::{RosMessage, MESSAGE_FILES, PACKAGE};
+use std::borrow::Cow;
 use std::collections::{BTreeSet, HashSet};
 
 /// The line between two definitions (without its newlines).
@@ -56,17 +58,44 @@ fn split_type(name: &str) -> Option<(&str, &str)> {
 }
 
 /// The `.msg` text of a known type (`pkg/msg/Type` or `pkg/Type`).
-pub fn msg_text(type_name: &str) -> Option<&'static str> {
+pub fn msg_text(type_name: &str) -> Option<Cow<'static, str>> {
     let (pkg, ty) = split_type(type_name)?;
     match (pkg, ty) {
         (PACKAGE, _) => MESSAGE_FILES
             .iter()
             .find(|(name, _)| *name == ty)
-            .map(|(_, text)| *text),
-        ("rcl_interfaces", "Log") => Some(RCL_INTERFACES_LOG),
-        ("builtin_interfaces", "Time") => Some(BUILTIN_INTERFACES_TIME),
-        _ => None,
+            .map(|(_, text)| Cow::Borrowed(*text)),
+        ("rcl_interfaces", "Log") => Some(Cow::Borrowed(RCL_INTERFACES_LOG)),
+        ("builtin_interfaces", "Time") => Some(Cow::Borrowed(BUILTIN_INTERFACES_TIME)),
+        _ => standard_text(pkg, ty).map(Cow::Owned),
     }
+}
+
+/// The definition of a standard type of `ros_std_msgs` (the visualizer's markers, grids and
+/// transforms, and what they contain): one declaration per field, from the field list that
+/// `ros_std_msgs` checks against the installed definitions. The constants of the original
+/// files (`Marker`'s shape and action codes) are left out; decoding needs only the fields.
+fn standard_text(pkg: &str, ty: &str) -> Option<String> {
+    struct Declarations(String);
+    impl ros_std_msgs::Visit for Declarations {
+        fn visit<T>(&mut self) -> Result<(), String>
+        where
+            T: RosMessage
+                + serde::Serialize
+                + for<'de> serde::Deserialize<'de>
+                + PartialEq
+                + std::fmt::Debug
+                + Default,
+        {
+            for (name, ty) in T::FIELDS {
+                self.0.push_str(&format!("{ty} {name}\n"));
+            }
+            Ok(())
+        }
+    }
+    let mut text = Declarations(String::new());
+    ros_std_msgs::visit_by_name(&format!("{pkg}/msg/{ty}"), &mut text).ok()?;
+    Some(text.0)
 }
 
 /// The types a `.msg` text refers to, as `pkg/Type` (a bare type is in `package`), sorted: the
@@ -125,8 +154,8 @@ pub fn full_text(type_name: &str) -> Result<String, UnknownType> {
         }
         let text = msg_text(name).ok_or_else(|| unknown(name))?;
         let (pkg, _) = split_type(name).ok_or_else(|| unknown(name))?;
-        out.push_str(text);
-        for dep in dependencies(text, pkg) {
+        out.push_str(&text);
+        for dep in dependencies(&text, pkg) {
             if seen.insert(dep.clone()) {
                 out.push('\n');
                 out.push_str(SEPARATOR);
@@ -199,6 +228,38 @@ mod tests {
         }
         let log = full_text("rcl_interfaces/msg/Log").unwrap();
         assert!(log.ends_with("MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n"));
+    }
+
+    #[test]
+    fn the_visualizers_types_carry_their_field_declarations() {
+        let text = full_text("visualization_msgs/msg/MarkerArray").unwrap();
+        assert!(
+            text.starts_with("visualization_msgs/Marker[] markers\n"),
+            "{text}"
+        );
+        for dep in [
+            "visualization_msgs/Marker",
+            "std_msgs/Header",
+            "builtin_interfaces/Time",
+            "builtin_interfaces/Duration",
+            "geometry_msgs/Pose",
+            "std_msgs/ColorRGBA",
+            "sensor_msgs/CompressedImage",
+            "visualization_msgs/MeshFile",
+        ] {
+            assert_eq!(
+                text.matches(&format!("\nMSG: {dep}\n")).count(),
+                1,
+                "{dep} once in:\n{text}"
+            );
+        }
+        assert!(text.contains("\nint32 type\n"), "{text}");
+        let grid = full_text("nav_msgs/msg/OccupancyGrid").unwrap();
+        assert!(
+            grid.starts_with("std_msgs/Header header\nnav_msgs/MapMetaData info\nint8[] data\n"),
+            "{grid}"
+        );
+        full_text("tf2_msgs/msg/TFMessage").unwrap();
     }
 
     #[test]

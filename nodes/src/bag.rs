@@ -15,6 +15,9 @@ use pursuit_msgs::{
 };
 use ros_node::ros2_client::dds::rustdds::{no_key::SerializerAdapter, CDRSerializerAdapter};
 use ros_node::ros2_client::MessageTypeName;
+use ros_std_msgs::nav_msgs::OccupancyGrid;
+use ros_std_msgs::tf2_msgs::TFMessage;
+use ros_std_msgs::visualization_msgs::MarkerArray;
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
@@ -68,25 +71,30 @@ macro_rules! pursuit_type {
 pursuit_msgs::with_every_message!(pursuit_type);
 
 /// Calls `f` with the Rust type of `type_name` (`pkg/msg/Type`): a message of the topic
-/// table or `/rosout`'s `rcl_interfaces/msg/Log`; `None` for any other.
+/// table, a type of the visualizer's topics, or `/rosout`'s `rcl_interfaces/msg/Log`; `None`
+/// for any other.
 pub fn with_type<F: OfType>(type_name: &str, f: F) -> Option<F::Out> {
     let (pkg, bare) = type_name.split_once("/msg/")?;
     let name = MessageTypeName::new(pkg, bare);
     match (pkg, bare) {
         (pursuit_msgs::PACKAGE, _) => pursuit_type(bare, f).ok(),
+        (MarkerArray::PACKAGE, MarkerArray::TYPE_NAME) => Some(f.of::<MarkerArray>(name)),
+        (OccupancyGrid::PACKAGE, OccupancyGrid::TYPE_NAME) => Some(f.of::<OccupancyGrid>(name)),
+        (TFMessage::PACKAGE, TFMessage::TYPE_NAME) => Some(f.of::<TFMessage>(name)),
         ("rcl_interfaces", "Log") => Some(f.of::<Log>(name)),
         _ => None,
     }
 }
 
-/// The QoS the publishers of a type offer, by its table topic (each type has one) or
-/// `/rosout`'s; deep.
+/// The QoS the publishers of a type offer, by its table topic (the protocol's and the
+/// visualizer's types each have one QoS) or `/rosout`'s; deep.
 pub fn played_qos(type_name: &str) -> Option<Qos> {
     if type_name == pursuit_bag::topics::ROSOUT_TYPE {
         return Some(rosout_qos());
     }
     topics::ALL
         .iter()
+        .chain(topics::VIZ)
         .find(|t| pursuit_bag::topics::type_of(t) == type_name)
         .map(|t| deep(&t.qos))
 }
@@ -127,6 +135,8 @@ pub fn now_ns() -> u64 {
 pub struct Nodes {
     pub pursuers: u32,
     pub evaders: u32,
+    /// Whether the visualizer runs.
+    pub visualizer: bool,
 }
 
 impl Nodes {
@@ -142,6 +152,7 @@ impl Nodes {
                 "world" | "organizer" => 1,
                 "pursuers" => self.pursuers as usize,
                 "evaders" => self.evaders as usize,
+                "visualizer" => usize::from(self.visualizer),
                 _ => 0,
             })
             .sum()
@@ -192,6 +203,7 @@ mod tests {
         let paper = Nodes {
             pursuers: 33,
             evaders: 9,
+            visualizer: false,
         };
         assert_eq!(paper.writers_of(&topics::HELLO), 43);
         assert_eq!(paper.writers_of(&topics::MOVES), 42);
@@ -199,6 +211,14 @@ mod tests {
         assert_eq!(paper.writers_of(&topics::PAYOFF_MAP), 1);
         assert_eq!(paper.writers_of(&topics::WORLD_STATE), 1);
         assert_eq!(paper.writers_of(&topics::RESULT), 1);
+        assert_eq!(paper.writers_of(&topics::MARKERS), 0);
+        let viz = Nodes {
+            visualizer: true,
+            ..paper
+        };
+        for t in topics::VIZ {
+            assert_eq!(viz.writers_of(t), 1, "{}", t.name);
+        }
     }
 
     /// Names which type `with_type` picked.
@@ -217,7 +237,7 @@ mod tests {
 
     #[test]
     fn every_recorded_type_has_its_rust_type_and_qos() {
-        for t in topics::ALL {
+        for t in topics::ALL.iter().chain(topics::VIZ) {
             let ty = pursuit_bag::topics::type_of(t);
             let picked = with_type(&ty, Name).unwrap_or_else(|| panic!("{ty}"));
             assert!(picked.ends_with(t.type_name), "{ty}: {picked}");

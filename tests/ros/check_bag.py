@@ -10,7 +10,8 @@
 Both must count the same messages per topic, and so must the bag's metadata.yaml.
 
 Prints one JSON object on stdout: per topic the count, the distinct WorldState ticks, the
-result (EpisodeResult fields), whether each finished state was seen, and the mcap summary's
+result (EpisodeResult fields), whether each finished state was seen, the visualizer's marker
+namespaces and each grid topic's last size and frame (when recorded), and the mcap summary's
 totals. Exit status 1 with one line on stderr on any disagreement, 2 for bad arguments.
 
 Usage: check_bag.py BAG_DIR     (inside the virtualenv of launch_scripts/setup_ros_env.sh)
@@ -51,6 +52,8 @@ def main(argv):
     ticks = set()
     finished = False
     results = []
+    marker_namespaces = set()
+    grids = {}
     with AnyReader([bag], default_typestore=get_typestore(Stores.EMPTY)) as reader:
         types = {c.topic: c.msgtype for c in reader.connections}
         for conn, _t, raw in reader.messages():
@@ -61,6 +64,11 @@ def main(argv):
                 finished = finished or msg.finished
             elif conn.msgtype == "pursuit_msgs/msg/EpisodeResult":
                 results.append(plain(msg))
+            elif conn.msgtype == "visualization_msgs/msg/MarkerArray":
+                marker_namespaces.update(m.ns for m in msg.markers)
+            elif conn.msgtype == "nav_msgs/msg/OccupancyGrid":
+                # The latest grid of each topic: its size and frame.
+                grids[conn.topic] = [msg.info.width, msg.info.height, msg.header.frame_id]
         rosbags_total = reader.message_count
 
     from mcap.reader import make_reader
@@ -127,6 +135,8 @@ def main(argv):
                 "ticks": sorted(ticks),
                 "finished": finished,
                 "results": results,
+                "marker_namespaces": sorted(marker_namespaces),
+                "grids": grids,
                 "mcap": {
                     "message_count": stats.message_count,
                     "channels": len(summary.channels),

@@ -1,5 +1,6 @@
-//! Plays a bag back onto DDS: every recorded message of the pursuit topics and `/rosout`,
-//! republished under its recorded topic name with the table's QoS, at the recorded pace (scaled by `--rate`). The `experiments` runner builds no DDS, so playing
+//! Plays a bag back onto DDS: every recorded message of the pursuit topics, the visualizer's
+//! topics and `/rosout`, republished under its recorded topic name with the table's QoS, at
+//! the recorded pace (scaled by `--rate`). The `experiments` runner builds no DDS, so playing
 //! lives here; `experiments replay` checks a bag without any network (docs/BAGS.md). Like the
 //! recorder it is no protocol role and runs its own loop.
 

@@ -1,5 +1,5 @@
-//! The recorder: a ROS 2 node that subscribes to every topic of the table and `/rosout` and
-//! writes what arrives to a rosbag2 bag
+//! The recorder: a ROS 2 node that subscribes to every topic of the table and `/rosout` (with
+//! `--viz` the visualizer's topics too) and writes what arrives to a rosbag2 bag
 //! (docs/BAGS.md). It publishes nothing of the protocol (no hello: the world's roster does not
 //! know it), so a run with it is the same episode as a run without. It is not a protocol role
 //! and runs its own loop, not the pump. Start it first: once its readers exist it writes
@@ -50,11 +50,16 @@ struct Args {
     /// Do not stop after the result: record until SIGINT/SIGTERM.
     #[arg(long)]
     no_stop_on_result: bool,
+    /// Also record the visualizer's topics (markers, the obstacle map, each group's payoff
+    /// grid, /tf_static), and wait for its writers before --matched-file.
+    #[arg(long)]
+    viz: bool,
     /// Write this file (JSON: topics recorded) once every reader exists.
     #[arg(long, value_name = "FILE")]
     ready_file: Option<PathBuf>,
     /// Write this file once every reader has matched the writers of every node of the
-    /// scenario (the world, the organizer, each pursuer and evader; counted from the topic table, whichever process hosts them) and a hello
+    /// scenario (the world, the organizer, each pursuer and evader, and with --viz the
+    /// visualizer; counted from the topic table, whichever process hosts them) and a hello
     /// has come from every node that says hello.
     #[arg(long, value_name = "FILE")]
     matched_file: Option<PathBuf>,
@@ -83,7 +88,8 @@ fn run() -> Result<(), Exit> {
     pursuit_nodes::params::shared(&mut params, &common, &scenario);
     params
         .string("output", &args.output.display().to_string())
-        .int("grace_ms", args.grace_ms as i64);
+        .int("grace_ms", args.grace_ms as i64)
+        .boolean("viz", args.viz);
     let rt = ros_node::runtime()?;
     rt.block_on(async {
         let mut node = launch.start_node(&params)?;
@@ -135,11 +141,13 @@ struct Recorded {
     writers: usize,
 }
 
-/// What the recorder records: the table's topics, then `/rosout`.
-fn recorded(node: &RosNode, scenario: &Scenario) -> Result<Vec<Recorded>, Exit> {
+/// What the recorder records: the table's topics, with `--viz` the visualizer's (one payoff
+/// grid topic per possible group), then `/rosout`.
+fn recorded(node: &RosNode, scenario: &Scenario, viz: bool) -> Result<Vec<Recorded>, Exit> {
     let who = Nodes {
         pursuers: scenario.agents.pursuers,
         evaders: scenario.agents.evaders,
+        visualizer: viz,
     };
     let usage = |e: ros_node::names::NameError| Exit::usage(e.to_string());
     let of_table = |t: &Topic, name: &str| -> Result<Recorded, Exit> {
@@ -153,6 +161,18 @@ fn recorded(node: &RosNode, scenario: &Scenario) -> Result<Vec<Recorded>, Exit> 
     let mut out = Vec::new();
     for t in topics::ALL {
         out.push(of_table(t, t.name)?);
+    }
+    if viz {
+        for t in topics::VIZ {
+            if t.name == topics::PAYOFF_GRID.name {
+                // As many as the visualizer publishes (viz::Scene::max_groups).
+                for g in 0..scenario.agents.evaders {
+                    out.push(of_table(t, &topics::payoff_grid_name(g))?);
+                }
+            } else {
+                out.push(of_table(t, t.name)?);
+            }
+        }
     }
     let rosout = BagTopic::rosout();
     out.push(Recorded {
@@ -211,7 +231,7 @@ impl OfType for Subscribe<'_> {
 
 async fn record(node: &mut RosNode, args: &Args, scenario: &Scenario) -> Result<(), Exit> {
     let fail = |e: pursuit_bag::BagError| Exit::failure(e.to_string());
-    let topics = recorded(node, scenario)?;
+    let topics = recorded(node, scenario, args.viz)?;
     let mut bag = BagWriter::create(
         &args.output,
         &BagOptions {
