@@ -1,10 +1,11 @@
 //! Bags of real runs, each inside its own network namespace: `run_scenario.sh --record` of
-//! the small and the paper scenario gives a bag that rosbags (from the bag's own definitions)
-//! and the mcap reader open and agree on, that holds every tick's state and the result, whose
-//! per-topic counts an independent rclpy subscriber confirms, and that `experiments replay`
-//! turns back into the in-process episode (result, trajectory hash, trace). `bag_play`
-//! publishes a bag again and an rclpy subscriber receives it message for message. The
-//! recorder's and the player's bad input ends in one line before any DDS starts.
+//! the small and the paper scenario, in every layout (with the visualizer's topics in one),
+//! gives a bag that rosbags (from the bag's own definitions) and the mcap reader open and
+//! agree on, that holds every tick's state and the result, everything an independent rclpy
+//! subscriber received, and that `experiments replay` turns back into the in-process episode
+//! (result, trajectory hash, trace). `bag_play` publishes a bag again and an rclpy subscriber
+//! receives it message for message. The recorder's and the player's bad input ends in one line
+//! before any DDS starts.
 
 mod common;
 
@@ -107,9 +108,9 @@ fn check_recorded(episode: &Episode, bag: &Path, node_result: &Value, dir: &Scra
 /// Nothing the publishers sent is missing from the bag, by the protocol's own accounting:
 /// every node's hello, every live agent's move for every tick, every pursuer's response in
 /// every round, each round's inquiry, assignment and its coalitions' payoff maps, one result.
-/// (run_scenario.sh starts the world only once the recorder has matched every other node's
-/// writers, so the recorder listens before anything is sent; best-effort topics included,
-/// since the namespace loses nothing.)
+/// (run_scenario.sh holds the episode until the recorder has matched every node's writers
+/// and heard every node's hello, so the recorder listens before anything of the episode is
+/// sent; best-effort topics included, since the namespace loses nothing.)
 fn protocol_complete(episode: &Episode, bag: &Path, result: &world::EpisodeResult) {
     use pursuit_msgs::*;
     use std::collections::BTreeSet;
@@ -268,23 +269,52 @@ fn small_scenario_bag_replays_to_the_in_process_episode() {
     assert!(echo.success(), "echo_all: {}", f.context());
     let node_result = system_tests::read_json(&result);
     check_recorded(&episode, &bag, &node_result, &f.dir);
-    // What a second, independent subscriber (rclpy) got is a subset of what the recorder
-    // got: rclpy discovers the nodes later than the recorder, which was up first.
-    let report = check_bag(&bag);
-    let mut seen: BTreeMap<String, u64> = BTreeMap::new();
-    for line in read_jsonl(&echo_out) {
+    subset_of_the_bag(&read_jsonl(&echo_out), &bag);
+}
+
+/// What a second, independent subscriber (rclpy, started before the run like the recorder)
+/// received is in the bag too. Counted per message, not per topic: everything of the episode
+/// comes after the hold, which waits for the recorder only, so rclpy may have fewer of those
+/// (had it matched a writer late) but never one the bag lacks. The hellos come before the
+/// hold, and each node repeats its hello until the first state, so rclpy may have heard
+/// repeats from before the recorder's match: those are compared as the set of nodes heard.
+fn subset_of_the_bag(echoed: &[Value], bag: &Path) {
+    let key = |topic: &str, msg: &Value| -> String {
+        if topic == "/pursuit/hello" {
+            format!("{}/{}", msg["role"], msg["id"])
+        } else {
+            canonical(msg)
+        }
+    };
+    let mut recorded: BTreeMap<(String, String), u64> = BTreeMap::new();
+    for m in Bag::open(bag).expect("the bag opens").messages() {
+        let m = m.expect("message reads");
+        if let Some(v) = as_json(m.type_name(), m.data()) {
+            *recorded
+                .entry((m.topic().to_string(), key(m.topic(), &v)))
+                .or_default() += 1;
+        }
+    }
+    let mut seen: BTreeMap<(String, String), u64> = BTreeMap::new();
+    for line in echoed {
+        let topic = line["topic"].as_str().unwrap();
         *seen
-            .entry(line["topic"].as_str().unwrap().to_string())
+            .entry((topic.to_string(), key(topic, &line["msg"])))
             .or_default() += 1;
     }
-    for (topic, n) in &seen {
-        let recorded = report["counts"][topic].as_u64().unwrap_or(0);
+    let results = seen.keys().filter(|(t, _)| t == "/pursuit/result").count();
+    assert_eq!(results, 1, "rclpy received one result");
+    for ((topic, what), n) in &seen {
+        let in_bag = recorded.get(&(topic.clone(), what.clone())).copied();
+        let enough = match in_bag {
+            Some(r) => topic == "/pursuit/hello" || r >= *n,
+            None => false,
+        };
         assert!(
-            recorded >= *n,
-            "{topic}: rclpy received {n} messages, the recorder {recorded}"
+            enough,
+            "{topic}: rclpy received {n} × {what}, the bag holds {in_bag:?}"
         );
     }
-    assert_eq!(seen.get("/pursuit/result"), Some(&1), "rclpy: {seen:?}");
 }
 
 /// The paper's 44 processes, recorded (the recorder a 45th participant).
@@ -295,21 +325,105 @@ fn paper_scenario_bag_replays_to_the_in_process_episode() {
     }
     let episode = Episode::shipped("scenarios/paper.toml", Case::SofmAgrmf, 1);
     let dir = Scratch::new("bag-paper");
+    let (bag, result) = record_run(&episode, &[], &dir, Duration::from_secs(900));
+    check_recorded(&episode, &bag, &result, &dir);
+}
+
+/// `run_scenario.sh --record` of `episode` with `extra` flags, in its own namespace: the bag
+/// and the world's result.
+fn record_run(
+    episode: &Episode,
+    extra: &[&str],
+    dir: &Scratch,
+    limit: Duration,
+) -> (std::path::PathBuf, Value) {
     let bag = dir.path("bag");
     let result = dir.path("result.json");
-    let args = episode.args(&[
+    let mut flags = vec![
         "--record",
         bag.to_str().unwrap(),
         "--result",
         result.to_str().unwrap(),
-    ]);
+    ];
+    flags.extend_from_slice(extra);
+    let args = episode.args(&flags);
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
-    let (status, stdout, stderr) = run_scenario(&args, Duration::from_secs(900));
+    let (status, stdout, stderr) = run_scenario(&args, limit);
     assert!(
         status.success(),
-        "run_scenario.sh --record failed ({status})\nstdout:\n{stdout}\nstderr:\n{stderr}"
+        "run_scenario.sh {args:?} failed ({status})\nstdout:\n{stdout}\nstderr:\n{stderr}"
     );
-    check_recorded(&episode, &bag, &system_tests::read_json(&result), &dir);
+    (bag, system_tests::read_json(&result))
+}
+
+/// A recorded run of `episode` in `layout` (plus `extra` flags): the bag's report, after
+/// every check of [`check_recorded`].
+fn record_in_layout(episode: &Episode, layout: &str, extra: &[&str], dir: &Scratch) -> Value {
+    let mut flags = vec!["--layout", layout];
+    flags.extend_from_slice(extra);
+    let (bag, result) = record_run(episode, &flags, dir, Duration::from_secs(300));
+    assert_eq!(result["timing"]["layout"], layout, "{result}");
+    check_recorded(episode, &bag, &result, dir)
+}
+
+/// One process hosts every node, so the world cannot start after the recorder's match: it
+/// holds the episode until then, and the bag still has everything from the first message.
+#[test]
+fn an_all_in_one_run_is_recorded_from_its_first_message() {
+    if !ros_tests_enabled("an_all_in_one_run_is_recorded_from_its_first_message") {
+        return;
+    }
+    let episode = Episode::shipped("scenarios/small.toml", Case::SofmAgrmf, 5);
+    record_in_layout(&episode, "all-in-one", &[], &Scratch::new("bag-all-in-one"));
+}
+
+/// The composed layout (the pursuers' nodes share one participant, the evaders' another)
+/// with the visualizer: the bag also holds the visualizer's topics, which rosbags decodes from
+/// the bag's own definitions of the standard types.
+#[test]
+fn a_composed_run_with_the_visualizer_records_its_topics() {
+    if !ros_tests_enabled("a_composed_run_with_the_visualizer_records_its_topics") {
+        return;
+    }
+    let episode = Episode::shipped("scenarios/small.toml", Case::Agrmf, 2);
+    let report = record_in_layout(
+        &episode,
+        "composed",
+        &["--viz"],
+        &Scratch::new("bag-composed-viz"),
+    );
+    let counts = &report["counts"];
+    let count = |t: &str| counts[t].as_u64().unwrap_or(0);
+    let (expected, _) = episode.in_process();
+    assert!(
+        count("/pursuit/markers") > expected.result.iterations,
+        "a marker array per state: {counts}"
+    );
+    for t in ["/pursuit/map", "/tf_static", "/pursuit/payoff/group_0"] {
+        assert!(count(t) >= 1, "{t}: {counts}");
+    }
+    let w = &episode.scenario.world;
+    assert_eq!(
+        report["grids"]["/pursuit/map"],
+        serde_json::json!([w.width, w.height, "map"]),
+        "{report}"
+    );
+    let namespaces: Vec<&str> = report["marker_namespaces"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    for ns in [
+        "bounds",
+        "obstacles",
+        "pursuers",
+        "evaders",
+        "targets",
+        "tick",
+    ] {
+        assert!(namespaces.contains(&ns), "{ns} in {namespaces:?}");
+    }
 }
 
 /// A recorded message as JSON, decoded by its type (the shape echo_all.py writes).
@@ -331,6 +445,26 @@ fn as_json(type_name: &str, data: &[u8]) -> Option<Value> {
         "EpisodeResult" => j::<EpisodeResult>(data),
         _ => return None,
     })
+}
+
+/// A message as a string that both decoders give alike: floats to 12 significant digits
+/// (see [`same`]).
+fn canonical(v: &Value) -> String {
+    match v {
+        Value::Number(n) if n.is_f64() => format!("{:.11e}", n.as_f64().unwrap()),
+        Value::Array(a) => format!(
+            "[{}]",
+            a.iter().map(canonical).collect::<Vec<_>>().join(",")
+        ),
+        Value::Object(o) => format!(
+            "{{{}}}",
+            o.iter()
+                .map(|(k, v)| format!("{k}:{}", canonical(v)))
+                .collect::<Vec<_>>()
+                .join(",")
+        ),
+        other => other.to_string(),
+    }
 }
 
 /// JSON values equal, floats to within the last bit or two: serde_json's fast float parser
