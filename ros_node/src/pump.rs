@@ -335,6 +335,7 @@ pub async fn run<F: Future<Output = u8>>(
         hold: h,
         since: Instant::now(),
         until: Instant::now() + links_limit(sinks.join_timeout),
+        look_at: Instant::now(),
         waiting: Vec::new(),
     });
     let clock = Clock::now();
@@ -361,6 +362,25 @@ pub async fn run<F: Future<Output = u8>>(
         if out.slots.iter().all(|s| s.ending.is_some()) {
             break;
         }
+        // Looked at on a fixed beat, not on a timer made afresh each turn: samples for the
+        // held driver (the hellos of 43 nodes) arrive more often than the beat.
+        let now = Instant::now();
+        if held.as_ref().is_some_and(|h| now >= h.look_at) {
+            let mut h = held.take().expect("a driver is held");
+            if h.released(now, &out.slots[h.hold.driver].name) {
+                let i = h.hold.driver;
+                // What came meanwhile, in the order it came.
+                for (m, from) in h.waiting {
+                    if out.slots[i].ending.is_none() {
+                        hosted[i].driver.handle(now, &m, from);
+                        out.drain(i, hosted[i].driver.as_mut())?;
+                    }
+                }
+                continue;
+            }
+            h.look_at = now + HOLD_POLL;
+            held = Some(h);
+        }
         let held_driver = held.as_ref().map(|h| h.hold.driver);
         let mut next = hosted
             .iter()
@@ -370,8 +390,8 @@ pub async fn run<F: Future<Output = u8>>(
             .filter_map(|(_, (h, _))| h.driver.poll_timeout())
             .min()
             .unwrap_or_else(far);
-        if held.is_some() {
-            next = next.min(Instant::now() + HOLD_POLL);
+        if let Some(h) = &held {
+            next = next.min(h.look_at);
         }
         tokio::select! {
             code = &mut terminated => {
@@ -400,18 +420,6 @@ pub async fn run<F: Future<Output = u8>>(
             }
             _ = sleep_until(next.into()) => {
                 let now = Instant::now();
-                if held.as_ref().is_some_and(|h| h.released(now, &out.slots[h.hold.driver].name)) {
-                    let h = held.take().expect("a driver is held");
-                    let i = h.hold.driver;
-                    // What came meanwhile, in the order it came.
-                    for (m, from) in h.waiting {
-                        if out.slots[i].ending.is_none() {
-                            hosted[i].driver.handle(now, &m, from);
-                            out.drain(i, hosted[i].driver.as_mut())?;
-                        }
-                    }
-                }
-                let held_driver = held.as_ref().map(|h| h.hold.driver);
                 for (i, h) in hosted.iter_mut().enumerate() {
                     if Some(i) != held_driver
                         && out.slots[i].ending.is_none()
@@ -440,6 +448,8 @@ struct Held<'a> {
     hold: Hold<'a>,
     since: Instant,
     until: Instant,
+    /// When the file is looked for next.
+    look_at: Instant,
     waiting: Vec<(Message, Sender)>,
 }
 
