@@ -1,11 +1,16 @@
 #!/usr/bin/env bash
-# Runs one episode as ROS 2 nodes over DDS: the world, the organizer, and a node per pursuer and
-# per evader of the scenario. By default each node is a process of its own (the paper's shape).
+# Runs an episode (or the paper's experiment: several episodes and cases on the same nodes) as
+# ROS 2 nodes over DDS: the world, the organizer, and a node per pursuer and per evader of the
+# scenario. By default each node is a process of its own (the paper's shape).
 #
 # Usage: launch_scripts/run_scenario.sh [OPTIONS]
 #   --scenario FILE      scenario (TOML); default: the paper's setup built into the binaries
 #   --case NAME          override the scenario's case (the paper's scenario has SOFM+AGRMF)
 #   --seed S             override the scenario's seed
+#   --episodes N         N episodes per case on seeds S..S+N-1, one after another on the same
+#                        nodes (they reset by message); the result is then the
+#                        `experiments paper` report of the run (default: 1)
+#   --cases LIST         the cases to run in turn, comma-separated (e.g. AGRMF,SOFM+AGRMF)
 #   --result OUT.json    where the world writes the result (default: in the log directory)
 #   --trace TRACE.jsonl  where the world writes the trace (default: none)
 #   --deadline-ms MS     per-tick deadline of the world (default: the binaries' 2000)
@@ -39,16 +44,18 @@ die() {
   exit 2
 }
 
-SCENARIO="" CASE="" SEED="" RESULT="" TRACE="" DEADLINE="" JOIN="" LOG_DIR="" NETNS=0 PROFILE=release
+SCENARIO="" CASE="" SEED="" EPISODES="" CASES="" RESULT="" TRACE="" DEADLINE="" JOIN="" LOG_DIR="" NETNS=0 PROFILE=release
 LAYOUT=process VIZ=0 VIZ_LINGER=""
 while (($#)); do
   case "$1" in
-  --scenario | --case | --seed | --result | --trace | --deadline-ms | --join-timeout-s | --log-dir | --layout | --viz-linger)
+  --scenario | --case | --seed | --episodes | --cases | --result | --trace | --deadline-ms | --join-timeout-s | --log-dir | --layout | --viz-linger)
     (($# >= 2)) || die "$1 needs a value"
     case "$1" in
     --scenario) SCENARIO="$2" ;;
     --case) CASE="$2" ;;
     --seed) SEED="$2" ;;
+    --episodes) EPISODES="$2" ;;
+    --cases) CASES="$2" ;;
     --result) RESULT="$2" ;;
     --trace) TRACE="$2" ;;
     --deadline-ms) DEADLINE="$2" ;;
@@ -68,6 +75,7 @@ while (($#)); do
 done
 [[ -z "$SCENARIO" || -f "$SCENARIO" ]] || die "no scenario file $SCENARIO"
 [[ -z "$SEED" || "$SEED" =~ ^[0-9]+$ ]] || die "--seed must be a non-negative integer"
+[[ -z "$EPISODES" || "$EPISODES" =~ ^[1-9][0-9]*$ ]] || die "--episodes must be a positive integer"
 [[ "$LAYOUT" =~ ^(process|composed|all-in-one)$ ]] || die "--layout must be process, composed or all-in-one"
 [[ -z "$VIZ_LINGER" || "$VIZ_LINGER" =~ ^[0-9]+(\.[0-9]+)?$ ]] || die "--viz-linger must be a number of seconds"
 ((VIZ)) && BINS+=(visualizer)
@@ -103,6 +111,8 @@ COMMON=()
 [[ -n "$SCENARIO" ]] && COMMON+=(--scenario "$(cd "$(dirname "$SCENARIO")" && pwd)/$(basename "$SCENARIO")")
 [[ -n "$CASE" ]] && COMMON+=(--case "$CASE")
 [[ -n "$SEED" ]] && COMMON+=(--seed "$SEED")
+[[ -n "$EPISODES" ]] && COMMON+=(--episodes "$EPISODES")
+[[ -n "$CASES" ]] && COMMON+=(--cases "$CASES")
 [[ -n "$DEADLINE" ]] && COMMON+=(--deadline-ms "$DEADLINE")
 [[ -n "$JOIN" ]] && COMMON+=(--join-timeout-s "$JOIN")
 

@@ -1,13 +1,15 @@
 //! An evader's protocol around its machine (see `world::driver`): every world state gets the
 //! machine's move for its tick; a repeated state gets the same move again (the machine draws
 //! once per tick), which is how the world repairs a lost move. The driver adds the hello, the
-//! watch on the world, and the end.
+//! watch on the world, the run's episodes (a fresh machine for each), and the end.
 
 use crate::EvaderMachine;
 use pursuit_msgs::{topics, Hello, Message};
 use std::time::Instant;
-use world::driver::{AgentLink, Driver, Ending, Endpoint, Level, Outbox, Output, Sender, Timeouts};
-use world::Scenario;
+use world::driver::{
+    AgentLink, Driver, Ending, Endpoint, Entry, Level, Outbox, Output, Sender, Timeouts,
+};
+use world::plan::RunPlan;
 
 /// What an evader reads and writes; the same for every evader.
 const ENDPOINTS: &[Endpoint] = &[
@@ -19,6 +21,7 @@ const ENDPOINTS: &[Endpoint] = &[
 
 pub struct EvaderDriver {
     machine: EvaderMachine,
+    id: u32,
     name: String,
     link: AgentLink,
     out: Outbox,
@@ -26,22 +29,18 @@ pub struct EvaderDriver {
 
 impl EvaderDriver {
     /// `node_name` is the fully qualified name the hello carries.
-    pub fn new(
-        scenario: &Scenario,
-        id: u32,
-        timeouts: Timeouts,
-        node_name: &str,
-        now: Instant,
-    ) -> Self {
+    pub fn new(plan: RunPlan, id: u32, timeouts: Timeouts, node_name: &str, now: Instant) -> Self {
         let hello = Hello {
             role: Hello::ROLE_EVADER,
             id,
             node_name: node_name.to_string(),
         };
+        let link = AgentLink::new(hello, plan, timeouts, now);
         Self {
-            machine: EvaderMachine::new(scenario, id),
+            machine: EvaderMachine::new(&link.scenario(), id),
+            id,
             name: format!("evader_{id}"),
-            link: AgentLink::new(hello, timeouts, now),
+            link,
             out: Outbox::default(),
         }
     }
@@ -60,6 +59,11 @@ impl Driver for EvaderDriver {
         if self.out.is_done() {
             return;
         }
+        match self.link.enter(message, &mut self.out) {
+            Entry::Stale => return,
+            Entry::Next(scenario) => self.machine = EvaderMachine::new(&scenario, self.id),
+            Entry::Current => {}
+        }
         match message {
             Message::WorldState(state) => {
                 self.out.stamp("state", state.tick, now);
@@ -68,11 +72,13 @@ impl Driver for EvaderDriver {
                 // the episode.
                 match self.machine.on_world_state(state) {
                     Ok(_) if state.finished => {
-                        self.out.log(
-                            Level::Info,
-                            format!("episode finished at tick {}", state.tick),
-                        );
-                        self.out.end(Ending::Finished);
+                        if self.link.is_last() {
+                            self.out.log(
+                                Level::Info,
+                                format!("episode finished at tick {}", state.tick),
+                            );
+                            self.out.end(Ending::Finished);
+                        }
                     }
                     Ok(Some(m)) => {
                         self.out.publish(Message::Move(m));
@@ -84,7 +90,7 @@ impl Driver for EvaderDriver {
                         .log(Level::Warn, format!("tick {}: {e}", state.tick)),
                 }
             }
-            Message::Result(_) => {
+            Message::Result(_) if self.link.is_last() => {
                 self.out.log(Level::Info, "episode result received");
                 self.out.end(Ending::Finished);
             }

@@ -65,6 +65,7 @@ impl EvaderMachine {
                 &mut self.rng,
             );
             Some(Move {
+                episode: 0,
                 tick: state.tick,
                 role: Move::ROLE_EVADER,
                 agent_id: self.id,

@@ -17,6 +17,7 @@ use std::collections::BTreeSet;
 use std::io::Write;
 use std::time::{Duration, Instant};
 use world::driver::{Level, Timeouts, WorldConfig, WorldDriver};
+use world::plan::RunPlan;
 use world::{EpisodeResult, Scenario, WorldMachine};
 
 /// An episode run in process: the result both runners report (`world::result`), plus what
@@ -173,6 +174,13 @@ impl Observer for Both<'_, '_> {
 /// Every driver of `scenario` on a network, all starting at `start`: the world, the
 /// organizer, the pursuers and the evaders, with the nodes' default timeouts.
 pub fn network_of<'a>(scenario: &Scenario, conditions: Conditions, start: Instant) -> Network<'a> {
+    network_of_plan(&RunPlan::single(scenario.clone()), conditions, start)
+}
+
+/// [`network_of`] for a run of several episodes on the same nodes (every episode of a plan
+/// has the same agents).
+pub fn network_of_plan<'a>(plan: &RunPlan, conditions: Conditions, start: Instant) -> Network<'a> {
+    let scenario = plan.base();
     let timeouts = Timeouts::DEFAULT;
     let mut net = Network::new(start, conditions);
     let mut config = WorldConfig::new(timeouts);
@@ -181,12 +189,12 @@ pub fn network_of<'a>(scenario: &Scenario, conditions: Conditions, start: Instan
     config.processes = 1;
     net.add(
         Role::World,
-        Box::new(WorldDriver::new(scenario, config, start, start)),
+        Box::new(WorldDriver::new(plan.clone(), config, start, start)),
     );
     net.add(
         Role::Organizer,
         Box::new(OrganizerDriver::new(
-            scenario,
+            plan.clone(),
             OrganizerConfig::new(timeouts),
             "/organizer",
             start,
@@ -196,14 +204,14 @@ pub fn network_of<'a>(scenario: &Scenario, conditions: Conditions, start: Instan
         let name = format!("/pursuer_{id}");
         net.add(
             Role::Pursuer,
-            Box::new(PursuerDriver::new(scenario, id, timeouts, &name, start)),
+            Box::new(PursuerDriver::new(plan.clone(), id, timeouts, &name, start)),
         );
     }
     for id in 0..scenario.agents.evaders {
         let name = format!("/evader_{id}");
         net.add(
             Role::Evader,
-            Box::new(EvaderDriver::new(scenario, id, timeouts, &name, start)),
+            Box::new(EvaderDriver::new(plan.clone(), id, timeouts, &name, start)),
         );
     }
     net
@@ -263,7 +271,7 @@ pub fn run_episode_observed(
             why: l.text.clone(),
         });
     }
-    let Some(report) = run.report else {
+    let Some(report) = run.reports.into_iter().next() else {
         return Err(EpisodeError::Unfinished {
             limit_s: limit.as_secs(),
         });

@@ -106,8 +106,8 @@ pub struct Timings {
 /// How a run of the network ended.
 #[derive(Debug)]
 pub struct NetworkRun {
-    /// The world's report, if it got that far.
-    pub report: Option<Report>,
+    /// The world's report of every episode that ended, in order.
+    pub reports: Vec<Report>,
     /// Every node's ending (`None`: still running when the world ended, or crashed).
     pub endings: Vec<(String, Option<Ending>)>,
     pub logs: Vec<LogLine>,
@@ -117,6 +117,11 @@ pub struct NetworkRun {
 }
 
 impl NetworkRun {
+    /// The report of the last episode that ended (of the only one, in a one-episode run).
+    pub fn report(&self) -> Option<&Report> {
+        self.reports.last()
+    }
+
     /// The log lines at `level` or above.
     pub fn logs_at(&self, level: Level) -> impl Iterator<Item = &LogLine> {
         self.logs.iter().filter(move |l| l.level >= level)
@@ -186,7 +191,7 @@ pub struct Network<'a> {
     traffic: Traffic,
     logs: Vec<LogLine>,
     world: Option<usize>,
-    report: Option<Report>,
+    reports: Vec<Report>,
 }
 
 impl<'a> Network<'a> {
@@ -210,7 +215,7 @@ impl<'a> Network<'a> {
             traffic: Traffic::default(),
             logs: Vec::new(),
             world: None,
-            report: None,
+            reports: Vec::new(),
         }
     }
 
@@ -270,13 +275,13 @@ impl<'a> Network<'a> {
         self
     }
 
-    /// Runs until the world's driver ends, nothing is left to happen, or `limit` of virtual
+    /// Runs until the world's driver finishes, nothing is left to happen, or `limit` of virtual
     /// time has passed. A failed trace write is returned as the error.
     pub fn run(mut self, limit: Duration) -> std::io::Result<NetworkRun> {
         for i in 0..self.nodes.len() {
             self.reschedule(i);
         }
-        while self.report.is_none() {
+        while !self.world_finished() {
             let next_delivery = self.deliveries.peek().map(|Reverse(d)| d.at);
             let next_timer = self.next_timer();
             // Deliveries first at equal times: a deadline never preempts an answer that is
@@ -307,7 +312,7 @@ impl<'a> Network<'a> {
             }
         }
         Ok(NetworkRun {
-            report: self.report,
+            reports: self.reports,
             endings: self
                 .nodes
                 .into_iter()
@@ -317,6 +322,13 @@ impl<'a> Network<'a> {
             traffic: self.traffic,
             elapsed: self.now - self.start,
         })
+    }
+
+    /// Whether the world's driver has finished its run (the run ends with it; after a
+    /// failure the others play on until they give up too).
+    fn world_finished(&self) -> bool {
+        self.world
+            .is_some_and(|w| matches!(self.nodes[w].ending, Some(Ending::Finished)))
     }
 
     /// The earliest timer that is not stale.
@@ -394,14 +406,8 @@ impl<'a> Network<'a> {
                     }
                 }
                 Output::Stamp(_) => {}
-                Output::Done(ending) => {
-                    if let (Some(w), Ending::Result(report)) = (self.world, &ending) {
-                        if w == i {
-                            self.report = Some((**report).clone());
-                        }
-                    }
-                    self.nodes[i].ending = Some(ending);
-                }
+                Output::Report(report) => self.reports.push(*report),
+                Output::Done(ending) => self.nodes[i].ending = Some(ending),
             }
         }
     }

@@ -5,7 +5,8 @@ use crate::paired::{attach_vs_agrmf, PairedDiff};
 use crate::stats::{summarize, Summary};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use world::{Case, Scenario};
+use world::plan::{episode_scenario, RunPlan};
+use world::{Case, EpisodeResult, Scenario, WorldMachine};
 
 /// One episode as the JSON's `episodes_detail` lists it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -62,12 +63,24 @@ pub struct PaperPlan {
 }
 
 impl PaperPlan {
-    /// Episode `i` of every case uses seed `seed + i`: the cases meet the same start states.
+    /// The plan of a node system's run of several episodes (`--episodes`, `--cases`).
+    pub fn of_run(run: &RunPlan) -> Self {
+        Self {
+            scenario: run.base().clone(),
+            cases: run.cases().to_vec(),
+            runs: run.per_case(),
+            seed: run.base().seed,
+        }
+    }
+
+    /// Episode `i` of every case uses seed `seed + i`: the cases meet the same start states
+    /// (the node system's episodes are numbered the same way, `world::plan`).
     pub fn scenario_for(&self, case: Case, i: u64) -> Scenario {
-        let mut s = self.scenario.clone();
-        s.organizer.case = case;
-        s.seed = self.seed.wrapping_add(i);
-        s
+        let base = Scenario {
+            seed: self.seed,
+            ..self.scenario.clone()
+        };
+        episode_scenario(&base, case, i)
     }
 }
 
@@ -107,24 +120,51 @@ pub fn run_plans(
     let mut results = results.into_iter();
     let mut reports = Vec::with_capacity(plans.len());
     for plan in plans {
-        let mut cases = Vec::new();
-        for &case in &plan.cases {
-            let episodes: Vec<EpisodeRun> = results
-                .by_ref()
-                .take(plan.runs as usize)
-                .collect::<Result<_, _>>()?;
-            cases.push(case_report(case, &episodes));
-        }
-        attach_vs_agrmf(&mut cases);
-        let config = serde_json::json!({
-            "runs": plan.runs,
-            "seed": plan.seed,
-            "cases": plan.cases.iter().map(|c| c.name()).collect::<Vec<_>>(),
-            "scenario": plan.scenario,
-        });
-        reports.push(PaperReport { config, cases });
+        let episodes: Vec<EpisodeRun> = results
+            .by_ref()
+            .take(plan.cases.len() * plan.runs as usize)
+            .collect::<Result<_, _>>()?;
+        reports.push(paper_report(plan, &episodes));
     }
     Ok(reports)
+}
+
+/// The report of a plan's episodes, case by case in the plan's order (`runs` each).
+fn paper_report(plan: &PaperPlan, episodes: &[EpisodeRun]) -> PaperReport {
+    let mut cases: Vec<CaseReport> = plan
+        .cases
+        .iter()
+        .zip(episodes.chunks(plan.runs.max(1) as usize))
+        .map(|(&case, runs)| case_report(case, runs))
+        .collect();
+    attach_vs_agrmf(&mut cases);
+    let config = serde_json::json!({
+        "runs": plan.runs,
+        "seed": plan.seed,
+        "cases": plan.cases.iter().map(|c| c.name()).collect::<Vec<_>>(),
+        "scenario": plan.scenario,
+    });
+    PaperReport { config, cases }
+}
+
+/// The report of a plan whose episodes ran elsewhere — the node system's world over DDS
+/// (`--episodes`) — from their results in plan order: the same summary as [`run_paper`]'s,
+/// with the reference bound recomputed from each start state. The reward curve stays empty:
+/// the world does not see the organizer's outcomes (a recorded bag holds them).
+pub fn report_of_results(plan: &PaperPlan, results: Vec<EpisodeResult>) -> PaperReport {
+    let scenarios = plan
+        .cases
+        .iter()
+        .flat_map(|&c| (0..plan.runs).map(move |i| (c, i)));
+    let episodes: Vec<EpisodeRun> = scenarios
+        .zip(results)
+        .map(|((case, i), result)| EpisodeRun {
+            result,
+            lower_bound: crate::bound::lower_bound(&WorldMachine::new(&plan.scenario_for(case, i))),
+            reward_curve: Vec::new(),
+        })
+        .collect();
+    paper_report(plan, &episodes)
 }
 
 /// One case's summary; `paired_vs_agrmf` stays `None` until [`attach_vs_agrmf`] sees all cases.

@@ -4,11 +4,12 @@
 //! joins is named. The network-namespace tests in `tests/` remain the end-to-end proof over
 //! DDS.
 
-use experiments::episode::{network_of, run_episode, virtual_limit};
+use experiments::episode::{network_of, network_of_plan, run_episode, virtual_limit};
 use experiments::network::{Conditions, NetworkRun};
 use std::path::Path;
 use std::time::{Duration, Instant};
 use world::driver::{Ending, Level};
+use world::plan::RunPlan;
 use world::{Case, Scenario};
 
 fn scenario(file: &str, case: Case, seed: u64) -> Scenario {
@@ -26,8 +27,7 @@ fn run(s: &Scenario, conditions: Conditions) -> NetworkRun {
 }
 
 fn hash(run: &NetworkRun) -> &str {
-    &run.report
-        .as_ref()
+    &run.report()
         .expect("the world finished")
         .result
         .trajectory_hash
@@ -36,7 +36,7 @@ fn hash(run: &NetworkRun) -> &str {
 fn every_agent_finished(run: &NetworkRun) {
     for (name, ending) in &run.endings {
         assert!(
-            matches!(ending, Some(Ending::Finished | Ending::Result(_))),
+            matches!(ending, Some(Ending::Finished)),
             "{name} ended {ending:?}"
         );
     }
@@ -63,7 +63,7 @@ fn small_episode_survives_loss_with_the_same_trajectory() {
     let lossy = run(&s, Conditions::lossy(0.03, 7));
     assert!(lossy.traffic.lost > 0, "{:?}", lossy.traffic);
     assert_eq!(hash(&lossy), hash(&want));
-    let missed = lossy.report.as_ref().unwrap().result.missed_moves;
+    let missed = lossy.report().unwrap().result.missed_moves;
     assert_eq!(missed, 0, "no move may miss its deadline");
     every_agent_finished(&lossy);
 }
@@ -98,8 +98,8 @@ fn delay_duplication_and_reordering_change_nothing() {
             assert!(rough.traffic.duplicated > 0);
             assert_eq!(hash(&rough), hash(&want), "{case} seed {seed}");
             let (a, b) = (
-                &rough.report.as_ref().unwrap().result,
-                &want.report.as_ref().unwrap().result,
+                &rough.report().unwrap().result,
+                &want.report().unwrap().result,
             );
             assert_eq!(a.flexibility, b.flexibility, "{case} seed {seed}");
             assert_eq!(a.rounds, b.rounds, "{case} seed {seed}");
@@ -117,7 +117,7 @@ fn a_crashed_pursuer_is_outlived_and_counted() {
     let mut net = network_of(&s, Conditions::PERFECT, Instant::now());
     net.crash_at_tick("pursuer_1", 10);
     let run = net.run(virtual_limit(&s)).unwrap();
-    let result = &run.report.as_ref().expect("the world finished").result;
+    let result = &run.report().expect("the world finished").result;
     assert!(result.missed_moves > 0);
     assert!(run.logs_at(Level::Warn).any(|l| l.node == "world"
         && l.text.contains("no move after")
@@ -136,7 +136,7 @@ fn a_node_that_never_joins_is_named() {
     let mut net = network_of(&s, Conditions::PERFECT, Instant::now());
     net.crash("evader_1", Duration::ZERO);
     let run = net.run(virtual_limit(&s)).unwrap();
-    assert!(run.report.is_none());
+    assert!(run.report().is_none());
     let world = run.endings.iter().find(|(n, _)| n == "world").unwrap();
     match &world.1 {
         Some(Ending::Failed(why)) => {
@@ -164,4 +164,49 @@ fn every_node_ends_under_heavy_loss() {
     let lossy = run(&s, Conditions::lossy(0.2, 5));
     assert_eq!(hash(&lossy), hash(&want));
     every_agent_finished(&lossy);
+}
+
+/// The paper's experiment on one set of nodes: the episodes of two cases in turn, every one
+/// the in-process episode of its case and seed, also when the network loses, doubles and
+/// reorders (the late messages of an episode that ended must not leak into the next).
+#[test]
+fn a_run_of_episodes_plays_each_as_if_alone() {
+    let base = scenario("scenarios/small.toml", Case::Agrmf, 5);
+    let plan = RunPlan::new(base.clone(), vec![Case::Agrmf, Case::SofmAgrmf], 3).unwrap();
+    let want: Vec<(u32, String)> = (0..plan.len())
+        .map(|k| {
+            let alone = run_episode(&plan.scenario(k), None).unwrap();
+            (k, alone.result.trajectory_hash)
+        })
+        .collect();
+    let rough = Conditions {
+        loss: 0.02,
+        duplicate: 0.05,
+        latency: Duration::from_micros(300),
+        jitter: Duration::from_millis(3),
+        repair: Duration::from_millis(40),
+        seed: 11,
+    };
+    for conditions in [Conditions::PERFECT, Conditions::lossy(0.03, 7), rough] {
+        let run = network_of_plan(&plan, conditions, Instant::now())
+            .run(virtual_limit(&base) * plan.len())
+            .unwrap();
+        let got: Vec<(u32, String)> = run
+            .reports
+            .iter()
+            .map(|r| (r.episode, r.result.trajectory_hash.clone()))
+            .collect();
+        assert_eq!(got, want, "{conditions:?}");
+        for (k, r) in run.reports.iter().enumerate() {
+            let s = plan.scenario(k as u32);
+            assert_eq!(
+                (r.result.case.as_str(), r.result.seed),
+                (s.organizer.case.name(), s.seed)
+            );
+        }
+        every_agent_finished(&run);
+        if conditions == Conditions::PERFECT {
+            assert_eq!(run.logs_at(Level::Warn).count(), 0);
+        }
+    }
 }

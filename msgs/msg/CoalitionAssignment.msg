@@ -1,5 +1,9 @@
 # The coalitions of round `round`, formed at tick `tick`. They live until `expires_tick`
 # (tick + life), or until an evader is captured, whichever comes first.
+# Which episode of the run this belongs to (0-based; 0 when a run has one episode). Every
+# receiver ignores messages of an episode other than its own, so nothing of one episode
+# leaks into the next.
+uint32 episode
 uint32 round
 uint64 tick
 uint64 expires_tick

@@ -1,5 +1,9 @@
 # Rewards and punishments of round `round`, published when it ends (at tick `tick`), before the
 # next round's inquiry. A pursuer applies each round's outcome once.
+# Which episode of the run this belongs to (0-based; 0 when a run has one episode). Every
+# receiver ignores messages of an episode other than its own, so nothing of one episode
+# leaks into the next.
+uint32 episode
 uint32 round
 uint64 tick
 PursuerOutcome[] outcomes

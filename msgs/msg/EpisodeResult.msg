@@ -1,5 +1,9 @@
 # Published by the world when the episode ends; the same fields as the result JSON but the
 # world node's `timing` (docs/TRACE.md), converted both ways by world::result.
+# Which episode of the run this belongs to (0-based; 0 when a run has one episode). Every
+# receiver ignores messages of an episode other than its own, so nothing of one episode
+# leaks into the next.
+uint32 episode
 string case_name
 uint64 seed
 uint64 iterations

@@ -7,6 +7,10 @@ uint8 ACTION_DOWN=1
 uint8 ACTION_LEFT=2
 uint8 ACTION_RIGHT=3
 uint8 ACTION_STAY=4
+# Which episode of the run this belongs to (0-based; 0 when a run has one episode). Every
+# receiver ignores messages of an episode other than its own, so nothing of one episode
+# leaks into the next.
+uint32 episode
 uint64 tick
 uint8 role
 uint32 agent_id

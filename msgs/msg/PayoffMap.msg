@@ -1,5 +1,9 @@
 # A group's immediate payoff map (eq. 4) on a window of the grid: values[row * width + col] is
 # the payoff of cell (origin_x + col, origin_y + row); cells outside the window pay 0.
+# Which episode of the run this belongs to (0-based; 0 when a run has one episode). Every
+# receiver ignores messages of an episode other than its own, so nothing of one episode
+# leaks into the next.
+uint32 episode
 uint32 round
 uint32 group_id
 uint32[] pursuer_ids

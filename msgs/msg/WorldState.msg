@@ -1,6 +1,10 @@
 # The world's state at the start of tick `tick` (lockstep: every live agent answers with a Move
 # for this tick). Re-published unchanged when moves are missing; receivers treat a repeat as a
 # request to re-send their answer.
+# Which episode of the run this belongs to (0-based; 0 when a run has one episode). Every
+# receiver ignores messages of an episode other than its own, so nothing of one episode
+# leaks into the next.
+uint32 episode
 uint64 tick
 uint32 width
 uint32 height

@@ -72,6 +72,37 @@ impl Message {
         }
     }
 
+    /// The episode of the run it belongs to; `None` for a hello, which belongs to the run.
+    pub fn episode(&self) -> Option<u32> {
+        match self {
+            Message::Hello(_) => None,
+            Message::WorldState(m) => Some(m.episode),
+            Message::Move(m) => Some(m.episode),
+            Message::Inquiry(m) => Some(m.episode),
+            Message::Response(m) => Some(m.episode),
+            Message::Assignment(m) => Some(m.episode),
+            Message::PayoffMap(m) => Some(m.episode),
+            Message::Outcome(m) => Some(m.episode),
+            Message::Result(m) => Some(m.episode),
+        }
+    }
+
+    /// The message, marked as belonging to `episode` (a hello is left as it is).
+    pub fn in_episode(mut self, episode: u32) -> Self {
+        match &mut self {
+            Message::Hello(_) => {}
+            Message::WorldState(m) => m.episode = episode,
+            Message::Move(m) => m.episode = episode,
+            Message::Inquiry(m) => m.episode = episode,
+            Message::Response(m) => m.episode = episode,
+            Message::Assignment(m) => m.episode = episode,
+            Message::PayoffMap(m) => m.episode = episode,
+            Message::Outcome(m) => m.episode = episode,
+            Message::Result(m) => m.episode = episode,
+        }
+        self
+    }
+
     /// A short name of the kind, for logs and stamps: `state`, `move`, `inquiry`, ...
     pub fn kind(&self) -> &'static str {
         kind_of(self.topic())
@@ -97,6 +128,14 @@ pub fn kind_of(topic: &Topic) -> &'static str {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_episode_is_carried_by_every_message_but_the_hello() {
+        let m = Message::Move(Move::default()).in_episode(7);
+        assert_eq!(m.episode(), Some(7));
+        let h = Message::Hello(Hello::default()).in_episode(7);
+        assert_eq!(h.episode(), None);
+    }
 
     #[test]
     fn every_topic_has_a_kind() {

@@ -68,6 +68,7 @@ fn samples() -> Vec<Sample> {
         entry(pose(u32::MAX, cell(-1, 1))),
         entry(status(7, cell(3, 4), true)),
         entry(WorldState {
+            episode: 0,
             tick: 1 << 40,
             width: 40,
             height: 40,
@@ -78,6 +79,7 @@ fn samples() -> Vec<Sample> {
             finished: true,
         }),
         entry(Move {
+            episode: 0,
             tick: 3,
             role: Move::ROLE_EVADER,
             agent_id: 12,
@@ -90,11 +92,13 @@ fn samples() -> Vec<Sample> {
         }),
         entry(sighting(2, cell(5, 6), 4)),
         entry(CoalitionInquiry {
+            episode: 0,
             round: 1,
             tick: 17,
             evaders: vec![sighting(0, cell(1, 1), 2), sighting(1, cell(2, 8), 4)],
         }),
         entry(InquiryResponse {
+            episode: 0,
             round: 1,
             pursuer_id: 4,
             cell: cell(0, 39),
@@ -104,6 +108,7 @@ fn samples() -> Vec<Sample> {
         }),
         entry(coalition(2, vec![1, 3], vec![])),
         entry(CoalitionAssignment {
+            episode: 0,
             round: 2,
             tick: 40,
             expires_tick: 100,
@@ -115,6 +120,7 @@ fn samples() -> Vec<Sample> {
             ],
         }),
         entry(PayoffMap {
+            episode: 0,
             round: 2,
             group_id: 0,
             pursuer_ids: vec![1, 2, 3, 4],
@@ -126,11 +132,13 @@ fn samples() -> Vec<Sample> {
         }),
         entry(outcome(3, false)),
         entry(CoalitionOutcome {
+            episode: 0,
             round: 2,
             tick: 100,
             outcomes: vec![outcome(1, true), outcome(2, false)],
         }),
         entry(EpisodeResult {
+            episode: 0,
             case_name: "case2".into(),
             seed: 7,
             iterations: 512,
@@ -223,6 +231,7 @@ fn hand_checked_encodings() {
     );
     assert_eq!(
         hex_of(&Move {
+            episode: 5,
             tick: 42,
             role: 1,
             agent_id: 7,
@@ -230,11 +239,13 @@ fn hand_checked_encodings() {
         }),
         [
             "00010000",
-            "2a00000000000000", // tick u64 at 0
-            "01",               // role u8 at 8
-            "000000",           // pad to 12
-            "07000000",         // agent_id u32 at 12
-            "04",               // action u8 at 16, end of message
+            "05000000",         // episode u32 at 0
+            "00000000",         // pad to 8
+            "2a00000000000000", // tick u64 at 8
+            "01",               // role u8 at 16
+            "000000",           // pad to 20
+            "07000000",         // agent_id u32 at 20
+            "04",               // action u8 at 24, end of message
         ]
         .concat()
     );
@@ -278,6 +289,7 @@ fn hand_checked_encodings() {
     // coalitions' count follows it at 32.
     assert_eq!(
         hex_of(&CoalitionAssignment {
+            episode: 5,
             round: 3,
             tick: 40,
             expires_tick: 50,
@@ -287,8 +299,8 @@ fn hand_checked_encodings() {
         }),
         [
             "00010000",
-            "03000000",         // round u32 at 0
-            "00000000",         // pad to 8
+            "05000000",         // episode u32 at 0
+            "03000000",         // round u32 at 4, no padding before the tick
             "2800000000000000", // tick u64 at 8
             "3200000000000000", // expires_tick u64 at 16
             "06000000",         // flexibility u32 at 24

@@ -199,6 +199,7 @@ fn world_state_fields_literally() {
     assert_eq!(
         WorldState::FIELDS,
         &[
+            ("episode", "uint32"),
             ("tick", "uint64"),
             ("width", "uint32"),
             ("height", "uint32"),
@@ -217,6 +218,7 @@ fn other_messages_literally() {
     assert_eq!(
         Move::FIELDS,
         &[
+            ("episode", "uint32"),
             ("tick", "uint64"),
             ("role", "uint8"),
             ("agent_id", "uint32"),
@@ -236,6 +238,7 @@ fn other_messages_literally() {
     assert_eq!(
         PayoffMap::FIELDS,
         &[
+            ("episode", "uint32"),
             ("round", "uint32"),
             ("group_id", "uint32"),
             ("pursuer_ids", "uint32[]"),

@@ -12,6 +12,8 @@ pub fn shared(t: &mut ParamTable, common: &Common, s: &Scenario) {
         .string("scenario_name", &s.name)
         .string("case", s.organizer.case.name())
         .unsigned("seed", s.seed)
+        .unsigned("episodes", common.episodes)
+        .string("cases", common.cases.as_deref().unwrap_or(""))
         .int("deadline_ms", common.deadline.as_millis() as i64)
         .double("join_timeout_s", common.join_timeout.as_secs_f64())
         .string("stats", &common.stats_param());

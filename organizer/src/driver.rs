@@ -5,13 +5,15 @@
 //! pursuer has not moved, so it may lack the assignment or its map) it re-publishes the round
 //! as well; and a round whose responses are overdue is formed without the silent pursuers,
 //! well before the world's per-tick deadline, so a crashed pursuer stalls one round at most.
+//! Each episode of a run starts on a fresh machine.
 
 use crate::{OrganizerMachine, OrganizerOutput, OrganizerRejection};
 use pursuit_msgs::{topics, Hello, InquiryResponse, Message, WorldState};
 use std::time::{Duration, Instant};
 use world::driver::{
-    AgentLink, Backoff, Driver, Ending, Endpoint, Level, Outbox, Output, Sender, Timeouts,
+    AgentLink, Backoff, Driver, Ending, Endpoint, Entry, Level, Outbox, Output, Sender, Timeouts,
 };
+use world::plan::RunPlan;
 use world::Scenario;
 
 impl From<OrganizerOutput> for Message {
@@ -61,21 +63,18 @@ pub struct OrganizerDriver {
 
 impl OrganizerDriver {
     /// `node_name` is the fully qualified name the hello carries.
-    pub fn new(
-        scenario: &Scenario,
-        config: OrganizerConfig,
-        node_name: &str,
-        now: Instant,
-    ) -> Self {
-        let p = scenario.agents.pursuers as usize;
+    pub fn new(plan: RunPlan, config: OrganizerConfig, node_name: &str, now: Instant) -> Self {
         let hello = Hello {
             role: Hello::ROLE_ORGANIZER,
             id: 0,
             node_name: node_name.to_string(),
         };
+        let link = AgentLink::new(hello, plan, config.timeouts, now);
+        let scenario = link.scenario();
+        let p = scenario.agents.pursuers as usize;
         Self {
-            machine: OrganizerMachine::new(scenario),
-            link: AgentLink::new(hello, config.timeouts, now),
+            machine: OrganizerMachine::new(&scenario),
+            link,
             out: Outbox::default(),
             endpoints: vec![
                 Endpoint::read(&topics::WORLD_STATE, 1),
@@ -100,6 +99,15 @@ impl OrganizerDriver {
         &self.machine
     }
 
+    /// Starts an episode: a fresh machine, no tick or round seen.
+    fn restart(&mut self, scenario: &Scenario, now: Instant) {
+        self.machine = OrganizerMachine::new(scenario);
+        self.last_tick = None;
+        self.round_tick = None;
+        self.round_opened = now;
+        self.backoff.reset(now);
+    }
+
     /// A round whose responses are overdue is formed this long after it opened.
     fn response_deadline(&self) -> Duration {
         self.config.timeouts.deadline / 2
@@ -120,7 +128,7 @@ impl OrganizerDriver {
                 Err(e) => self
                     .out
                     .log(Level::Warn, format!("tick {}: {e}", state.tick)),
-                Ok(_) => {
+                Ok(_) if self.link.is_last() => {
                     self.out.log(
                         Level::Info,
                         format!(
@@ -132,6 +140,7 @@ impl OrganizerDriver {
                     );
                     self.out.end(Ending::Finished);
                 }
+                Ok(_) => {}
             }
             return;
         }
@@ -220,10 +229,15 @@ impl Driver for OrganizerDriver {
         if self.out.is_done() {
             return;
         }
+        match self.link.enter(message, &mut self.out) {
+            Entry::Stale => return,
+            Entry::Next(scenario) => self.restart(&scenario, now),
+            Entry::Current => {}
+        }
         match message {
             Message::WorldState(s) => self.on_state(now, s),
             Message::Response(r) => self.on_response(now, r, from),
-            Message::Result(r) => {
+            Message::Result(r) if self.link.is_last() => {
                 self.out.log(
                     Level::Info,
                     format!(

@@ -43,6 +43,7 @@ pub fn round_outcome(
         }
     }
     CoalitionOutcome {
+        episode: 0,
         round,
         tick,
         outcomes,

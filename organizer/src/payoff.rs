@@ -111,6 +111,7 @@ pub fn payoff_map(
         }
     }
     PayoffMap {
+        episode: 0,
         round: label.round,
         group_id: label.group_id,
         pursuer_ids: label.pursuer_ids.to_vec(),

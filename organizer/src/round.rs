@@ -232,6 +232,7 @@ mod tests {
 
     fn response(id: u32, x: i32, y: i32) -> InquiryResponse {
         InquiryResponse {
+            episode: 0,
             round: 0,
             pursuer_id: id,
             cell: GridCell::new(x, y),

@@ -27,6 +27,7 @@ fn scenario(case: Case) -> Scenario {
 fn state(tick: u64, captured: &[u32]) -> WorldState {
     let evaders = [((2, 2), 2), ((17, 17), 3), ((4, 2), 2)];
     WorldState {
+        episode: 0,
         tick,
         width: 20,
         height: 20,
@@ -60,6 +61,7 @@ fn state(tick: u64, captured: &[u32]) -> WorldState {
 fn response(round: u32, id: u32) -> InquiryResponse {
     let (x, y) = PURSUERS[id as usize];
     InquiryResponse {
+        episode: 0,
         round,
         pursuer_id: id,
         cell: GridCell::new(x, y),
@@ -455,6 +457,7 @@ proptest! {
         s.agents.evaders = evaders.len() as u32;
         s.organizer.case = case;
         let state = WorldState {
+            episode: 0,
             tick: 0,
             width: 20,
             height: 20,
@@ -480,6 +483,7 @@ proptest! {
             let (x, y) = pursuers[id as usize];
             let (confidence, credit) = caps[id as usize];
             out = m.on_response(&InquiryResponse {
+                episode: 0,
                 round: 0, pursuer_id: id, cell: GridCell::new(x, y), confidence, credit,
                 pursuit_range: 20.0 }).unwrap();
         }
@@ -513,6 +517,7 @@ fn an_overdue_round_closes_without_the_silent_pursuer() {
     for p in 1..scenario.agents.pursuers {
         let cell = state.pursuers[p as usize].cell;
         let r = pursuit_msgs::InquiryResponse {
+            episode: 0,
             round: q.round,
             pursuer_id: p,
             cell,
@@ -536,6 +541,7 @@ fn an_overdue_round_closes_without_the_silent_pursuer() {
         "closing twice forms nothing new"
     );
     let late = pursuit_msgs::InquiryResponse {
+        episode: 0,
         round: q.round,
         pursuer_id: 0,
         cell: state.pursuers[0].cell,

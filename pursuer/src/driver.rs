@@ -3,13 +3,15 @@
 //! topics are separate, so there is no order across them); the machine buffers until it holds
 //! what a tick or a round needs and answers repeated inputs with the same outputs, which is
 //! all the repair the world's and the organizer's re-sends require. The driver adds the hello,
-//! the watch on the world, and the end.
+//! the watch on the world, the run's episodes (a fresh machine for each), and the end.
 
 use crate::{PursuerMachine, PursuerOutput, PursuerRejection};
 use pursuit_msgs::{topics, Hello, Message};
 use std::time::Instant;
-use world::driver::{AgentLink, Driver, Ending, Endpoint, Level, Outbox, Output, Sender, Timeouts};
-use world::Scenario;
+use world::driver::{
+    AgentLink, Driver, Ending, Endpoint, Entry, Level, Outbox, Output, Sender, Timeouts,
+};
+use world::plan::RunPlan;
 
 impl From<PursuerOutput> for Message {
     fn from(o: PursuerOutput) -> Self {
@@ -35,6 +37,7 @@ const ENDPOINTS: &[Endpoint] = &[
 
 pub struct PursuerDriver {
     machine: PursuerMachine,
+    id: u32,
     name: String,
     link: AgentLink,
     out: Outbox,
@@ -42,22 +45,18 @@ pub struct PursuerDriver {
 
 impl PursuerDriver {
     /// `node_name` is the fully qualified name the hello carries.
-    pub fn new(
-        scenario: &Scenario,
-        id: u32,
-        timeouts: Timeouts,
-        node_name: &str,
-        now: Instant,
-    ) -> Self {
+    pub fn new(plan: RunPlan, id: u32, timeouts: Timeouts, node_name: &str, now: Instant) -> Self {
         let hello = Hello {
             role: Hello::ROLE_PURSUER,
             id,
             node_name: node_name.to_string(),
         };
+        let link = AgentLink::new(hello, plan, timeouts, now);
         Self {
-            machine: PursuerMachine::new(scenario, id),
+            machine: PursuerMachine::new(&link.scenario(), id),
+            id,
             name: format!("pursuer_{id}"),
-            link: AgentLink::new(hello, timeouts, now),
+            link,
             out: Outbox::default(),
         }
     }
@@ -105,6 +104,11 @@ impl Driver for PursuerDriver {
         if self.out.is_done() {
             return;
         }
+        match self.link.enter(message, &mut self.out) {
+            Entry::Stale => return,
+            Entry::Next(scenario) => self.machine = PursuerMachine::new(&scenario, self.id),
+            Entry::Current => {}
+        }
         let taken = match message {
             Message::WorldState(state) => {
                 self.out.stamp("state", state.tick, now);
@@ -114,7 +118,7 @@ impl Driver for PursuerDriver {
                 let taken = self.machine.on_world_state(state);
                 let valid = taken.is_ok();
                 self.take(now, taken, "world state");
-                if state.finished && valid {
+                if state.finished && valid && self.link.is_last() {
                     let (s, t, b) = self.machine.counters();
                     self.out.log(
                         Level::Info,
@@ -144,7 +148,7 @@ impl Driver for PursuerDriver {
                     .stamp_of("map", u64::from(m.round), Some(u64::from(m.group_id)), now);
                 (self.machine.on_payoff_map(m), "payoff map")
             }
-            Message::Result(_) => {
+            Message::Result(_) if self.link.is_last() => {
                 self.out.log(Level::Info, "episode result received");
                 self.out.end(Ending::Finished);
                 return;

@@ -339,6 +339,7 @@ impl PursuerMachine {
         }
         let cell = seen.view.pursuers[self.id as usize];
         let response = InquiryResponse {
+            episode: 0,
             round: inquiry.round,
             pursuer_id: self.id,
             cell: cell.into(),
@@ -387,6 +388,7 @@ impl PursuerMachine {
         }
         let action = self.choose();
         let m = Move {
+            episode: 0,
             tick,
             role: Move::ROLE_PURSUER,
             agent_id: self.id,

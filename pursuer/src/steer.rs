@@ -91,6 +91,7 @@ mod tests {
     fn greedy_moves_avoid_occupied_cells() {
         let grid = Grid::new(10, 10);
         let map = PayoffMap {
+            episode: 0,
             round: 0,
             group_id: 0,
             pursuer_ids: vec![0],
@@ -126,6 +127,7 @@ mod tests {
             }
         }
         let map = PayoffMap {
+            episode: 0,
             round: 0,
             group_id: 0,
             pursuer_ids: vec![0],

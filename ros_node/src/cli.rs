@@ -119,6 +119,15 @@ pub struct CommonArgs {
     /// Overrides the scenario's seed. Parameter `seed`.
     #[arg(long, value_name = "N")]
     pub seed: Option<u64>,
+    /// Episodes per case, on seeds S, S+1, ... from the scenario's seed S [default: 1]: the
+    /// paper's experiment on one set of running nodes, which every node must be given alike.
+    /// Parameter `episodes`.
+    #[arg(long, value_name = "N")]
+    pub episodes: Option<u64>,
+    /// The cases to run in turn, comma-separated (e.g. AGRMF,SOFM+AGRMF) [default: the
+    /// scenario's case]. Parameter `cases`.
+    #[arg(long, value_name = "LIST")]
+    pub cases: Option<String>,
     /// Per-tick deadline in ms [default: 2000]. The world steps without the moves still missing
     /// after it; the other nodes give up when the world has been silent for ten deadlines.
     /// Parameter `deadline_ms`.
@@ -141,6 +150,10 @@ pub struct Common {
     pub scenario: Option<PathBuf>,
     pub case: Option<String>,
     pub seed: Option<u64>,
+    /// Episodes per case (at least 1).
+    pub episodes: u64,
+    /// The cases in turn, as given; `None`: the scenario's.
+    pub cases: Option<String>,
     pub deadline: Duration,
     pub join_timeout: Duration,
     pub stats: Option<PathBuf>,
@@ -165,6 +178,17 @@ impl CommonArgs {
         let seed = match self.seed {
             Some(s) => Some(s),
             None => params.unsigned("seed").map_err(p)?,
+        };
+        let episodes = match self.episodes {
+            Some(n) => n,
+            None => params.unsigned("episodes").map_err(p)?.unwrap_or(1),
+        };
+        if episodes == 0 {
+            return Err(Exit::usage("--episodes must be at least 1"));
+        }
+        let cases = match &self.cases {
+            Some(c) => Some(c.clone()),
+            None => params.string("cases").map_err(p)?.filter(|c| !c.is_empty()),
         };
         let deadline_ms = match self.deadline_ms {
             Some(d) => d,
@@ -200,6 +224,8 @@ impl CommonArgs {
             scenario,
             case,
             seed,
+            episodes,
+            cases,
             deadline: Duration::from_millis(deadline_ms),
             join_timeout: Duration::from_secs_f64(join),
             stats,
@@ -216,6 +242,23 @@ impl Common {
     pub fn load_scenario(&self) -> Result<world::Scenario, Exit> {
         world::Scenario::resolve(self.scenario.as_deref(), self.case.as_deref(), self.seed)
             .map_err(Exit::usage)
+    }
+
+    /// The run's episodes: the scenario's, or `--episodes` seeds of each of `--cases` in turn.
+    /// Every node computes the same plan from the same flags.
+    pub fn load_plan(&self) -> Result<world::plan::RunPlan, Exit> {
+        let scenario = self.load_scenario()?;
+        let cases = match &self.cases {
+            None => vec![scenario.organizer.case],
+            Some(list) => list
+                .split(',')
+                .map(|c| c.trim().parse::<world::Case>())
+                .collect::<Result<Vec<_>, String>>()
+                .map_err(|e| Exit::usage(format!("--cases: {e}")))?,
+        };
+        world::plan::RunPlan::new(scenario, cases, self.episodes).ok_or_else(|| {
+            Exit::usage("--cases and --episodes: a run has 1 to 4294967295 episodes")
+        })
     }
 
     /// The deadline and join timeout the drivers run with.

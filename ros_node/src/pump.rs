@@ -23,7 +23,7 @@ use std::io::Write;
 use std::pin::Pin;
 use std::time::{Duration, Instant};
 use tokio::time::sleep_until;
-use world::driver::{Direction, Driver, Ending, Level, Output, Sender, Stamp};
+use world::driver::{Direction, Driver, Ending, Level, Output, Report, Sender, Stamp};
 
 /// One driver on its node.
 pub struct Hosted {
@@ -31,9 +31,11 @@ pub struct Hosted {
     pub driver: Box<dyn Driver>,
 }
 
-/// What the pump leaves behind: each driver's ending, in the order they were hosted.
+/// What the pump leaves behind: each driver's ending, in the order they were hosted, and the
+/// world's report of every episode that ended, in order.
 pub struct Pumped {
     pub endings: Vec<(String, Ending)>,
+    pub reports: Vec<Report>,
 }
 
 /// The typed DDS endpoints for every message of the topic table, one enum variant per type.
@@ -319,8 +321,10 @@ pub async fn run<F: Future<Output = u8>>(
         }
     }
     let prefix = hosted.len() > 1;
+    let mut reports = Vec::new();
     let mut out = Carry {
         slots: &mut slots,
+        reports: &mut reports,
         stamps,
         trace: &mut trace,
         clock: &clock,
@@ -375,12 +379,14 @@ pub async fn run<F: Future<Output = u8>>(
             .into_iter()
             .map(|s| (s.name, s.ending.unwrap_or(Ending::Finished)))
             .collect(),
+        reports,
     })
 }
 
 /// Carries out a driver's outputs.
 struct Carry<'s, 'w> {
     slots: &'s mut [Slot],
+    reports: &'s mut Vec<Report>,
     stamps: &'s mut Stamps,
     trace: &'s mut Option<&'w mut dyn Write>,
     clock: &'s Clock,
@@ -425,6 +431,7 @@ impl Carry<'_, '_> {
                 Output::Stamp(Stamp { event, n, of, at }) => {
                     self.stamps.record(event, n, of, self.clock.unix_ns(at));
                 }
+                Output::Report(report) => self.reports.push(*report),
                 Output::Done(ending) => slot.ending = Some(ending),
             }
         }

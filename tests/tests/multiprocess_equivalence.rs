@@ -216,3 +216,72 @@ fn small_scenario_composed_is_identical_over_a_lossy_network() {
         "composed",
     );
 }
+
+/// The paper's experiment on one set of running nodes (`--cases`, `--episodes`): two cases
+/// of three episodes each in the composed layout, the nodes resetting by message between
+/// episodes. The result file is the `experiments paper` report, episode for episode the
+/// in-process one: every seed's iterations, flexibility degrees, bound and trajectory hash.
+#[test]
+fn a_run_of_episodes_over_dds_is_the_in_process_experiment() {
+    use experiments::paper::{run_paper, PaperPlan};
+    let path = repo_root().join("scenarios/small.toml");
+    let scenario = Scenario::load(&path).expect("shipped scenario");
+    let plan = PaperPlan {
+        scenario: scenario.clone(),
+        cases: vec![Case::Agrmf, Case::SofmAgrmf],
+        runs: 3,
+        seed: 2,
+    };
+    let want = run_paper(&plan, &|| {}).expect("in-process experiment");
+
+    let dir = Scratch::new("episodes");
+    let result = dir.path("result.json");
+    let trace = dir.path("trace.jsonl");
+    let (status, stdout, stderr) = run_scenario(
+        &[
+            "--scenario",
+            path.to_str().unwrap(),
+            "--seed",
+            "2",
+            "--cases",
+            "AGRMF,SOFM+AGRMF",
+            "--episodes",
+            "3",
+            "--layout",
+            "composed",
+            "--result",
+            result.to_str().unwrap(),
+            "--trace",
+            trace.to_str().unwrap(),
+        ],
+        Duration::from_secs(600),
+    );
+    assert!(
+        status.success(),
+        "run_scenario.sh failed ({status}).\nstdout:\n{stdout}\nstderr:\n{stderr}"
+    );
+    let got = read_json(&result);
+    let cases = got["cases"].as_array().expect("a paper report");
+    assert_eq!(cases.len(), 2);
+    for (got, want) in cases.iter().zip(&want.cases) {
+        assert_eq!(got["case"], want.case.as_str());
+        assert_eq!(
+            got["episodes_detail"],
+            serde_json::to_value(&want.episodes_detail).unwrap(),
+            "{}",
+            want.case
+        );
+        assert_eq!(got["mean_iterations"], want.mean_iterations);
+        assert_eq!(got["captured_all"], want.captured_all);
+    }
+    let timing = got["timing"].as_array().expect("one timing per episode");
+    assert_eq!(timing.len(), 6);
+    assert!(timing.iter().all(|t| t["layout"] == "composed"));
+    // The trace holds the six episodes one after another, each from its header.
+    let text = std::fs::read_to_string(&trace).expect("trace written");
+    let headers = text
+        .lines()
+        .filter(|l| serde_json::from_str::<serde_json::Value>(l).unwrap()["type"] == "episode")
+        .count();
+    assert_eq!(headers, 6, "one header per episode");
+}

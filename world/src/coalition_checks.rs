@@ -118,6 +118,7 @@ mod tests {
 
     fn good_map() -> PayoffMap {
         PayoffMap {
+            episode: 0,
             round: 1,
             group_id: 0,
             pursuer_ids: vec![0, 1],
@@ -165,6 +166,7 @@ mod tests {
     #[test]
     fn assignments_outcomes_inquiries() {
         let a = CoalitionAssignment {
+            episode: 0,
             round: 0,
             tick: 0,
             expires_tick: 10,
@@ -198,6 +200,7 @@ mod tests {
         assert!(assignment(COUNTS, &b).is_err());
 
         let o = |id| CoalitionOutcome {
+            episode: 0,
             round: 0,
             tick: 10,
             outcomes: vec![PursuerOutcome {
@@ -212,6 +215,7 @@ mod tests {
 
         let g = Grid::new(5, 5);
         let q = |x, reward| CoalitionInquiry {
+            episode: 0,
             round: 0,
             tick: 0,
             evaders: vec![EvaderSighting {

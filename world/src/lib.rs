@@ -11,6 +11,7 @@ pub mod grid;
 pub mod machine;
 pub mod moves;
 pub mod placement;
+pub mod plan;
 pub mod result;
 pub mod rules;
 pub mod scenario;

@@ -162,9 +162,11 @@ impl WorldMachine {
         )
     }
 
-    /// The state of the current tick, as published.
+    /// The state of the current tick, as published (in episode 0: the world's driver numbers
+    /// the episodes of a run).
     pub fn state(&self) -> WorldState {
         WorldState {
+            episode: 0,
             tick: self.tick,
             width: self.grid.width(),
             height: self.grid.height(),

@@ -58,6 +58,8 @@ impl EpisodeResult {
 impl From<EpisodeResult> for pursuit_msgs::EpisodeResult {
     fn from(r: EpisodeResult) -> Self {
         Self {
+            // The world's driver numbers the episodes of a run.
+            episode: 0,
             case_name: r.case,
             seed: r.seed,
             iterations: r.iterations,

@@ -36,7 +36,8 @@ fn run() -> Result<(), Exit> {
     let ids = ros_node::agent_ids(args.id, args.ids.as_deref(), &ros, "evader")?;
     let launch = Launch::new(&pursuit_nodes::process_name("evader", &ids), ros)?;
     let common = args.common.resolve(&launch.overrides)?;
-    let scenario = common.load_scenario()?;
+    let plan = common.load_plan()?;
+    let scenario = plan.scenario(0);
     pursuit_nodes::serve_agents(
         "evader",
         &ids,
@@ -46,7 +47,7 @@ fn run() -> Result<(), Exit> {
         &|params| pursuit_nodes::params::evader(params, &common, &scenario),
         &|id, node| {
             Box::new(EvaderDriver::new(
-                &scenario,
+                plan.clone(),
                 id,
                 common.timeouts(),
                 &node.fully_qualified_name(),

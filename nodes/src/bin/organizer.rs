@@ -49,7 +49,8 @@ fn run() -> Result<(), Exit> {
         None => o.unsigned("resend_max_ms").map_err(usage)?.unwrap_or(500),
     }
     .max(resend);
-    let scenario = common.load_scenario()?;
+    let plan = common.load_plan()?;
+    let scenario = plan.scenario(0);
     let config = OrganizerConfig {
         timeouts: common.timeouts(),
         resend: Duration::from_millis(resend),
@@ -60,7 +61,7 @@ fn run() -> Result<(), Exit> {
     let nodes = [("organizer".to_string(), params)];
     let driver_of = |_: usize, node: &ros_node::RosNode| -> Box<dyn world::driver::Driver> {
         Box::new(OrganizerDriver::new(
-            &scenario,
+            plan.clone(),
             config,
             &node.fully_qualified_name(),
             Instant::now(),

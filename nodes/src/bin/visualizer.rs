@@ -8,7 +8,7 @@
 
 use clap::Parser;
 use futures::StreamExt;
-use pursuit_msgs::{topics, CoalitionAssignment, EpisodeResult, PayoffMap, WorldState};
+use pursuit_msgs::{topics, CoalitionAssignment, EpisodeResult, Message, PayoffMap, WorldState};
 use ros_node::ros2_client::Publisher;
 use ros_node::{Common, CommonArgs, Exit, Launch, ParamTable};
 use ros_std_msgs::builtin_interfaces::Time;
@@ -19,7 +19,7 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 use tokio::time::sleep_until;
 use viz::Scene;
-use world::driver::WorldWatch;
+use world::driver::{Admit, Episodes, WorldWatch};
 
 #[derive(Debug, Parser)]
 #[command(
@@ -58,7 +58,8 @@ fn run() -> Result<(), Exit> {
             "--linger-s must be in [0, 86400] (got {linger})"
         )));
     }
-    let scenario = common.load_scenario()?;
+    let plan = common.load_plan()?;
+    let scenario = plan.scenario(0);
     let mut params = ParamTable::new();
     pursuit_nodes::params::shared(&mut params, &common, &scenario);
     params
@@ -67,7 +68,7 @@ fn run() -> Result<(), Exit> {
     let rt = ros_node::runtime()?;
     rt.block_on(async {
         let mut node = launch.start_node(&params)?;
-        let result = serve(&mut node, Scene::new(&scenario), &common, linger).await;
+        let result = serve(&mut node, Episodes::new(plan), &common, linger).await;
         node.shutdown().await;
         result
     })
@@ -105,12 +106,29 @@ impl Outputs {
     }
 }
 
+/// Follows the run from episode to episode: `false` for a sample of an episode that is over;
+/// a later episode's first sample starts its scene afresh (and sends its obstacle map).
+fn follow(episodes: &mut Episodes, scene: &mut Scene, out: &Outputs, m: Message) -> bool {
+    match episodes.admit(&m) {
+        Admit::Current => true,
+        Admit::Other => false,
+        Admit::Next(k) => {
+            *scene = Scene::new(&episodes.start(k));
+            if let Err(e) = out.map.publish(scene.obstacle_grid(now())) {
+                tracing::warn!("obstacle map not published: {e}");
+            }
+            true
+        }
+    }
+}
+
 async fn serve(
     node: &mut ros_node::RosNode,
-    mut scene: Scene,
+    mut episodes: Episodes,
     common: &Common,
     linger: f64,
 ) -> Result<(), Exit> {
+    let mut scene = Scene::new(&episodes.scenario());
     let fail = |e: ros_node::NodeError| Exit::failure(e.to_string());
     let state_sub = node
         .subscription::<WorldState>(&topics::WORLD_STATE)
@@ -170,6 +188,9 @@ async fn serve(
             Some(s) = states.next() => {
                 let Some(state) = ros_node::sample(s, "world state") else { continue };
                 watch.saw_state(Instant::now());
+                if !follow(&mut episodes, &mut scene, &out, Message::WorldState(state.clone())) {
+                    continue;
+                }
                 match scene.on_world_state(&state) {
                     Ok(()) => out.markers(&scene),
                     Err(viz::Ignored::Stale) => {}
@@ -178,6 +199,9 @@ async fn serve(
             }
             Some(a) = assignments.next() => {
                 let Some(a) = ros_node::sample(a, "assignment") else { continue };
+                if !follow(&mut episodes, &mut scene, &out, Message::Assignment(a.clone())) {
+                    continue;
+                }
                 match scene.on_assignment(&a) {
                     Ok(()) => {
                         // Every group's grid: the new round's, and empty ones for the groups
@@ -193,6 +217,9 @@ async fn serve(
             }
             Some(m) = maps.next() => {
                 let Some(m) = ros_node::sample(m, "payoff map") else { continue };
+                if !follow(&mut episodes, &mut scene, &out, Message::PayoffMap(m.clone())) {
+                    continue;
+                }
                 match scene.on_payoff_map(&m) {
                     Ok(Some(g)) => out.payoff(&scene, g),
                     Ok(None) | Err(viz::Ignored::Stale) => {}
@@ -200,7 +227,9 @@ async fn serve(
                 }
             }
             Some(r) = results.next() => {
-                if r.is_ok() {
+                let Some(r) = ros_node::sample(r, "result") else { continue };
+                let current = follow(&mut episodes, &mut scene, &out, Message::Result(r));
+                if current && episodes.is_last() {
                     tracing::info!("episode result received at tick {:?}", scene.tick());
                     break;
                 }

@@ -4,6 +4,7 @@
 
 use clap::Parser;
 use evader::EvaderDriver;
+use experiments::paper::PaperPlan;
 use organizer::{OrganizerConfig, OrganizerDriver};
 use pursuer::PursuerDriver;
 use pursuit_nodes::params;
@@ -15,6 +16,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 use world::driver::{Driver, Ending, Report, WorldConfig, WorldDriver};
+use world::plan::RunPlan;
 use world::result::Timing;
 use world::{EpisodeResult, Scenario};
 
@@ -129,7 +131,8 @@ fn run() -> Result<(), Exit> {
     let (args, ros) = ros_node::parse_command_line::<Args>()?;
     let launch = Launch::new("world", ros)?;
     let settings = settings(&args, &launch)?;
-    let scenario = settings.common.load_scenario()?;
+    let plan = settings.common.load_plan()?;
+    let scenario = plan.scenario(0);
     if args.print_agents {
         println!("{} {}", scenario.agents.pursuers, scenario.agents.evaders);
         return Ok(());
@@ -164,22 +167,27 @@ fn run() -> Result<(), Exit> {
         let now = Instant::now();
         let fqn = node.fully_qualified_name();
         match i {
-            0 => Box::new(WorldDriver::new(&scenario, config.clone(), launched, now)),
+            0 => Box::new(WorldDriver::new(
+                plan.clone(),
+                config.clone(),
+                launched,
+                now,
+            )),
             1 => Box::new(OrganizerDriver::new(
-                &scenario,
+                plan.clone(),
                 OrganizerConfig::new(timeouts),
                 &fqn,
                 now,
             )),
             i if i < 2 + pursuers => Box::new(PursuerDriver::new(
-                &scenario,
+                plan.clone(),
                 (i - 2) as u32,
                 timeouts,
                 &fqn,
                 now,
             )),
             i => Box::new(EvaderDriver::new(
-                &scenario,
+                plan.clone(),
                 (i - 2 - pursuers) as u32,
                 timeouts,
                 &fqn,
@@ -200,24 +208,39 @@ fn run() -> Result<(), Exit> {
             .map_err(|e| Exit::failure(format!("writing the trace: {e}")))?;
     }
     let failure = pumped.failure();
-    match pumped.endings.into_iter().next().map(|(_, e)| e) {
-        Some(Ending::Result(report)) => write_result(&settings, &report)?,
-        Some(Ending::Failed(why)) => return Err(Exit::failure(why)),
+    match pumped.endings.first().map(|(_, e)| e) {
+        Some(Ending::Finished) if pumped.reports.len() == plan.len() as usize => {
+            write_result(&settings, &plan, pumped.reports)?
+        }
+        Some(Ending::Failed(why)) => return Err(Exit::failure(why.clone())),
         _ => return Err(Exit::failure("the world ended without a result")),
     }
     // A hosted agent that gave up fails the run as its own process would.
     failure.map_or(Ok(()), Err)
 }
 
-fn write_result(settings: &Settings, report: &Report) -> Result<(), Exit> {
+/// One episode's result file (the result and the run's timing), or for a run of several the
+/// `experiments paper` report of their results, each episode's timing beside it.
+fn write_result(settings: &Settings, plan: &RunPlan, reports: Vec<Report>) -> Result<(), Exit> {
     let Some(path) = &settings.result else {
         return Ok(());
     };
-    let file = ResultFile {
-        result: &report.result,
-        timing: &report.timing,
-    };
-    let text = serde_json::to_string_pretty(&file).unwrap_or_default();
+    let text = if let [report] = reports.as_slice() {
+        serde_json::to_value(ResultFile {
+            result: &report.result,
+            timing: &report.timing,
+        })
+    } else {
+        let timing: Vec<Timing> = reports.iter().map(|r| r.timing.clone()).collect();
+        let results = reports.into_iter().map(|r| r.result).collect();
+        let paper = experiments::paper::report_of_results(&PaperPlan::of_run(plan), results);
+        serde_json::to_value(&paper).map(|mut v| {
+            v["timing"] = serde_json::json!(timing);
+            v
+        })
+    }
+    .and_then(|v| serde_json::to_string_pretty(&v))
+    .unwrap_or_default();
     std::fs::write(path, text + "\n")
         .map_err(|e| Exit::failure(format!("cannot write {}: {e}", path.display())))
 }

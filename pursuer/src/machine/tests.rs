@@ -17,6 +17,7 @@ fn scenario() -> Scenario {
 
 fn state(tick: u64) -> WorldState {
     WorldState {
+        episode: 0,
         tick,
         width: W,
         height: W,
@@ -45,6 +46,7 @@ fn state(tick: u64) -> WorldState {
 
 fn inquiry(round: u32, tick: u64) -> CoalitionInquiry {
     CoalitionInquiry {
+        episode: 0,
         round,
         tick,
         evaders: vec![EvaderSighting {
@@ -60,6 +62,7 @@ fn inquiry(round: u32, tick: u64) -> CoalitionInquiry {
 /// Pursuers 0 and 1 chase evader 0 (group 0); pursuer 2 chases evader 1 (group 1).
 fn assignment(round: u32, tick: u64, expires: u64) -> CoalitionAssignment {
     CoalitionAssignment {
+        episode: 0,
         round,
         tick,
         expires_tick: expires,
@@ -82,6 +85,7 @@ fn assignment(round: u32, tick: u64, expires: u64) -> CoalitionAssignment {
 
 fn map(round: u32, group: u32) -> PayoffMap {
     PayoffMap {
+        episode: 0,
         round,
         group_id: group,
         pursuer_ids: if group == 0 { vec![0, 1] } else { vec![2] },
@@ -95,6 +99,7 @@ fn map(round: u32, group: u32) -> PayoffMap {
 
 fn outcome(round: u32, rewards: u32, punishments: u32) -> CoalitionOutcome {
     CoalitionOutcome {
+        episode: 0,
         round,
         tick: 5,
         outcomes: vec![PursuerOutcome {
@@ -414,6 +419,7 @@ fn first_move_in_a_two_evader_group(map_use: MapUse) -> Action {
     s.pursuer.blocked_move = world::scenario::BlockedMove::Hold;
     let evaders = [((3, 6), 1.0), ((9, 6), 3.0)];
     let state = WorldState {
+        episode: 0,
         tick: 0,
         width: W,
         height: W,
@@ -435,6 +441,7 @@ fn first_move_in_a_two_evader_group(map_use: MapUse) -> Action {
         finished: false,
     };
     let inquiry = CoalitionInquiry {
+        episode: 0,
         round: 0,
         tick: 0,
         evaders: evaders
@@ -450,6 +457,7 @@ fn first_move_in_a_two_evader_group(map_use: MapUse) -> Action {
             .collect(),
     };
     let assignment = CoalitionAssignment {
+        episode: 0,
         round: 0,
         tick: 0,
         expires_tick: 5,
@@ -475,6 +483,7 @@ fn first_move_in_a_two_evader_group(map_use: MapUse) -> Action {
         })
         .collect();
     let map = PayoffMap {
+        episode: 0,
         round: 0,
         group_id: 0,
         pursuer_ids: vec![0],

@@ -6,6 +6,7 @@ use world::{Action, Cell, Grid};
 fn map(ox: i32, oy: i32, w: u32, h: u32, values: Vec<f32>) -> PayoffMap {
     assert_eq!(values.len(), (w * h) as usize);
     PayoffMap {
+        episode: 0,
         round: 0,
         group_id: 0,
         pursuer_ids: vec![0],

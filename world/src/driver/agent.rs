@@ -1,12 +1,15 @@
 //! What every agent driver (organizer, pursuer, evader) does before and around its machine:
-//! say hello until the world's first state arrives, and give up when the world is gone.
+//! say hello until the world's first state arrives, follow the run from episode to episode,
+//! and give up when the world is gone.
 //!
 //! The hello is repeated because DDS matched counts are not a reliable start signal (they
 //! lag, and are wrong for nodes that share a participant), and with volatile durability a
 //! late-matched reader misses what was sent before; a repeated hello gets through as soon as
 //! the link exists, whenever that is.
 
-use super::{Ending, Outbox, Timeouts, WorldWatch};
+use super::{Admit, Ending, Episodes, Level, Outbox, Timeouts, WorldWatch};
+use crate::plan::RunPlan;
+use crate::Scenario;
 use pursuit_msgs::{Hello, Message};
 use std::time::{Duration, Instant};
 
@@ -19,15 +22,62 @@ pub struct AgentLink {
     /// When the next hello is due; `None` once the world has been seen.
     next_hello: Option<Instant>,
     watch: WorldWatch,
+    episodes: Episodes,
+}
+
+/// What a received message means for the agent's episode.
+#[derive(Debug)]
+pub enum Entry {
+    /// It belongs to the current episode (or to the whole run).
+    Current,
+    /// It belongs to an episode that is over: dropped.
+    Stale,
+    /// It opens a later episode: the machine starts afresh on this scenario, then handles it.
+    Next(Box<Scenario>),
 }
 
 impl AgentLink {
-    /// The first hello is due at once.
-    pub fn new(hello: Hello, timeouts: Timeouts, now: Instant) -> Self {
+    /// The first hello is due at once; the run is `plan`'s episodes, from the first.
+    pub fn new(hello: Hello, plan: RunPlan, timeouts: Timeouts, now: Instant) -> Self {
         Self {
             hello,
             next_hello: Some(now),
             watch: WorldWatch::new(timeouts.join_timeout, timeouts.deadline, now),
+            episodes: Episodes::new(plan),
+        }
+    }
+
+    /// The first episode's scenario, which the machine starts on.
+    pub fn scenario(&self) -> Scenario {
+        self.episodes.scenario()
+    }
+
+    /// Whether the current episode is the run's last: only its end ends the driver.
+    pub fn is_last(&self) -> bool {
+        self.episodes.is_last()
+    }
+
+    /// Sorts a received message by its episode; on a later episode's, moves there (what is
+    /// published from now on carries it).
+    pub fn enter(&mut self, m: &Message, out: &mut Outbox) -> Entry {
+        match self.episodes.admit(m) {
+            Admit::Current => Entry::Current,
+            Admit::Other => Entry::Stale,
+            Admit::Next(k) => {
+                let scenario = self.episodes.start(k);
+                out.set_episode(k);
+                out.log(
+                    Level::Debug,
+                    format!(
+                        "episode {} of {}: {}, seed {}",
+                        k + 1,
+                        self.episodes.plan().len(),
+                        scenario.organizer.case,
+                        scenario.seed
+                    ),
+                );
+                Entry::Next(Box::new(scenario))
+            }
         }
     }
 
@@ -77,7 +127,8 @@ mod tests {
             deadline: Duration::from_millis(100),
             join_timeout: Duration::from_secs(5),
         };
-        let mut link = AgentLink::new(Hello::default(), timeouts, t0);
+        let plan = RunPlan::single(Scenario::paper());
+        let mut link = AgentLink::new(Hello::default(), plan, timeouts, t0);
         let mut out = Outbox::default();
         assert_eq!(link.poll_timeout(), t0);
         link.on_timeout(t0, &mut out);
@@ -93,5 +144,32 @@ mod tests {
         assert_eq!(link.poll_timeout(), seen + Duration::from_secs(1));
         link.on_timeout(seen + Duration::from_secs(1), &mut out);
         assert!(matches!(out.pop(), Some(Output::Done(Ending::Failed(_)))));
+    }
+
+    #[test]
+    fn a_later_episode_restarts_the_agent_and_marks_what_it_publishes() {
+        use crate::Case;
+        use pursuit_msgs::{Move, WorldState};
+        let t0 = Instant::now();
+        let plan = RunPlan::new(Scenario::paper(), vec![Case::Agr, Case::Agrmf], 2).unwrap();
+        let mut link = AgentLink::new(Hello::default(), plan, Timeouts::DEFAULT, t0);
+        let mut out = Outbox::default();
+        let state = |k| Message::WorldState(WorldState::default()).in_episode(k);
+        assert!(matches!(link.enter(&state(0), &mut out), Entry::Current));
+        let Entry::Next(s) = link.enter(&state(3), &mut out) else {
+            panic!("episode 3 is later");
+        };
+        assert_eq!(
+            (s.organizer.case, s.seed),
+            (Case::Agrmf, Scenario::paper().seed + 1)
+        );
+        assert!(link.is_last());
+        assert!(matches!(link.enter(&state(2), &mut out), Entry::Stale));
+        out.publish(Message::Move(Move::default()));
+        let published = std::iter::from_fn(|| out.pop()).find_map(|o| match o {
+            Output::Publish(m) => Some(m),
+            _ => None,
+        });
+        assert_eq!(published.and_then(|m| m.episode()), Some(3));
     }
 }

@@ -16,11 +16,13 @@
 
 mod agent;
 mod backoff;
+mod episodes;
 mod watch;
 mod world;
 
-pub use agent::{AgentLink, HELLO_PERIOD};
+pub use agent::{AgentLink, Entry, HELLO_PERIOD};
 pub use backoff::Backoff;
+pub use episodes::{Admit, Episodes};
 pub use watch::WorldWatch;
 pub use world::{WorldConfig, WorldDriver};
 
@@ -130,6 +132,8 @@ pub enum Output {
     Trace(serde_json::Value),
     /// A timing stamp for the nodes' `--stats` timelines.
     Stamp(Stamp),
+    /// The world's report of an episode of the run that ended (one per episode).
+    Report(Box<Report>),
     /// The driver is done; nothing follows.
     Done(Ending),
 }
@@ -147,17 +151,18 @@ pub struct Stamp {
 /// How a driver ended.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Ending {
-    /// The episode ended (an agent saw the final state or the result).
+    /// The run's last episode ended (the world published its result; an agent saw its final
+    /// state or its result).
     Finished,
-    /// The world's end: the result it published and the run's timing.
-    Result(Box<Report>),
     /// It gave up; the one-line reason.
     Failed(String),
 }
 
-/// What the world reports at the end of an episode.
+/// What the world reports at the end of an episode: its result and how the run went.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Report {
+    /// Which episode of the run.
+    pub episode: u32,
     pub result: EpisodeResult,
     pub timing: Timing,
 }
@@ -190,11 +195,21 @@ impl Default for Timeouts {
 pub struct Outbox {
     out: std::collections::VecDeque<Output>,
     done: bool,
+    /// The episode every published message is marked with.
+    episode: u32,
 }
 
 impl Outbox {
+    /// Queues `m`, marked as belonging to the current episode (the machines build their
+    /// messages without knowing the run they are in).
     pub fn publish(&mut self, m: Message) {
-        self.out.push_back(Output::Publish(m));
+        self.out
+            .push_back(Output::Publish(m.in_episode(self.episode)));
+    }
+
+    /// Marks what is published from now on as belonging to `episode`.
+    pub fn set_episode(&mut self, episode: u32) {
+        self.episode = episode;
     }
 
     pub fn log(&mut self, level: Level, text: impl Into<String>) {

@@ -4,11 +4,17 @@
 //! `WorldMachine` and publishes the next state. Lost samples are repaired by re-publishing a
 //! state whose moves are late (agents answer a repeat by re-sending); an agent still silent at
 //! the per-tick deadline stays in place for that tick. At the end the final state goes out a
-//! few times (the agents end on it), then the result.
+//! few times (the agents end on it), then the result. A run of several episodes (a
+//! `RunPlan`) goes straight on to the next episode after each result, on the same nodes:
+//! its first state moves every agent to it.
 
-use super::{Backoff, Driver, Ending, Endpoint, Level, Outbox, Output, Report, Sender, Timeouts};
+use super::{
+    Admit, Backoff, Driver, Ending, Endpoint, Episodes, Level, Outbox, Output, Report, Sender,
+    Timeouts,
+};
 use crate::coalition_checks::{self, Counts};
 use crate::moves::{MoveBook, MoveRejection};
+use crate::plan::RunPlan;
 use crate::result::{EpisodeResult, Timing};
 use crate::rules::Side;
 use crate::schedule::RoundLedger;
@@ -161,7 +167,9 @@ pub struct WorldStats {
 }
 
 pub struct WorldDriver {
+    /// The current episode's scenario.
     scenario: Scenario,
+    episodes: Episodes,
     config: WorldConfig,
     machine: WorldMachine,
     rounds: RoundLedger,
@@ -173,6 +181,8 @@ pub struct WorldDriver {
     typical_tick: Option<Duration>,
     launched: Instant,
     joined: Option<Instant>,
+    /// When the current episode's first state went out.
+    episode_started: Instant,
     first_tick: Option<Duration>,
     last_tick_end: Option<Instant>,
     endpoints: Vec<Endpoint>,
@@ -180,8 +190,10 @@ pub struct WorldDriver {
 
 impl WorldDriver {
     /// A world that starts waiting for hellos at `now`; `launched` is when its process
-    /// started, from which the result's `timing` counts the join.
-    pub fn new(scenario: &Scenario, config: WorldConfig, launched: Instant, now: Instant) -> Self {
+    /// started, from which the result's `timing` counts the join. The run is `plan`'s
+    /// episodes in turn.
+    pub fn new(plan: RunPlan, config: WorldConfig, launched: Instant, now: Instant) -> Self {
+        let scenario = &plan.scenario(0);
         let agents = (scenario.agents.pursuers + scenario.agents.evaders) as usize;
         let endpoints = vec![
             Endpoint::read(&topics::HELLO, 1 + agents),
@@ -195,10 +207,14 @@ impl WorldDriver {
         out.log(
             Level::Info,
             format!(
-                "episode `{}` ({}, seed {}): waiting for {} nodes",
+                "episode `{}` ({}, seed {}{}): waiting for {} nodes",
                 scenario.name,
                 scenario.organizer.case,
                 scenario.seed,
+                match plan.len() {
+                    1 => String::new(),
+                    n => format!(", the first of {n}"),
+                },
                 roster.expected()
             ),
         );
@@ -214,12 +230,19 @@ impl WorldDriver {
             typical_tick: None,
             launched,
             joined: None,
+            episode_started: now,
             first_tick: None,
             last_tick_end: None,
             endpoints,
             scenario: scenario.clone(),
+            episodes: Episodes::new(plan),
             config,
         }
+    }
+
+    /// The current episode.
+    pub fn episode(&self) -> u32 {
+        self.episodes.current()
     }
 
     /// The machine, for the pump's checks and the in-process runner's bound.
@@ -274,6 +297,15 @@ impl WorldDriver {
                 self.roster.last
             ),
         );
+        self.start_episode(now);
+    }
+
+    /// Opens the current episode: its trace header and first line, then its first tick.
+    fn start_episode(&mut self, now: Instant) {
+        self.out.set_episode(self.episodes.current());
+        self.episode_started = now;
+        self.first_tick = None;
+        self.last_tick_end = None;
         let header = self.machine.trace_header(
             self.scenario.organizer.case.name(),
             self.scenario.seed,
@@ -288,9 +320,32 @@ impl WorldDriver {
     /// is the final state, starts the final repeats.
     fn open_tick(&mut self, now: Instant) {
         let state = self.machine.state();
-        if state.finished {
+        let episode = self.episodes.current();
+        if state.finished && self.episodes.is_last() {
             self.phase = Phase::Finishing { sent: 0, next: now };
             self.on_finishing(now);
+            return;
+        }
+        if state.finished {
+            // Not the run's last episode: the final state once, the result, and on to the
+            // next, whose first state ends this one for every agent that missed both.
+            self.out.publish(Message::WorldState(state.clone()));
+            self.end_episode(now);
+            let next = self.episodes.start(episode + 1);
+            self.out.log(
+                Level::Info,
+                format!(
+                    "episode {} of {}: {}, seed {}",
+                    episode + 2,
+                    self.episodes.plan().len(),
+                    next.organizer.case,
+                    next.seed
+                ),
+            );
+            self.machine = WorldMachine::new(&next);
+            self.rounds = RoundLedger::new(next.organizer.reorganize_on_capture);
+            self.scenario = next;
+            self.start_episode(now);
             return;
         }
         self.out.stamp("state", state.tick, now);
@@ -409,17 +464,19 @@ impl WorldDriver {
             });
         }
         let report = self.machine.step(&tick.book);
-        let joined = self.joined.unwrap_or(now);
+        let started = self.episode_started;
         if self.first_tick.is_none() {
-            let d = now - joined;
+            let d = now - started;
             self.first_tick = Some(d);
-            self.out.log(
-                Level::Info,
-                format!(
-                    "first tick done {:.1} ms after the join",
-                    d.as_secs_f64() * 1e3
-                ),
-            );
+            if self.episodes.current() == 0 {
+                self.out.log(
+                    Level::Info,
+                    format!(
+                        "first tick done {:.1} ms after the join",
+                        d.as_secs_f64() * 1e3
+                    ),
+                );
+            }
         }
         self.last_tick_end = Some(now);
         for id in &report.captured {
@@ -430,7 +487,7 @@ impl WorldDriver {
         }
         self.out
             .push(Output::Trace(self.machine.trace_line(&report.captured)));
-        self.progress(now - joined);
+        self.progress(now - started);
         self.open_tick(now);
     }
 
@@ -482,17 +539,28 @@ impl WorldDriver {
         if *sent < FINAL_REPEATS {
             *sent += 1;
             *next = now + FINAL_GAP;
-            self.out.publish(Message::WorldState(self.machine.state()));
+            let state = Message::WorldState(self.machine.state());
+            self.out.publish(state);
             return;
         }
         self.phase = Phase::Done;
+        self.end_episode(now);
+        self.out.end(Ending::Finished);
+    }
+
+    /// Publishes the current episode's result and reports it.
+    fn end_episode(&mut self, now: Instant) {
         // The same function builds the in-process runner's result, so both count alike.
         let result = EpisodeResult::of(&self.scenario, self.machine.outcome(), &self.rounds);
+        let episode = self.episodes.current();
         self.out.publish(Message::Result(result.clone().into()));
         let timing = self.timing(&result);
         self.summary(&result, &timing, now);
-        self.out
-            .end(Ending::Result(Box::new(Report { result, timing })));
+        self.out.push(Output::Report(Box::new(Report {
+            episode,
+            result,
+            timing,
+        })));
     }
 
     fn progress(&mut self, since_join: Duration) {
@@ -520,14 +588,15 @@ impl WorldDriver {
         );
     }
 
-    /// The start-up and tick figures of the result file. The ticks run from the join to the
-    /// last tick's end, the first tick from the join to its end: the first tick still carries
-    /// the last of discovery, so the rate leaves it out.
+    /// The start-up and tick figures of the result file. The ticks run from the episode's
+    /// start (the join, for the first) to its last tick's end, the first tick from the start
+    /// to its end: the first tick still carries the last of discovery, so the rate leaves it
+    /// out.
     fn timing(&self, result: &EpisodeResult) -> Timing {
         let joined = self.joined.unwrap_or(self.launched);
         let ticks_time = self
             .last_tick_end
-            .map_or(Duration::ZERO, |end| end - joined);
+            .map_or(Duration::ZERO, |end| end - self.episode_started);
         let later_ticks = result.iterations.saturating_sub(1);
         let ticks_per_s = self
             .first_tick
@@ -591,6 +660,11 @@ impl Driver for WorldDriver {
     }
 
     fn handle(&mut self, now: Instant, message: &Message, from: Sender) {
+        // Only the current episode's moves and assignments count; the world alone moves the
+        // run to the next episode.
+        if self.episodes.admit(message) != Admit::Current {
+            return;
+        }
         match message {
             Message::Hello(h) => self.on_hello(now, h, from),
             Message::Move(m) => self.on_move(now, m, from),
