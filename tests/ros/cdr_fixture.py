@@ -43,6 +43,7 @@ SAMPLES = {
         "captured_tick": 123456789012,
     },
     "WorldState": {
+        "episode": 4294967295,
         "tick": 18446744073709551615,
         "width": 40,
         "height": 30,
@@ -53,11 +54,12 @@ SAMPLES = {
         ],
         "finished": True,
     },
-    "Move": {"tick": 42, "role": 1, "agent_id": 7, "action": 4},
+    "Move": {"episode": 3, "tick": 42, "role": 1, "agent_id": 7, "action": 4},
     "Hello": {"role": 2, "id": 11, "node_name": "pursuer_11"},
     "EvaderSighting": SIGHTING_A,
-    "CoalitionInquiry": {"round": 3, "tick": 120, "evaders": [SIGHTING_A, SIGHTING_B]},
+    "CoalitionInquiry": {"episode": 1, "round": 3, "tick": 120, "evaders": [SIGHTING_A, SIGHTING_B]},
     "InquiryResponse": {
+        "episode": 1,
         "round": 3,
         "pursuer_id": 9,
         "cell": CELL_C,
@@ -67,6 +69,7 @@ SAMPLES = {
     },
     "Coalition": {"group_id": 1, "evader_ids": [0, 2], "pursuer_ids": [1, 4, 5, 4294967295]},
     "CoalitionAssignment": {
+        "episode": 7,
         "round": 4,
         "tick": 200,
         "expires_tick": 260,
@@ -78,6 +81,7 @@ SAMPLES = {
         ],
     },
     "PayoffMap": {
+        "episode": 7,
         "round": 4,
         "group_id": 1,
         "pursuer_ids": [2, 7, 8],
@@ -89,6 +93,7 @@ SAMPLES = {
     },
     "PursuerOutcome": {"pursuer_id": 8, "participated": True, "rewards": 2, "punishments": 1},
     "CoalitionOutcome": {
+        "episode": 7,
         "round": 4,
         "tick": 260,
         "outcomes": [
@@ -97,6 +102,7 @@ SAMPLES = {
         ],
     },
     "EpisodeResult": {
+        "episode": 199,
         "case_name": "case 1 — grouped évaders",
         "seed": 2024,
         "iterations": 311,
