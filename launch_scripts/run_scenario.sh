@@ -14,6 +14,11 @@
 #   --result OUT.json    where the world writes the result (default: in the log directory)
 #   --trace TRACE.jsonl  where the world writes the trace (default: none)
 #   --deadline-ms MS     per-tick deadline of the world (default: the binaries' 2000)
+#   --tick-period-ms MS  pace the run: MS of wall time per tick, so a person can watch it; the
+#                        sim time on /clock advances MS per tick (default: the scenario's, 0 =
+#                        as fast as the lockstep allows)
+#   --linger-s S         the world stays S seconds after the result, so a late
+#                        `ros2 topic echo /pursuit/result` still gets it (default: 2)
 #   --join-timeout-s S   how long the nodes wait for each other at the start (default: 60)
 #   --layout L           process (default: one process per node), composed (one process for
 #                        all pursuers and one for all evaders, a node each on one DDS
@@ -44,11 +49,11 @@ die() {
   exit 2
 }
 
-SCENARIO="" CASE="" SEED="" EPISODES="" CASES="" RESULT="" TRACE="" DEADLINE="" JOIN="" LOG_DIR="" NETNS=0 PROFILE=release
+SCENARIO="" CASE="" SEED="" EPISODES="" CASES="" TICK_PERIOD="" LINGER=2 RESULT="" TRACE="" DEADLINE="" JOIN="" LOG_DIR="" NETNS=0 PROFILE=release
 LAYOUT=process VIZ=0 VIZ_LINGER=""
 while (($#)); do
   case "$1" in
-  --scenario | --case | --seed | --episodes | --cases | --result | --trace | --deadline-ms | --join-timeout-s | --log-dir | --layout | --viz-linger)
+  --scenario | --case | --seed | --episodes | --cases | --tick-period-ms | --linger-s | --result | --trace | --deadline-ms | --join-timeout-s | --log-dir | --layout | --viz-linger)
     (($# >= 2)) || die "$1 needs a value"
     case "$1" in
     --scenario) SCENARIO="$2" ;;
@@ -56,6 +61,8 @@ while (($#)); do
     --seed) SEED="$2" ;;
     --episodes) EPISODES="$2" ;;
     --cases) CASES="$2" ;;
+    --tick-period-ms) TICK_PERIOD="$2" ;;
+    --linger-s) LINGER="$2" ;;
     --result) RESULT="$2" ;;
     --trace) TRACE="$2" ;;
     --deadline-ms) DEADLINE="$2" ;;
@@ -76,6 +83,8 @@ done
 [[ -z "$SCENARIO" || -f "$SCENARIO" ]] || die "no scenario file $SCENARIO"
 [[ -z "$SEED" || "$SEED" =~ ^[0-9]+$ ]] || die "--seed must be a non-negative integer"
 [[ -z "$EPISODES" || "$EPISODES" =~ ^[1-9][0-9]*$ ]] || die "--episodes must be a positive integer"
+[[ -z "$TICK_PERIOD" || "$TICK_PERIOD" =~ ^[0-9]+$ ]] || die "--tick-period-ms must be a non-negative integer"
+[[ "$LINGER" =~ ^[0-9]+(\.[0-9]+)?$ ]] || die "--linger-s must be a non-negative number"
 [[ "$LAYOUT" =~ ^(process|composed|all-in-one)$ ]] || die "--layout must be process, composed or all-in-one"
 [[ -z "$VIZ_LINGER" || "$VIZ_LINGER" =~ ^[0-9]+(\.[0-9]+)?$ ]] || die "--viz-linger must be a number of seconds"
 ((VIZ)) && BINS+=(visualizer)
@@ -126,7 +135,8 @@ else
   mkdir -p "$LOG_DIR" || die "cannot create $LOG_DIR"
 fi
 [[ -n "$RESULT" ]] || RESULT="$LOG_DIR/result.json"
-WORLD_ARGS=(--result "$RESULT" --layout "$LAYOUT")
+WORLD_ARGS=(--result "$RESULT" --layout "$LAYOUT" --linger-s "$LINGER")
+[[ -n "$TICK_PERIOD" ]] && WORLD_ARGS+=(--tick-period-ms "$TICK_PERIOD")
 [[ -n "$TRACE" ]] && WORLD_ARGS+=(--trace "$TRACE")
 
 # --- children and cleanup ----------------------------------------------------------------

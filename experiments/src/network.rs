@@ -405,7 +405,7 @@ impl<'a> Network<'a> {
                         }
                     }
                 }
-                Output::Stamp(_) => {}
+                Output::Stamp(_) | Output::Clock(_) => {}
                 Output::Report(report) => self.reports.push(*report),
                 Output::Done(ending) => self.nodes[i].ending = Some(ending),
             }

@@ -210,3 +210,22 @@ fn a_run_of_episodes_plays_each_as_if_alone() {
         }
     }
 }
+
+/// A paced run (`world.tick_period_ms`) takes a period of (virtual) time per tick and is the
+/// same episode.
+#[test]
+fn a_paced_run_is_slower_and_the_same() {
+    let s = scenario("scenarios/small.toml", Case::SofmAgrmf, 3);
+    let fast = run(&s, Conditions::PERFECT);
+    let mut paced = s.clone();
+    paced.world.tick_period_ms = 100;
+    let slow = run(&paced, Conditions::PERFECT);
+    assert_eq!(hash(&slow), hash(&fast));
+    let ticks = slow.report().unwrap().result.iterations as u32;
+    assert!(fast.elapsed < slow.elapsed);
+    assert!(
+        slow.elapsed >= Duration::from_millis(100) * ticks,
+        "{ticks} ticks in {:?}",
+        slow.elapsed
+    );
+}

@@ -204,6 +204,22 @@ pub fn payoff_grid_name(group: u32) -> String {
 /// The visualizer's topics (docs/PROTOCOL.md, "Visualization"), apart from the protocol's.
 pub const VIZ: &[Topic] = &[MARKERS, MAP, PAYOFF_GRID, TF_STATIC];
 
+/// The sim time, as rclcpp's clock publisher offers it (`rclcpp::ClockQoS`: best effort, keep
+/// last 1), which every `use_sim_time` subscriber (rclcpp's and rclpy's, best effort too)
+/// matches.
+pub const CLOCK: Topic = Topic {
+    name: "/clock",
+    package: "rosgraph_msgs",
+    type_name: "Clock",
+    qos: Qos {
+        reliability: Reliability::BestEffort,
+        durability: Durability::Volatile,
+        depth: 1,
+    },
+    publishers: "world",
+    subscribers: "nodes with use_sim_time",
+};
+
 /// All topics, in the order the docs list them.
 pub const ALL: &[Topic] = &[
     HELLO,

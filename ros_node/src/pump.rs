@@ -12,12 +12,14 @@ use crate::links::{links_limit, settle, Links};
 use crate::node::{NodeError, RosNode};
 use crate::stats::{unix_ns, Stamps};
 use futures::stream::{BoxStream, SelectAll, StreamExt};
-use pursuit_msgs::topics::Topic;
+use pursuit_msgs::topics::{self, Topic};
 use pursuit_msgs::{
     CoalitionAssignment, CoalitionInquiry, CoalitionOutcome, EpisodeResult, Hello, InquiryResponse,
     Message, Move, PayoffMap, RosMessage, WorldState,
 };
 use ros2_client::{MessageInfo, Node, Publisher, ReadError, Subscription};
+use ros_std_msgs::builtin_interfaces::Time;
+use ros_std_msgs::rosgraph_msgs::Clock as SimClock;
 use std::future::Future;
 use std::io::Write;
 use std::pin::Pin;
@@ -118,6 +120,8 @@ struct Received {
 struct Slot {
     name: String,
     writers: Vec<(&'static str, Writer)>,
+    /// `/clock`, for a driver that writes the sim time (not a message of the table).
+    clock: Option<Publisher<SimClock>>,
     ending: Option<Ending>,
 }
 
@@ -152,6 +156,9 @@ pub struct Sinks<'a, 'w> {
     pub trace: Option<&'w mut dyn Write>,
     /// How long the links may take to match before the drivers start anyway.
     pub join_timeout: Duration,
+    /// How long the writers stay after every driver has ended, for reliable delivery of the
+    /// last samples and for late readers of transient-local ones (the world's result).
+    pub linger: Duration,
 }
 
 /// A whole node process: a tokio runtime, the nodes `(built-in name, parameters)` on one DDS
@@ -197,13 +204,11 @@ pub async fn serve(
         stamps: &mut stamps,
         trace,
         join_timeout: common.join_timeout,
+        linger,
     };
     let pumped = run(&mut hosted, sinks, terminated.as_mut()).await;
     if let Err(e) = stamps.write() {
         tracing::warn!("stats not written: {e}");
-    }
-    if pumped.is_ok() && !linger.is_zero() {
-        tokio::time::sleep(linger).await;
     }
     for h in hosted {
         h.node.shutdown().await;
@@ -239,7 +244,12 @@ pub async fn run<F: Future<Output = u8>>(
         }
         let mut rs = Vec::new();
         let mut ws = Vec::new();
+        let mut clock = None;
         for e in h.driver.endpoints().to_vec() {
+            if e.topic.name == topics::CLOCK.name {
+                clock = Some(h.node.publisher::<SimClock>(e.topic).map_err(fail)?);
+                continue;
+            }
             match e.direction {
                 Direction::Read => rs.push((
                     e.topic,
@@ -257,6 +267,7 @@ pub async fn run<F: Future<Output = u8>>(
         slots.push(Slot {
             name: h.driver.name().to_string(),
             writers: ws.into_iter().map(|(n, _, w)| (n, w)).collect(),
+            clock,
             ending: None,
         });
     }
@@ -311,7 +322,10 @@ pub async fn run<F: Future<Output = u8>>(
     }
     let clock = Clock::now();
     let Sinks {
-        stamps, mut trace, ..
+        stamps,
+        mut trace,
+        linger,
+        ..
     } = sinks;
     stamps.mark("links", 0);
     let mut incoming: SelectAll<BoxStream<'_, Received>> = SelectAll::new();
@@ -374,6 +388,14 @@ pub async fn run<F: Future<Output = u8>>(
             }
         }
     }
+    // The writers (in `slots`) live until the end of this function: lingering any later
+    // would leave a late reader of the result nothing.
+    if !linger.is_zero() {
+        tokio::select! {
+            code = &mut terminated => return Err(Exit::quiet(code)),
+            _ = tokio::time::sleep(linger) => {}
+        }
+    }
     Ok(Pumped {
         endings: slots
             .into_iter()
@@ -432,6 +454,16 @@ impl Carry<'_, '_> {
                     self.stamps.record(event, n, of, self.clock.unix_ns(at));
                 }
                 Output::Report(report) => self.reports.push(*report),
+                Output::Clock(sim) => {
+                    if let Some(p) = &slot.clock {
+                        let clock = SimClock {
+                            clock: Time::from_nanos(sim.as_nanos()),
+                        };
+                        if let Err(e) = p.publish(clock) {
+                            tracing::warn!("{}: /clock not published: {e}", slot.name);
+                        }
+                    }
+                }
                 Output::Done(ending) => slot.ending = Some(ending),
             }
         }

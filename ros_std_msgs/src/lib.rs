@@ -438,6 +438,25 @@ pub mod tf2_msgs {
     }
 }
 
+pub mod rosgraph_msgs {
+    use super::builtin_interfaces::Time;
+    use super::*;
+
+    /// `rosgraph_msgs/msg/Clock`, what `/clock` carries: the sim time nodes with
+    /// `use_sim_time` follow.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+    pub struct Clock {
+        pub clock: Time,
+    }
+
+    impl RosMessage for Clock {
+        const PACKAGE: &'static str = "rosgraph_msgs";
+        const TYPE_NAME: &'static str = "Clock";
+        const FIELDS: &'static [(&'static str, &'static str)] =
+            &[("clock", "builtin_interfaces/Time")];
+    }
+}
+
 /// Visits every type of this crate with its full name (`pkg/msg/Type`), for checks that run
 /// on each.
 pub trait Visit {
@@ -472,12 +491,14 @@ pub const TYPE_NAMES: &[&str] = &[
     "nav_msgs/msg/MapMetaData",
     "nav_msgs/msg/OccupancyGrid",
     "tf2_msgs/msg/TFMessage",
+    "rosgraph_msgs/msg/Clock",
 ];
 
 /// Runs `v` for the type called `name` (`pkg/msg/Type`).
 pub fn visit_by_name<V: Visit>(name: &str, v: &mut V) -> Result<(), String> {
     match name {
         "builtin_interfaces/msg/Time" => v.visit::<builtin_interfaces::Time>(),
+        "rosgraph_msgs/msg/Clock" => v.visit::<rosgraph_msgs::Clock>(),
         "builtin_interfaces/msg/Duration" => v.visit::<builtin_interfaces::Duration>(),
         "std_msgs/msg/Header" => v.visit::<std_msgs::Header>(),
         "std_msgs/msg/ColorRGBA" => v.visit::<std_msgs::ColorRGBA>(),

@@ -82,6 +82,7 @@ SAMPLES = {
     "nav_msgs/msg/MapMetaData": META,
     "nav_msgs/msg/OccupancyGrid": {"header": HEADER, "info": META, "data": [-1, 0, 100, 50, -128, 127]},
     "tf2_msgs/msg/TFMessage": {"transforms": [TRANSFORM_STAMPED, TRANSFORM_STAMPED]},
+    "rosgraph_msgs/msg/Clock": {"clock": TIME},
 }
 # Types without a wheel: checked through rosbags instead of rclpy.
 NO_WHEEL = {"tf2_msgs/msg/TFMessage"}

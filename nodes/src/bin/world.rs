@@ -55,6 +55,15 @@ struct Args {
     /// node on one participant). Recorded in the result's `timing`. Parameter `layout`.
     #[arg(long, value_name = "LAYOUT")]
     layout: Option<String>,
+    /// Wall time per tick in ms, so a person can watch the run; 0: as fast as the lockstep
+    /// allows [default: the scenario's `world.tick_period_ms`, 0]. The sim time on /clock
+    /// advances by it each tick (by 100 ms when unpaced). Parameter `tick_period_ms`.
+    #[arg(long, value_name = "MS")]
+    tick_period_ms: Option<u64>,
+    /// Stay this long after the run's result, in seconds, so a late `ros2 topic echo
+    /// /pursuit/result` still gets it [default: 0.3]. Parameter `linger_s`.
+    #[arg(long, value_name = "S")]
+    linger_s: Option<f64>,
     /// Print the scenario's agent counts as "PURSUERS EVADERS" and exit (no DDS).
     #[arg(long)]
     print_agents: bool,
@@ -98,8 +107,9 @@ impl Layout {
     }
 }
 
-/// Time left for reliable delivery of the last samples (the result) before the process exits.
-const LINGER: Duration = Duration::from_millis(300);
+/// Time left for reliable delivery of the last samples (the result) before the process
+/// exits, unless `--linger-s` says otherwise.
+const LINGER_S: f64 = 0.3;
 
 struct Settings {
     common: ros_node::Common,
@@ -109,6 +119,8 @@ struct Settings {
     resend_max: Duration,
     progress_every: u64,
     layout: Layout,
+    tick_period: Option<Duration>,
+    linger: Duration,
 }
 
 /// The world node's result JSON: the result both runners report, then the node's own
@@ -157,6 +169,7 @@ fn run() -> Result<(), Exit> {
         progress_every: settings.progress_every,
         layout: settings.layout.name().to_string(),
         processes: settings.layout.processes(&scenario),
+        tick_period: settings.tick_period,
     };
     let nodes = nodes(&settings, &scenario);
     let common = &settings.common;
@@ -201,7 +214,7 @@ fn run() -> Result<(), Exit> {
         &nodes,
         &driver_of,
         trace.as_mut().map(|t| t as &mut dyn Write),
-        LINGER,
+        settings.linger,
     )?;
     if let Some(w) = trace.as_mut() {
         w.flush()
@@ -264,6 +277,25 @@ fn settings(args: &Args, launch: &Launch) -> Result<Settings, Exit> {
             None => o.unsigned(name).map_err(usage)?.unwrap_or(default),
         })
     };
+    let tick_period = match args.tick_period_ms {
+        Some(v) => Some(v),
+        None => o.unsigned("tick_period_ms").map_err(usage)?,
+    };
+    if let Some(p) = tick_period.filter(|p| *p > world::scenario::MAX_TICK_PERIOD_MS) {
+        return Err(Exit::usage(format!(
+            "--tick-period-ms must be in 0..={} (got {p})",
+            world::scenario::MAX_TICK_PERIOD_MS
+        )));
+    }
+    let linger = match args.linger_s {
+        Some(v) => v,
+        None => o.number("linger_s").map_err(usage)?.unwrap_or(LINGER_S),
+    };
+    if !(linger.is_finite() && (0.0..=86_400.0).contains(&linger)) {
+        return Err(Exit::usage(format!(
+            "--linger-s must be in [0, 86400] (got {linger})"
+        )));
+    }
     let resend = num(args.resend_ms, "resend_ms", 10)?.max(1);
     let resend_max = num(args.resend_max_ms, "resend_max_ms", 250)?.max(resend);
     Ok(Settings {
@@ -280,6 +312,8 @@ fn settings(args: &Args, launch: &Launch) -> Result<Settings, Exit> {
                 .map_err(usage)?
                 .unwrap_or_else(|| "process".to_string()),
         })?,
+        tick_period: tick_period.map(Duration::from_millis),
+        linger: Duration::from_secs_f64(linger),
     })
 }
 
@@ -335,6 +369,12 @@ fn params(s: &Settings, scenario: &Scenario) -> ParamTable {
         .int("resend_max_ms", s.resend_max.as_millis() as i64)
         .unsigned("progress_every", s.progress_every)
         .string("layout", s.layout.name())
+        .unsigned(
+            "tick_period_ms",
+            s.tick_period
+                .map_or(scenario.world.tick_period_ms, |p| p.as_millis() as u64),
+        )
+        .double("linger_s", s.linger.as_secs_f64())
         .string("result", &shown(&s.result))
         .string("trace", &shown(&s.trace))
         .int("world.width", i64::from(scenario.world.width))

@@ -134,6 +134,9 @@ pub enum Output {
     Stamp(Stamp),
     /// The world's report of an episode of the run that ended (one per episode).
     Report(Box<Report>),
+    /// The sim time reached, for `/clock` (the world, with each new state: its tick × the
+    /// sim step, counted over the whole run).
+    Clock(Duration),
     /// The driver is done; nothing follows.
     Done(Ending),
 }

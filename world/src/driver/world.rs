@@ -37,6 +37,8 @@ pub struct WorldConfig {
     /// How the nodes are laid out and in how many processes, for the result's `timing`.
     pub layout: String,
     pub processes: u32,
+    /// Overrides the scenario's `world.tick_period_ms` (the world node's flag and parameter).
+    pub tick_period: Option<Duration>,
 }
 
 impl WorldConfig {
@@ -49,6 +51,7 @@ impl WorldConfig {
             progress_every: 50,
             layout: "process".to_string(),
             processes: 0,
+            tick_period: None,
         }
     }
 }
@@ -145,6 +148,10 @@ enum Phase {
         deadline: Instant,
     },
     Ticking(Box<Tick>),
+    /// A paced run between ticks: the next state goes out at `until`.
+    Pacing {
+        until: Instant,
+    },
     /// The final state has gone out `sent` times; the next repeat (or the result) at `next`.
     Finishing {
         sent: u32,
@@ -183,6 +190,9 @@ pub struct WorldDriver {
     joined: Option<Instant>,
     /// When the current episode's first state went out.
     episode_started: Instant,
+    /// Ticks of the run's earlier episodes (each from tick 0 to its final tick), for the sim
+    /// time.
+    ticks_before: u64,
     first_tick: Option<Duration>,
     last_tick_end: Option<Instant>,
     endpoints: Vec<Endpoint>,
@@ -201,6 +211,7 @@ impl WorldDriver {
             Endpoint::read(&topics::ASSIGNMENT, 1),
             Endpoint::write(&topics::WORLD_STATE, 1 + agents),
             Endpoint::write(&topics::RESULT, 0),
+            Endpoint::write(&topics::CLOCK, 0),
         ];
         let roster = Roster::new(scenario);
         let mut out = Outbox::default();
@@ -231,6 +242,7 @@ impl WorldDriver {
             launched,
             joined: None,
             episode_started: now,
+            ticks_before: 0,
             first_tick: None,
             last_tick_end: None,
             endpoints,
@@ -321,6 +333,7 @@ impl WorldDriver {
     fn open_tick(&mut self, now: Instant) {
         let state = self.machine.state();
         let episode = self.episodes.current();
+        self.out.push(Output::Clock(self.sim_time()));
         if state.finished && self.episodes.is_last() {
             self.phase = Phase::Finishing { sent: 0, next: now };
             self.on_finishing(now);
@@ -342,6 +355,7 @@ impl WorldDriver {
                     next.seed
                 ),
             );
+            self.ticks_before += self.machine.tick() + 1;
             self.machine = WorldMachine::new(&next);
             self.rounds = RoundLedger::new(next.organizer.reorganize_on_capture);
             self.scenario = next;
@@ -488,7 +502,31 @@ impl WorldDriver {
         self.out
             .push(Output::Trace(self.machine.trace_line(&report.captured)));
         self.progress(now - started);
-        self.open_tick(now);
+        // Paced: the next state a period after this one went out.
+        let next = tick.started + self.tick_period();
+        if next > now {
+            self.phase = Phase::Pacing { until: next };
+        } else {
+            self.open_tick(now);
+        }
+    }
+
+    /// Wall time per tick, zero when unpaced.
+    fn tick_period(&self) -> Duration {
+        self.config
+            .tick_period
+            .unwrap_or(Duration::from_millis(self.scenario.world.tick_period_ms))
+    }
+
+    /// The sim time of the current state: the ticks of the run so far, each one tick period
+    /// (a fixed step when unpaced).
+    fn sim_time(&self) -> Duration {
+        let step = match self.tick_period() {
+            p if p.is_zero() => Duration::from_millis(crate::scenario::UNPACED_SIM_STEP_MS),
+            p => p,
+        };
+        let ticks = self.ticks_before + self.machine.tick();
+        step.saturating_mul(u32::try_from(ticks).unwrap_or(u32::MAX))
     }
 
     fn on_tick_timeout(&mut self, now: Instant) {
@@ -686,6 +724,7 @@ impl Driver for WorldDriver {
                 self.out.end(Ending::Failed(why));
             }
             Phase::Ticking(_) => self.on_tick_timeout(now),
+            Phase::Pacing { until } if now >= *until => self.open_tick(now),
             Phase::Finishing { .. } => self.on_finishing(now),
             _ => {}
         }
@@ -699,6 +738,7 @@ impl Driver for WorldDriver {
         match &self.phase {
             Phase::Joining { deadline } => Some(*deadline),
             Phase::Ticking(t) => Some(t.backoff.due().min(t.deadline)),
+            Phase::Pacing { until } => Some(*until),
             Phase::Finishing { next, .. } => Some(*next),
             Phase::Done => None,
         }

@@ -19,7 +19,9 @@ pub use organizer::{
     SofmConfig,
 };
 pub use pursuer::{BlockedMove, CaptureStep, MapUse, PursuerConfig, QLearningConfig, Split};
-pub use world::{CaptureCheck, ConflictRule, TurnOrder, WorldConfig};
+pub use world::{
+    CaptureCheck, ConflictRule, TurnOrder, WorldConfig, MAX_TICK_PERIOD_MS, UNPACED_SIM_STEP_MS,
+};
 
 use serde::{Deserialize, Serialize};
 use std::path::Path;

@@ -69,7 +69,17 @@ pub struct WorldConfig {
     /// into a cell empty at the phase's start.
     pub follow: bool,
     pub capture_check: CaptureCheck,
+    /// Wall time per tick for a paced run a person can watch, in ms; 0: as fast as the
+    /// lockstep allows. Only the node system's world reads it (it never changes the
+    /// trajectory); the sim time on `/clock` advances one [`sim_step`](Self::sim_step) a tick.
+    pub tick_period_ms: u64,
 }
+
+/// Longest tick period accepted: a minute.
+pub const MAX_TICK_PERIOD_MS: u64 = 60_000;
+
+/// The sim time a tick stands for when the run is not paced.
+pub const UNPACED_SIM_STEP_MS: u64 = 100;
 
 impl Default for WorldConfig {
     fn default() -> Self {
@@ -85,6 +95,7 @@ impl Default for WorldConfig {
             turn_order: TurnOrder::Simultaneous,
             follow: false,
             capture_check: CaptureCheck::EndOfIteration,
+            tick_period_ms: 0,
         }
     }
 }
@@ -121,7 +132,26 @@ impl WorldConfig {
         check(self.max_iterations >= 1, "world.max_iterations", || {
             "must be at least 1".into()
         })?;
+        check(
+            self.tick_period_ms <= MAX_TICK_PERIOD_MS,
+            "world.tick_period_ms",
+            || {
+                format!(
+                    "must be in 0..={MAX_TICK_PERIOD_MS} (got {})",
+                    self.tick_period_ms
+                )
+            },
+        )?;
         Ok(())
+    }
+
+    /// The sim time one tick stands for: the tick period when paced, else
+    /// [`UNPACED_SIM_STEP_MS`].
+    pub fn sim_step(&self) -> std::time::Duration {
+        std::time::Duration::from_millis(match self.tick_period_ms {
+            0 => UNPACED_SIM_STEP_MS,
+            p => p,
+        })
     }
 
     /// Obstacles without duplicates.
