@@ -7,6 +7,7 @@
 pub mod idl;
 pub mod message;
 pub mod topics;
+pub mod type_description;
 
 /// Implemented by every generated message: its ROS type name and its fields as declared.
 /// Messages of other packages (the standard types of `ros_std_msgs`) implement it too, with
@@ -18,6 +19,9 @@ pub trait RosMessage {
     const TYPE_NAME: &'static str;
     /// `(field name, ROS type)` in declaration order; arrays end in `[]`.
     const FIELDS: &'static [(&'static str, &'static str)];
+    /// `(field name, default)` for the fields whose definition gives a default, written as
+    /// rosidl writes it in a type description (`1.0`); none by default.
+    const DEFAULTS: &'static [(&'static str, &'static str)] = &[];
 
     /// The fully qualified ROS 2 name, e.g. `pursuit_msgs/msg/WorldState`.
     fn ros_type_name() -> String {

@@ -176,6 +176,8 @@ pub mod geometry_msgs {
             ("z", "float64"),
             ("w", "float64"),
         ];
+        const DEFAULTS: &'static [(&'static str, &'static str)] =
+            &[("x", "0.0"), ("y", "0.0"), ("z", "0.0"), ("w", "1.0")];
     }
 
     /// `geometry_msgs/msg/Pose`.
@@ -473,6 +475,31 @@ pub const TYPE_NAMES: &[&str] = &[
     "nav_msgs/msg/OccupancyGrid",
     "tf2_msgs/msg/TFMessage",
 ];
+
+/// Every type of this crate as a type-description registry, for their RIHS01 hashes
+/// (`pursuit_msgs::type_description`).
+pub fn registry() -> pursuit_msgs::type_description::Registry {
+    struct Add(pursuit_msgs::type_description::Registry);
+    impl Visit for Add {
+        fn visit<T>(&mut self) -> Result<(), String>
+        where
+            T: RosMessage
+                + Serialize
+                + for<'de> Deserialize<'de>
+                + PartialEq
+                + std::fmt::Debug
+                + Default,
+        {
+            self.0.add_message::<T>();
+            Ok(())
+        }
+    }
+    let mut add = Add(Default::default());
+    for name in TYPE_NAMES {
+        visit_by_name(name, &mut add).unwrap_or_else(|e| panic!("{e}"));
+    }
+    add.0
+}
 
 /// Runs `v` for the type called `name` (`pkg/msg/Type`).
 pub fn visit_by_name<V: Visit>(name: &str, v: &mut V) -> Result<(), String> {
