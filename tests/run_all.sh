@@ -22,9 +22,10 @@ cargo clippy --release --workspace --all-targets -- -D warnings
 
 step "rclpy fixtures and helper self test (inside a private network namespace)"
 mkdir -p target
-launch_scripts/netns.sh run -- bash -c 'source launch_scripts/ros_env.sh && python tests/ros/cdr_fixture.py --output target/cdr_fixture.json && python tests/ros/std_cdr_fixture.py --output target/std_cdr_fixture.json'
+launch_scripts/netns.sh run -- bash -c 'source launch_scripts/ros_env.sh && python tests/ros/cdr_fixture.py --output target/cdr_fixture.json && python tests/ros/std_cdr_fixture.py --output target/std_cdr_fixture.json && python tests/ros/type_hashes.py --output target/type_hashes.json'
 export PURSUIT_CDR_FIXTURE="$PWD/target/cdr_fixture.json"
 export PURSUIT_STD_CDR_FIXTURE="$PWD/target/std_cdr_fixture.json"
+export PURSUIT_TYPE_HASH_FIXTURE="$PWD/target/type_hashes.json"
 bash tests/ros/selftest.sh
 
 step "test tools (iptables, for the lossy-network tests)"

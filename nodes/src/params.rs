@@ -1,10 +1,179 @@
 //! Each role's declared parameters (what `ros2 param list` shows): the ones that select the
 //! run, shared by every node, then the role's own. One table per role, used by its binary and
-//! by the world when it hosts every node (`--layout all-in-one`).
+//! by the world when it hosts every node (`--layout all-in-one`), and one catalogue of
+//! descriptions per role, which `ros2 param describe` shows. Every parameter is read-only: the
+//! values are fixed for the episode (set them with a flag or `--ros-args -p` at the start).
 
 use ros_node::{Common, ParamTable};
 use std::time::Duration;
 use world::Scenario;
+
+/// What the shared parameters mean, on every node.
+pub const SHARED: &[(&str, &str)] = &[
+    (
+        "scenario",
+        "Scenario file (TOML) the node loaded; builtin:paper for the paper's setup built in.",
+    ),
+    ("scenario_name", "The scenario's name, from its file."),
+    (
+        "case",
+        "The organizer's case: AGR, AGRMF, SOFM+AGRMF, KMEANS+AGRMF or DBSCAN+AGRMF.",
+    ),
+    (
+        "seed",
+        "The episode seed; every agent's random stream is derived from it (a decimal string \
+         when it exceeds a ROS integer).",
+    ),
+    (
+        "deadline_ms",
+        "Per-tick deadline in ms: the world then moves on without the missing moves; agents \
+         give up after ten deadlines of a silent world.",
+    ),
+    (
+        "join_timeout_s",
+        "Seconds to wait for the peers: the world for every hello, the others for the first \
+         state.",
+    ),
+    (
+        "stats",
+        "File for the node's protocol event timestamps (JSON lines), or empty for none.",
+    ),
+    (
+        "agent_id",
+        "Which agent of its role this node is (pursuer_<id>, evader_<id>).",
+    ),
+    (
+        "agents.pursuers",
+        "Number of pursuers in the scenario (agents.pursuers).",
+    ),
+    (
+        "agents.evaders",
+        "Number of evaders in the scenario (agents.evaders).",
+    ),
+    (
+        "organizer.life",
+        "Ticks a coalition round lasts before the next one opens (organizer.life).",
+    ),
+    (
+        "evader.policy",
+        "The evaders' policy: random, flee, static or learning (evader.policy).",
+    ),
+];
+
+/// The organizer's own.
+pub const ORGANIZER: &[(&str, &str)] = &[
+    (
+        "organizer.reorganize_on_capture",
+        "Whether a capture opens a new coalition round at once (organizer.reorganize_on_capture).",
+    ),
+    (
+        "payoff.sigma",
+        "Width in cells of the Gaussian payoff map around each evader (eq. 4, payoff.sigma).",
+    ),
+    (
+        "resend_ms",
+        "Least wait in ms before a round whose responses are missing is published again.",
+    ),
+    (
+        "resend_max_ms",
+        "Largest gap in ms between re-publishes of one round (the gap doubles up to it).",
+    ),
+];
+
+/// A pursuer's own.
+pub const PURSUER: &[(&str, &str)] = &[
+    (
+        "pursuer.pursuit_range",
+        "Cells within which a pursuer sees evaders and answers inquiries (pursuer.pursuit_range).",
+    ),
+    (
+        "pursuer.qlearning.discount",
+        "Discount factor of the pursuers' Q-learning on the payoff map.",
+    ),
+    (
+        "pursuer.qlearning.max_sweeps",
+        "Most value-iteration sweeps of the pursuers' Q-learning per decision.",
+    ),
+    (
+        "pursuer.engage_radius",
+        "Distance in cells at which a coalition switches to the joint capture step.",
+    ),
+];
+
+/// An evader's own.
+pub const EVADER: &[(&str, &str)] = &[
+    (
+        "evader.flee_radius",
+        "Distance in cells within which a fleeing evader reacts to pursuers.",
+    ),
+    (
+        "evader.learning.radius",
+        "Radius in cells of the danger map a learning evader builds from nearby pursuers.",
+    ),
+    (
+        "evader.learning.sigma",
+        "Width in cells of each pursuer's danger on a learning evader's map.",
+    ),
+    (
+        "evader.learning.discount",
+        "Discount factor of a learning evader's Q-learning.",
+    ),
+    (
+        "evader.learning.max_sweeps",
+        "Most value-iteration sweeps of a learning evader's Q-learning per decision.",
+    ),
+];
+
+/// The world's own.
+pub const WORLD: &[(&str, &str)] = &[
+    (
+        "resend_ms",
+        "Least wait in ms before a state whose moves are missing is published again.",
+    ),
+    (
+        "resend_max_ms",
+        "Largest gap in ms between re-publishes of one state (the gap doubles up to it).",
+    ),
+    (
+        "progress_every",
+        "A progress line every this many ticks; 0 for none.",
+    ),
+    (
+        "layout",
+        "How the run's nodes are spread over processes: process, composed or all-in-one.",
+    ),
+    (
+        "result",
+        "File the episode result (JSON) is written to at the end, or empty.",
+    ),
+    (
+        "trace",
+        "File the trace (JSON lines, one per tick) is written to, or empty.",
+    ),
+    ("world.width", "Grid width in cells (world.width)."),
+    ("world.height", "Grid height in cells (world.height)."),
+    (
+        "world.max_iterations",
+        "Tick cap of the episode (world.max_iterations).",
+    ),
+];
+
+/// The visualizer's own.
+pub const VISUALIZER: &[(&str, &str)] = &[
+    (
+        "linger_s",
+        "Seconds the visualizer stays up after the episode result.",
+    ),
+    (
+        "frame_id",
+        "The frame every marker and grid is published in.",
+    ),
+];
+
+/// Describes every parameter of `t` from the shared catalogue and `own`.
+pub fn describe(t: &mut ParamTable, own: &[(&str, &str)]) {
+    t.describe_from(SHARED).describe_from(own);
+}
 
 /// The parameters that select the run, shared by every node.
 pub fn shared(t: &mut ParamTable, common: &Common, s: &Scenario) {
@@ -15,6 +184,7 @@ pub fn shared(t: &mut ParamTable, common: &Common, s: &Scenario) {
         .int("deadline_ms", common.deadline.as_millis() as i64)
         .double("join_timeout_s", common.join_timeout.as_secs_f64())
         .string("stats", &common.stats_param());
+    t.describe_from(SHARED);
 }
 
 pub fn organizer(
@@ -35,6 +205,7 @@ pub fn organizer(
         .double("payoff.sigma", s.payoff.sigma)
         .int("resend_ms", resend.as_millis() as i64)
         .int("resend_max_ms", resend_max.as_millis() as i64);
+    describe(&mut t, ORGANIZER);
     t
 }
 
@@ -46,6 +217,7 @@ pub fn pursuer(t: &mut ParamTable, common: &Common, s: &Scenario) {
         .double("pursuer.qlearning.discount", q.discount)
         .int("pursuer.qlearning.max_sweeps", i64::from(q.max_sweeps))
         .int("pursuer.engage_radius", i64::from(s.pursuer.engage_radius));
+    describe(t, PURSUER);
 }
 
 /// An evader's, besides `agent_id`.
@@ -58,4 +230,55 @@ pub fn evader(t: &mut ParamTable, common: &Common, s: &Scenario) {
         .double("evader.learning.sigma", l.sigma)
         .double("evader.learning.discount", l.discount)
         .int("evader.learning.max_sweeps", i64::from(l.max_sweeps));
+    describe(t, EVADER);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn common() -> Common {
+        ros_node::CommonArgs::default()
+            .resolve(&ros_node::Overrides::default())
+            .unwrap()
+    }
+
+    #[test]
+    fn every_role_parameter_has_a_description() {
+        let c = common();
+        let s = c.load_scenario().unwrap();
+        let o = organizer(
+            &c,
+            &s,
+            Duration::from_millis(20),
+            Duration::from_millis(500),
+        );
+        assert!(
+            o.undescribed().is_empty(),
+            "organizer: {:?}",
+            o.undescribed()
+        );
+        let mut p = ParamTable::new();
+        p.int("agent_id", 0);
+        pursuer(&mut p, &c, &s);
+        assert!(p.undescribed().is_empty(), "pursuer: {:?}", p.undescribed());
+        let mut e = ParamTable::new();
+        e.int("agent_id", 0);
+        evader(&mut e, &c, &s);
+        assert!(e.undescribed().is_empty(), "evader: {:?}", e.undescribed());
+        assert!(e.read_only("evader.policy") && !e.read_only("no_such"));
+    }
+
+    #[test]
+    fn catalogues_name_each_parameter_once_and_say_something() {
+        for cat in [SHARED, ORGANIZER, PURSUER, EVADER, WORLD, VISUALIZER] {
+            let mut names: Vec<&str> = cat.iter().map(|(n, _)| *n).collect();
+            names.sort();
+            names.dedup();
+            assert_eq!(names.len(), cat.len());
+            for (n, d) in cat {
+                assert!(d.len() > 10 && d.ends_with('.'), "{n}: {d}");
+            }
+        }
+    }
 }

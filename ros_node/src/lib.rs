@@ -13,11 +13,13 @@ pub mod links;
 pub mod logging;
 pub mod names;
 pub mod node;
+pub mod param_service;
 pub mod params;
 pub mod pump;
 pub mod qos;
 pub mod ros_args;
 pub mod stats;
+pub mod type_service;
 
 pub use cli::{
     agent_id, agent_ids, finish, parse_command_line, runtime, terminated, Common, CommonArgs, Exit,

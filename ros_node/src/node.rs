@@ -6,16 +6,26 @@
 
 use crate::env::DdsEnv;
 use crate::names::{resolve, NameError, Remapper};
+use crate::param_service::ParamAnswers;
 use crate::params::ParamTable;
 use crate::qos::profile;
 use crate::ros_args::NodeArgs;
+use crate::type_service::{GetTypeDescriptionRequest, GetTypeDescriptionResponse, UsedTypes};
+use futures::stream::{BoxStream, StreamExt};
 use pursuit_msgs::topics::Topic;
 use pursuit_msgs::RosMessage;
 use ros2_client::dds::rustdds::DomainParticipantBuilder;
 use ros2_client::log::Log;
+use ros2_client::rcl_interfaces::{
+    DescribeParametersRequest, DescribeParametersResponse, GetParameterTypesRequest,
+    GetParameterTypesResponse, GetParametersRequest, GetParametersResponse, ListParametersRequest,
+    ListParametersResponse, SetParametersAtomicallyResponse, SetParametersRequest,
+    SetParametersResponse,
+};
+use ros2_client::service::{Server, ServiceMapping};
 use ros2_client::{
     Context, MessageTypeName, Name, Node, NodeName, NodeOptions, ParameterValue, Publisher,
-    RosoutRaw, Subscription,
+    QosProfile, RmwRequestId, RosoutRaw, ServiceTypeName, Subscription,
 };
 use serde::de::DeserializeOwned;
 use serde::Serialize;
@@ -61,6 +71,10 @@ pub struct RosNode {
     namespace: String,
     name: String,
     spinner: Option<tokio::task::JoinHandle<()>>,
+    /// The node's services until the spinner starts, then their task.
+    services: Option<Services>,
+    services_task: Option<tokio::task::JoinHandle<()>>,
+    used_types: UsedTypes,
 }
 
 /// How long [`RosNode::shutdown`] waits for the spinner to wind down.
@@ -98,9 +112,11 @@ impl RosNode {
         let remapper = Remapper::new(args)?;
         let context = context.clone();
 
+        // The parameter services are this crate's (`param_service`): ros2-client's describe
+        // every parameter as undocumented and writable.
         let mut options = NodeOptions::new()
             .enable_rosout(spec.rosout)
-            .start_parameter_services(true);
+            .start_parameter_services(false);
         let fixed: BTreeMap<String, ParameterValue> =
             spec.params.entries().iter().cloned().collect();
         for (name, value) in spec.params.entries() {
@@ -114,9 +130,11 @@ impl RosNode {
             )),
             None => Err(format!("no parameter `{name}`")),
         }));
-        let node = context
+        let mut node = context
             .new_node(node_name, options)
             .map_err(|e| NodeError::Dds(format!("cannot create the node: {e}")))?;
+        let used_types = UsedTypes::default();
+        let services = Services::create(&mut node, spec.params, used_types.clone())?;
         Ok(Self {
             node,
             context,
@@ -124,7 +142,16 @@ impl RosNode {
             namespace: args.namespace.clone(),
             name: args.node_name.clone(),
             spinner: None,
+            services: Some(services),
+            services_task: None,
+            used_types,
         })
+    }
+
+    /// The message types of the node's endpoints so far (`pkg/msg/Type`), the ones its
+    /// `~/get_type_description` describes.
+    pub fn used_types(&self) -> Vec<String> {
+        self.used_types.names()
     }
 
     /// The base name (after `__node`).
@@ -186,6 +213,7 @@ impl RosNode {
             });
         }
         let fqn = self.topic_name(topic)?;
+        self.used_types.insert(M::ros_type_name());
         let name = Name::parse(&fqn).map_err(|e| NameError {
             name: fqn.clone(),
             why: e.to_string(),
@@ -231,6 +259,9 @@ impl RosNode {
                 tracing::warn!("node spinner stopped: {e}");
             }
         }));
+        if let Some(services) = self.services.take() {
+            self.services_task = Some(tokio::spawn(services.serve()));
+        }
         Ok(())
     }
 
@@ -243,8 +274,15 @@ impl RosNode {
             node,
             context,
             spinner,
+            services,
+            services_task,
             ..
         } = self;
+        if let Some(task) = services_task {
+            task.abort();
+            let _ = task.await;
+        }
+        drop(services);
         // Dropping the node announces its departure and tells the spinner to stop.
         drop(node);
         if let Some(handle) = spinner {
@@ -277,4 +315,145 @@ pub fn publisher_id(info: &ros2_client::MessageInfo) -> String {
         .iter()
         .map(|b| format!("{b:02x}"))
         .collect()
+}
+
+/// The services every node offers besides ros2-client's: the six parameter services and
+/// `~/get_type_description`.
+struct Services {
+    answers: ParamAnswers,
+    used_types: UsedTypes,
+    get: Server<GetParametersRequest, GetParametersResponse>,
+    types: Server<GetParameterTypesRequest, GetParameterTypesResponse>,
+    set: Server<SetParametersRequest, SetParametersResponse>,
+    set_atomically: Server<SetParametersRequest, SetParametersAtomicallyResponse>,
+    list: Server<ListParametersRequest, ListParametersResponse>,
+    describe: Server<DescribeParametersRequest, DescribeParametersResponse>,
+    type_description: Server<GetTypeDescriptionRequest, GetTypeDescriptionResponse>,
+}
+
+/// One request to any of [`Services`].
+enum Request {
+    Get(RmwRequestId, GetParametersRequest),
+    Types(RmwRequestId, GetParameterTypesRequest),
+    Set(RmwRequestId, SetParametersRequest),
+    SetAtomically(RmwRequestId, SetParametersRequest),
+    List(RmwRequestId, ListParametersRequest),
+    Describe(RmwRequestId, DescribeParametersRequest),
+    TypeDescription(RmwRequestId, GetTypeDescriptionRequest),
+}
+
+/// rcl's service QoS (`rmw_qos_profile_services_default`): reliable, volatile, keep last 10.
+fn service_qos() -> QosProfile {
+    QosProfile::publisher_default().history(ros2_client::qos::History::KeepLast { depth: 10 })
+}
+
+impl Services {
+    fn create(
+        node: &mut Node,
+        params: &ParamTable,
+        used_types: UsedTypes,
+    ) -> Result<Self, NodeError> {
+        let fqn = node.fully_qualified_name();
+        fn server<Q, R>(
+            node: &mut Node,
+            fqn: &str,
+            name: &str,
+            package: &str,
+            service: &str,
+        ) -> Result<Server<Q, R>, NodeError>
+        where
+            Q: ros2_client::Message + Clone + 'static,
+            R: ros2_client::Message + 'static,
+        {
+            let full =
+                Name::new(fqn, name).map_err(|e| NodeError::Dds(format!("{fqn}/{name}: {e}")))?;
+            node.create_server(
+                ServiceMapping::Enhanced,
+                &full,
+                &ServiceTypeName::new(package, service),
+                service_qos(),
+                service_qos(),
+            )
+            .map_err(|e| NodeError::Dds(format!("cannot serve {fqn}/{name}: {e}")))
+        }
+        let rcl = "rcl_interfaces";
+        Ok(Self {
+            answers: ParamAnswers::new(params.clone()),
+            used_types,
+            get: server(node, &fqn, "get_parameters", rcl, "GetParameters")?,
+            types: server(node, &fqn, "get_parameter_types", rcl, "GetParameterTypes")?,
+            set: server(node, &fqn, "set_parameters", rcl, "SetParameters")?,
+            set_atomically: server(
+                node,
+                &fqn,
+                "set_parameters_atomically",
+                rcl,
+                "SetParametersAtomically",
+            )?,
+            list: server(node, &fqn, "list_parameters", rcl, "ListParameters")?,
+            describe: server(node, &fqn, "describe_parameters", rcl, "DescribeParameters")?,
+            type_description: server(
+                node,
+                &fqn,
+                "get_type_description",
+                "type_description_interfaces",
+                "GetTypeDescription",
+            )?,
+        })
+    }
+
+    /// Answers requests until the task is aborted.
+    async fn serve(self) {
+        macro_rules! requests {
+            ($server:expr, $variant:ident) => {
+                $server
+                    .receive_request_stream()
+                    .filter_map(|r| async move {
+                        match r {
+                            Ok((id, q)) => Some(Request::$variant(id, q)),
+                            Err(e) => {
+                                tracing::debug!("service request not read: {e}");
+                                None
+                            }
+                        }
+                    })
+                    .boxed()
+            };
+        }
+        let streams: Vec<BoxStream<'_, Request>> = vec![
+            requests!(self.get, Get),
+            requests!(self.types, Types),
+            requests!(self.set, Set),
+            requests!(self.set_atomically, SetAtomically),
+            requests!(self.list, List),
+            requests!(self.describe, Describe),
+            requests!(self.type_description, TypeDescription),
+        ];
+        let mut all = futures::stream::select_all(streams);
+        let a = &self.answers;
+        while let Some(request) = all.next().await {
+            let sent = match request {
+                Request::Get(id, q) => self.get.async_send_response(id, a.get(&q)).await,
+                Request::Types(id, q) => self.types.async_send_response(id, a.types(&q)).await,
+                Request::Set(id, q) => self.set.async_send_response(id, a.set(&q)).await,
+                Request::SetAtomically(id, q) => {
+                    self.set_atomically
+                        .async_send_response(id, a.set_atomically(&q))
+                        .await
+                }
+                Request::List(id, q) => self.list.async_send_response(id, a.list(&q)).await,
+                Request::Describe(id, q) => {
+                    self.describe.async_send_response(id, a.describe(&q)).await
+                }
+                Request::TypeDescription(id, q) => {
+                    self.type_description
+                        .async_send_response(id, self.used_types.answer(&q))
+                        .await
+                }
+            };
+            if let Err(e) = sent {
+                tracing::debug!("service response not sent: {e:?}");
+            }
+        }
+    }
 }

@@ -333,10 +333,12 @@ fn read_file(path: &Path) -> Result<String, ParamError> {
     })
 }
 
-/// The parameters one node declares, in declaration order.
+/// The parameters one node declares, in declaration order, with what `ros2 param describe`
+/// says of each. Every declared parameter is read-only: the values are fixed for the episode.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct ParamTable {
     entries: Vec<(String, ParameterValue)>,
+    descriptions: BTreeMap<String, String>,
 }
 
 impl ParamTable {
@@ -378,6 +380,42 @@ impl ParamTable {
 
     pub fn get(&self, name: &str) -> Option<&ParameterValue> {
         self.entries.iter().find(|(n, _)| n == name).map(|(_, v)| v)
+    }
+
+    /// Sets the description of the declared parameter `name` (ignored for one not declared).
+    pub fn describe(&mut self, name: &str, description: &str) -> &mut Self {
+        if self.contains(name) {
+            self.descriptions
+                .insert(name.to_string(), description.to_string());
+        }
+        self
+    }
+
+    /// Describes every declared parameter that `catalogue` (`(name, description)`) names.
+    pub fn describe_from(&mut self, catalogue: &[(&str, &str)]) -> &mut Self {
+        for (name, description) in catalogue {
+            self.describe(name, description);
+        }
+        self
+    }
+
+    /// The description of `name`, empty when it has none.
+    pub fn description(&self, name: &str) -> &str {
+        self.descriptions.get(name).map_or("", String::as_str)
+    }
+
+    /// Whether `name` may change while the node runs: never, for a declared parameter.
+    pub fn read_only(&self, name: &str) -> bool {
+        self.contains(name)
+    }
+
+    /// The declared parameters without a description.
+    pub fn undescribed(&self) -> Vec<&str> {
+        self.entries
+            .iter()
+            .map(|(n, _)| n.as_str())
+            .filter(|n| self.description(n).is_empty())
+            .collect()
     }
 
     pub fn contains(&self, name: &str) -> bool {

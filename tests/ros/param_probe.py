@@ -39,16 +39,6 @@ def convert(parameter_value):
     return {"type": type_name, "value": value}
 
 
-def call(node, client, request, timeout):
-    import rclpy
-
-    if not client.wait_for_service(timeout_sec=timeout):
-        return None
-    future = client.call_async(request)
-    rclpy.spin_until_future_complete(node, future, timeout_sec=timeout)
-    return future.result() if future.done() else None
-
-
 def main(argv):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--node", required=True, metavar="/NS/NAME", help="fully qualified node name")
@@ -73,39 +63,29 @@ def main(argv):
     try:
         names = args.name
         if not names:
-            listing = call(node, node.create_client(ListParameters, f"{target}/list_parameters"),
+            listing = pursuit_ros.call_service(node, node.create_client(ListParameters, f"{target}/list_parameters"),
                            ListParameters.Request(), args.timeout)
             if listing is None:
                 report["error"] = f"{target}/list_parameters did not answer within {args.timeout} s"
-                return finish(report, args, node, start, 1)
+                return pursuit_ros.finish_report(report, args.output, node, start, 1)
             names = sorted(listing.result.names)
-        got = call(node, node.create_client(GetParameters, f"{target}/get_parameters"),
+        got = pursuit_ros.call_service(node, node.create_client(GetParameters, f"{target}/get_parameters"),
                    GetParameters.Request(names=list(names)), args.timeout)
         if got is None:
             report["error"] = f"{target}/get_parameters did not answer within {args.timeout} s"
-            return finish(report, args, node, start, 1)
+            return pursuit_ros.finish_report(report, args.output, node, start, 1)
         if len(got.values) != len(names):
             report["error"] = f"asked for {len(names)} parameters, got {len(got.values)} values"
-            return finish(report, args, node, start, 1)
+            return pursuit_ros.finish_report(report, args.output, node, start, 1)
         report["parameters"] = {n: convert(v) for n, v in zip(names, got.values)}
         unset = [n for n, v in report["parameters"].items() if v["type"] == "not_set"]
         report["ok"] = not (args.name and unset)
         if unset:
             report["not_set"] = unset
-        return finish(report, args, node, start, 0 if report["ok"] else 1)
+        return pursuit_ros.finish_report(report, args.output, node, start, 0 if report["ok"] else 1)
     except KeyboardInterrupt:
         report["error"] = "interrupted"
-        return finish(report, args, node, start, 1)
-
-
-def finish(report, args, node, start, code):
-    import rclpy
-
-    report["elapsed_s"] = round(time.monotonic() - start, 3)
-    pursuit_ros.write_json(report, args.output)
-    node.destroy_node()
-    rclpy.try_shutdown()
-    return code
+        return pursuit_ros.finish_report(report, args.output, node, start, 1)
 
 
 if __name__ == "__main__":

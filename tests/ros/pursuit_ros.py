@@ -155,3 +155,26 @@ def write_json(report, output):
             f.write(text + "\n")
     else:
         print(text)
+
+
+def call_service(node, client, request, timeout):
+    """Calls a service and waits for its answer: the response, or None when the service is not
+    there or does not answer within `timeout` seconds."""
+    import rclpy
+
+    if not client.wait_for_service(timeout_sec=timeout):
+        return None
+    future = client.call_async(request)
+    rclpy.spin_until_future_complete(node, future, timeout_sec=timeout)
+    return future.result() if future.done() else None
+
+
+def finish_report(report, output, node, start, code):
+    """Writes `report` with its elapsed time, takes `node` and rclpy down, returns `code`."""
+    import rclpy
+
+    report["elapsed_s"] = round(time.monotonic() - start, 3)
+    write_json(report, output)
+    node.destroy_node()
+    rclpy.try_shutdown()
+    return code

@@ -64,6 +64,7 @@ fn run() -> Result<(), Exit> {
     params
         .double("linger_s", linger)
         .string("frame_id", viz::FRAME);
+    pursuit_nodes::params::describe(&mut params, pursuit_nodes::params::VISUALIZER);
     let rt = ros_node::runtime()?;
     rt.block_on(async {
         let mut node = launch.start_node(&params)?;

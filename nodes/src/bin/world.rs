@@ -56,6 +56,10 @@ struct Args {
     /// Print the scenario's agent counts as "PURSUERS EVADERS" and exit (no DDS).
     #[arg(long)]
     print_agents: bool,
+    /// Print the RIHS01 type hash of every message type the nodes use, one `TYPE HASH` line
+    /// each, and exit (no DDS).
+    #[arg(long)]
+    print_type_hashes: bool,
 }
 
 /// How the nodes are spread over processes.
@@ -127,6 +131,10 @@ fn run() -> Result<(), Exit> {
     // start-up is part of the join time.
     let launched = Instant::now();
     let (args, ros) = ros_node::parse_command_line::<Args>()?;
+    if args.print_type_hashes {
+        print!("{}", ros_node::type_service::hash_lines());
+        return Ok(());
+    }
     let launch = Launch::new("world", ros)?;
     let settings = settings(&args, &launch)?;
     let scenario = settings.common.load_scenario()?;
@@ -321,5 +329,6 @@ fn params(s: &Settings, scenario: &Scenario) -> ParamTable {
         .int("agents.evaders", i64::from(scenario.agents.evaders))
         .int("organizer.life", i64::from(scenario.organizer.life))
         .string("evader.policy", scenario.evader.policy.name());
+    params::describe(&mut t, params::WORLD);
     t
 }
