@@ -29,6 +29,6 @@ if [[ "$(id -u)" != 0 ]]; then
   printf 'bench_nodes.sh: needs root (ip netns): DDS must stay inside a private namespace\n' >&2
   exit 2
 fi
-cargo build --release --manifest-path "$REPO/Cargo.toml" -p pursuit_nodes -p experiments --bins >&2
+cargo build --release --manifest-path "$REPO/Cargo.toml" -p pursuit -p experiments --bins >&2
 exec bash "$REPO/launch_scripts/netns.sh" run -- \
   "$TARGET_DIR/release/bench_nodes" --bin-dir "$TARGET_DIR/release" "$@"

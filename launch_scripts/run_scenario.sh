@@ -92,7 +92,7 @@ needs_build() {
 oldest_bin() { (cd "$BIN_DIR" && ls -tr "${BINS[@]}" | head -n1); }
 if needs_build; then
   printf 'run_scenario.sh: building the node binaries (%s)\n' "$PROFILE" >&2
-  build=(cargo build --manifest-path "$REPO/Cargo.toml" -p pursuit_nodes)
+  build=(cargo build --manifest-path "$REPO/Cargo.toml" -p pursuit)
   [[ "$PROFILE" == release ]] && build+=(--release)
   for b in "${BINS[@]}"; do build+=(--bin "$b"); done
   "${build[@]}" >&2 || die "build failed"

@@ -16,6 +16,9 @@ bash launch_scripts/setup_ros_env.sh
 step "release build of every binary"
 cargo build --release --workspace --bins
 
+step "colcon build of pursuit_msgs and pursuit (the ROS 2 packages), install space checks"
+bash launch_scripts/colcon_build.sh
+
 step "formatting and lints"
 cargo fmt --all -- --check
 cargo clippy --release --workspace --all-targets -- -D warnings

@@ -13,7 +13,7 @@ pub fn repo_root() -> PathBuf {
         .to_path_buf()
 }
 
-/// A release binary of the workspace (the nodes' come from `pursuit_nodes`); `tests/run_all.sh`
+/// A release binary of the workspace (the nodes' come from `pursuit`, nodes/); `tests/run_all.sh`
 /// builds them before the tests run.
 /// Looked up where cargo put them: `CARGO_TARGET_DIR` when set (as the launch scripts do),
 /// else `target/`.

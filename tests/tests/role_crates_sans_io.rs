@@ -1,5 +1,5 @@
 //! The role crates (world, organizer, pursuer, evader) are sans-I/O state machines: the DDS
-//! plumbing, the async runtime and the command line live in `pursuit_nodes` and `ros_node`.
+//! plumbing, the async runtime and the command line live in `pursuit` (nodes/) and `ros_node`.
 //! These tests hold that line in the dependency graph `cargo metadata` reads offline from the
 //! lock file: through their normal dependencies (dev- and build-dependencies do not count) no
 //! role crate reaches an I/O crate, and none depends on another role crate except on `world`,
@@ -164,15 +164,15 @@ fn role_crates_reach_no_io_crate_and_no_role_crate_but_world() {
     }
     // The graph is the one that matters: the nodes do reach DDS, and the role crates the core.
     assert!(
-        graph["pursuit_nodes"].iter().any(|d| d == "ros_node"),
-        "pursuit_nodes no longer depends on ros_node: is the graph read right?"
+        graph["pursuit"].iter().any(|d| d == "ros_node"),
+        "pursuit (nodes/) no longer depends on ros_node: is the graph read right?"
     );
     assert!(graph["pursuer"].iter().any(|d| d == CORE));
     let found = violations(&graph);
     assert!(
         found.is_empty(),
         "role crates must stay sans-I/O and depend on no role crate but `{CORE}` (docs/ARCHITECTURE.md, \
-         \"Crates\"); move what needs the dependency to pursuit_nodes or experiments:\n  {}",
+         \"Crates\"); move what needs the dependency to pursuit (nodes/) or experiments:\n  {}",
         found.join("\n  ")
     );
 }

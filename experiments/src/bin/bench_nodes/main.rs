@@ -94,7 +94,7 @@ fn run(cli: &Cli) -> Result<(), String> {
     for b in ["world", "organizer", "pursuer", "evader"] {
         if !bin_dir.join(b).is_file() {
             return Err(format!(
-                "{} is missing (cargo build --release -p pursuit_nodes)",
+                "{} is missing (cargo build --release -p pursuit)",
                 bin_dir.join(b).display()
             ));
         }
