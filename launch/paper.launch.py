@@ -85,7 +85,7 @@ def _nodes(context, *args, **kwargs):
         result=get("result"), trace=get("trace"), join_timeout_s=get("join_timeout_s"),
     )
     return [
-        Node(package=PACKAGE, executable=exe, name=name, namespace=get("namespace"),
+        Node(package=PACKAGE, executable=exe, name=name, namespace=get("namespace") or None,
              arguments=arguments, output="screen")
         for exe, name, arguments in specs
     ]
