@@ -36,7 +36,7 @@ COLCON_REQUIREMENTS=(
   "colcon-core==0.21.3"
   "colcon-ros==0.5.0"
   "colcon-cmake==0.2.30"
-  "colcon-recursive-crawl"
+  "colcon-recursive-crawl==0.2.3"
   "colcon-library-path==0.2.1"
   "colcon-ros-cargo==0.2.0"
   "colcon-cargo==0.2.0"
