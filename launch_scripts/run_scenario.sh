@@ -1,14 +1,24 @@
 #!/usr/bin/env bash
-# Runs one episode as ROS 2 nodes over DDS: the world, the organizer, and a node per pursuer and
-# per evader of the scenario. By default each node is a process of its own (the paper's shape).
+# Runs an episode (or the paper's experiment: several episodes and cases on the same nodes) as
+# ROS 2 nodes over DDS: the world, the organizer, and a node per pursuer and per evader of the
+# scenario. By default each node is a process of its own (the paper's shape).
 #
 # Usage: launch_scripts/run_scenario.sh [OPTIONS]
 #   --scenario FILE      scenario (TOML); default: the paper's setup built into the binaries
 #   --case NAME          override the scenario's case (the paper's scenario has SOFM+AGRMF)
 #   --seed S             override the scenario's seed
+#   --episodes N         N episodes per case on seeds S..S+N-1, one after another on the same
+#                        nodes (they reset by message); the result is then the
+#                        `experiments paper` report of the run (default: 1)
+#   --cases LIST         the cases to run in turn, comma-separated (e.g. AGRMF,SOFM+AGRMF)
 #   --result OUT.json    where the world writes the result (default: in the log directory)
 #   --trace TRACE.jsonl  where the world writes the trace (default: none)
 #   --deadline-ms MS     per-tick deadline of the world (default: the binaries' 2000)
+#   --tick-period-ms MS  pace the run: MS of wall time per tick, so a person can watch it; the
+#                        sim time on /clock advances MS per tick (default: the scenario's, 0 =
+#                        as fast as the lockstep allows)
+#   --linger-s S         the world stays S seconds after the result, so a late
+#                        `ros2 topic echo /pursuit/result` still gets it (default: 2)
 #   --join-timeout-s S   how long the nodes wait for each other at the start (default: 60)
 #   --layout L           process (default: one process per node), composed (one process for
 #                        all pursuers and one for all evaders, a node each on one DDS
@@ -44,16 +54,20 @@ die() {
   exit 2
 }
 
-SCENARIO="" CASE="" SEED="" RESULT="" TRACE="" DEADLINE="" JOIN="" LOG_DIR="" NETNS=0 PROFILE=release
+SCENARIO="" CASE="" SEED="" EPISODES="" CASES="" TICK_PERIOD="" LINGER=2 RESULT="" TRACE="" DEADLINE="" JOIN="" LOG_DIR="" NETNS=0 PROFILE=release
 LAYOUT=process VIZ=0 VIZ_LINGER="" RECORD=""
 while (($#)); do
   case "$1" in
-  --scenario | --case | --seed | --result | --trace | --deadline-ms | --join-timeout-s | --log-dir | --layout | --viz-linger | --record)
+  --scenario | --case | --seed | --episodes | --cases | --tick-period-ms | --linger-s | --result | --trace | --deadline-ms | --join-timeout-s | --log-dir | --layout | --viz-linger | --record)
     (($# >= 2)) || die "$1 needs a value"
     case "$1" in
     --scenario) SCENARIO="$2" ;;
     --case) CASE="$2" ;;
     --seed) SEED="$2" ;;
+    --episodes) EPISODES="$2" ;;
+    --cases) CASES="$2" ;;
+    --tick-period-ms) TICK_PERIOD="$2" ;;
+    --linger-s) LINGER="$2" ;;
     --result) RESULT="$2" ;;
     --trace) TRACE="$2" ;;
     --deadline-ms) DEADLINE="$2" ;;
@@ -74,6 +88,9 @@ while (($#)); do
 done
 [[ -z "$SCENARIO" || -f "$SCENARIO" ]] || die "no scenario file $SCENARIO"
 [[ -z "$SEED" || "$SEED" =~ ^[0-9]+$ ]] || die "--seed must be a non-negative integer"
+[[ -z "$EPISODES" || "$EPISODES" =~ ^[1-9][0-9]*$ ]] || die "--episodes must be a positive integer"
+[[ -z "$TICK_PERIOD" || "$TICK_PERIOD" =~ ^[0-9]+$ ]] || die "--tick-period-ms must be a non-negative integer"
+[[ "$LINGER" =~ ^[0-9]+(\.[0-9]+)?$ ]] || die "--linger-s must be a non-negative number"
 [[ "$LAYOUT" =~ ^(process|composed|all-in-one)$ ]] || die "--layout must be process, composed or all-in-one"
 [[ -z "$VIZ_LINGER" || "$VIZ_LINGER" =~ ^[0-9]+(\.[0-9]+)?$ ]] || die "--viz-linger must be a number of seconds"
 ((VIZ)) && BINS+=(visualizer)
@@ -103,7 +120,7 @@ needs_build() {
 oldest_bin() { (cd "$BIN_DIR" && ls -tr "${BINS[@]}" | head -n1); }
 if needs_build; then
   printf 'run_scenario.sh: building the node binaries (%s)\n' "$PROFILE" >&2
-  build=(cargo build --manifest-path "$REPO/Cargo.toml" -p pursuit_nodes)
+  build=(cargo build --manifest-path "$REPO/Cargo.toml" -p pursuit)
   [[ "$PROFILE" == release ]] && build+=(--release)
   for b in "${BINS[@]}"; do build+=(--bin "$b"); done
   "${build[@]}" >&2 || die "build failed"
@@ -114,6 +131,8 @@ COMMON=()
 [[ -n "$SCENARIO" ]] && COMMON+=(--scenario "$(cd "$(dirname "$SCENARIO")" && pwd)/$(basename "$SCENARIO")")
 [[ -n "$CASE" ]] && COMMON+=(--case "$CASE")
 [[ -n "$SEED" ]] && COMMON+=(--seed "$SEED")
+[[ -n "$EPISODES" ]] && COMMON+=(--episodes "$EPISODES")
+[[ -n "$CASES" ]] && COMMON+=(--cases "$CASES")
 [[ -n "$DEADLINE" ]] && COMMON+=(--deadline-ms "$DEADLINE")
 [[ -n "$JOIN" ]] && COMMON+=(--join-timeout-s "$JOIN")
 
@@ -127,7 +146,8 @@ else
   mkdir -p "$LOG_DIR" || die "cannot create $LOG_DIR"
 fi
 [[ -n "$RESULT" ]] || RESULT="$LOG_DIR/result.json"
-WORLD_ARGS=(--result "$RESULT" --layout "$LAYOUT")
+WORLD_ARGS=(--result "$RESULT" --layout "$LAYOUT" --linger-s "$LINGER")
+[[ -n "$TICK_PERIOD" ]] && WORLD_ARGS+=(--tick-period-ms "$TICK_PERIOD")
 [[ -n "$TRACE" ]] && WORLD_ARGS+=(--trace "$TRACE")
 if [[ -n "$RECORD" ]]; then
   # The world holds the episode (its nodes and endpoints up, nothing sent) until the recorder

@@ -4,6 +4,7 @@
 
 use clap::Parser;
 use evader::EvaderDriver;
+use experiments::paper::PaperPlan;
 use organizer::{OrganizerConfig, OrganizerDriver};
 use pursuer::PursuerDriver;
 use pursuit_nodes::params;
@@ -15,6 +16,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 use world::driver::{Driver, Ending, Report, WorldConfig, WorldDriver};
+use world::plan::RunPlan;
 use world::result::Timing;
 use world::{EpisodeResult, Scenario};
 
@@ -53,6 +55,15 @@ struct Args {
     /// node on one participant). Recorded in the result's `timing`. Parameter `layout`.
     #[arg(long, value_name = "LAYOUT")]
     layout: Option<String>,
+    /// Wall time per tick in ms, so a person can watch the run; 0: as fast as the lockstep
+    /// allows [default: the scenario's `world.tick_period_ms`, 0]. The sim time on /clock
+    /// advances by it each tick (by 100 ms when unpaced). Parameter `tick_period_ms`.
+    #[arg(long, value_name = "MS")]
+    tick_period_ms: Option<u64>,
+    /// Stay this long after the run's result, in seconds, so a late `ros2 topic echo
+    /// /pursuit/result` still gets it [default: 0.3]. Parameter `linger_s`.
+    #[arg(long, value_name = "S")]
+    linger_s: Option<f64>,
     /// Hold the episode until this file exists: every hosted node and its endpoints are up,
     /// the world's driver waits (hosted agents say their hellos; at most the links' limit,
     /// then the episode starts anyway).
@@ -63,6 +74,10 @@ struct Args {
     /// Print the scenario's agent counts as "PURSUERS EVADERS" and exit (no DDS).
     #[arg(long)]
     print_agents: bool,
+    /// Print the RIHS01 type hash of every message type the nodes use, one `TYPE HASH` line
+    /// each, and exit (no DDS).
+    #[arg(long)]
+    print_type_hashes: bool,
 }
 
 /// How the nodes are spread over processes.
@@ -103,8 +118,9 @@ impl Layout {
     }
 }
 
-/// Time left for reliable delivery of the last samples (the result) before the process exits.
-const LINGER: Duration = Duration::from_millis(300);
+/// Time left for reliable delivery of the last samples (the result) before the process
+/// exits, unless `--linger-s` says otherwise.
+const LINGER_S: f64 = 0.3;
 
 struct Settings {
     common: ros_node::Common,
@@ -115,6 +131,8 @@ struct Settings {
     resend_max: Duration,
     progress_every: u64,
     layout: Layout,
+    tick_period: Option<Duration>,
+    linger: Duration,
 }
 
 /// The world node's result JSON: the result both runners report, then the node's own
@@ -135,9 +153,14 @@ fn run() -> Result<(), Exit> {
     // start-up is part of the join time.
     let launched = Instant::now();
     let (args, ros) = ros_node::parse_command_line::<Args>()?;
+    if args.print_type_hashes {
+        print!("{}", ros_node::type_service::hash_lines());
+        return Ok(());
+    }
     let launch = Launch::new("world", ros)?;
     let settings = settings(&args, &launch)?;
-    let scenario = settings.common.load_scenario()?;
+    let plan = settings.common.load_plan()?;
+    let scenario = plan.scenario(0);
     if args.print_agents {
         println!("{} {}", scenario.agents.pursuers, scenario.agents.evaders);
         return Ok(());
@@ -162,6 +185,7 @@ fn run() -> Result<(), Exit> {
         progress_every: settings.progress_every,
         layout: settings.layout.name().to_string(),
         processes: settings.layout.processes(&scenario),
+        tick_period: settings.tick_period,
     };
     let nodes = nodes(&settings, &scenario);
     let common = &settings.common;
@@ -172,22 +196,27 @@ fn run() -> Result<(), Exit> {
         let now = Instant::now();
         let fqn = node.fully_qualified_name();
         match i {
-            0 => Box::new(WorldDriver::new(&scenario, config.clone(), launched, now)),
+            0 => Box::new(WorldDriver::new(
+                plan.clone(),
+                config.clone(),
+                launched,
+                now,
+            )),
             1 => Box::new(OrganizerDriver::new(
-                &scenario,
+                plan.clone(),
                 OrganizerConfig::new(timeouts),
                 &fqn,
                 now,
             )),
             i if i < 2 + pursuers => Box::new(PursuerDriver::new(
-                &scenario,
+                plan.clone(),
                 (i - 2) as u32,
                 timeouts,
                 &fqn,
                 now,
             )),
             i => Box::new(EvaderDriver::new(
-                &scenario,
+                plan.clone(),
                 (i - 2 - pursuers) as u32,
                 timeouts,
                 &fqn,
@@ -206,31 +235,46 @@ fn run() -> Result<(), Exit> {
             .hold_until
             .as_deref()
             .map(|file| pump::Hold { file, driver: 0 }),
-        LINGER,
+        settings.linger,
     )?;
     if let Some(w) = trace.as_mut() {
         w.flush()
             .map_err(|e| Exit::failure(format!("writing the trace: {e}")))?;
     }
     let failure = pumped.failure();
-    match pumped.endings.into_iter().next().map(|(_, e)| e) {
-        Some(Ending::Result(report)) => write_result(&settings, &report)?,
-        Some(Ending::Failed(why)) => return Err(Exit::failure(why)),
+    match pumped.endings.first().map(|(_, e)| e) {
+        Some(Ending::Finished) if pumped.reports.len() == plan.len() as usize => {
+            write_result(&settings, &plan, pumped.reports)?
+        }
+        Some(Ending::Failed(why)) => return Err(Exit::failure(why.clone())),
         _ => return Err(Exit::failure("the world ended without a result")),
     }
     // A hosted agent that gave up fails the run as its own process would.
     failure.map_or(Ok(()), Err)
 }
 
-fn write_result(settings: &Settings, report: &Report) -> Result<(), Exit> {
+/// One episode's result file (the result and the run's timing), or for a run of several the
+/// `experiments paper` report of their results, each episode's timing beside it.
+fn write_result(settings: &Settings, plan: &RunPlan, reports: Vec<Report>) -> Result<(), Exit> {
     let Some(path) = &settings.result else {
         return Ok(());
     };
-    let file = ResultFile {
-        result: &report.result,
-        timing: &report.timing,
-    };
-    let text = serde_json::to_string_pretty(&file).unwrap_or_default();
+    let text = if let [report] = reports.as_slice() {
+        serde_json::to_value(ResultFile {
+            result: &report.result,
+            timing: &report.timing,
+        })
+    } else {
+        let timing: Vec<Timing> = reports.iter().map(|r| r.timing.clone()).collect();
+        let results = reports.into_iter().map(|r| r.result).collect();
+        let paper = experiments::paper::report_of_results(&PaperPlan::of_run(plan), results);
+        serde_json::to_value(&paper).map(|mut v| {
+            v["timing"] = serde_json::json!(timing);
+            v
+        })
+    }
+    .and_then(|v| serde_json::to_string_pretty(&v))
+    .unwrap_or_default();
     std::fs::write(path, text + "\n")
         .map_err(|e| Exit::failure(format!("cannot write {}: {e}", path.display())))
 }
@@ -254,6 +298,25 @@ fn settings(args: &Args, launch: &Launch) -> Result<Settings, Exit> {
             None => o.unsigned(name).map_err(usage)?.unwrap_or(default),
         })
     };
+    let tick_period = match args.tick_period_ms {
+        Some(v) => Some(v),
+        None => o.unsigned("tick_period_ms").map_err(usage)?,
+    };
+    if let Some(p) = tick_period.filter(|p| *p > world::scenario::MAX_TICK_PERIOD_MS) {
+        return Err(Exit::usage(format!(
+            "--tick-period-ms must be in 0..={} (got {p})",
+            world::scenario::MAX_TICK_PERIOD_MS
+        )));
+    }
+    let linger = match args.linger_s {
+        Some(v) => v,
+        None => o.number("linger_s").map_err(usage)?.unwrap_or(LINGER_S),
+    };
+    if !(linger.is_finite() && (0.0..=86_400.0).contains(&linger)) {
+        return Err(Exit::usage(format!(
+            "--linger-s must be in [0, 86400] (got {linger})"
+        )));
+    }
     let resend = num(args.resend_ms, "resend_ms", 10)?.max(1);
     let resend_max = num(args.resend_max_ms, "resend_max_ms", 250)?.max(resend);
     Ok(Settings {
@@ -271,6 +334,8 @@ fn settings(args: &Args, launch: &Launch) -> Result<Settings, Exit> {
                 .map_err(usage)?
                 .unwrap_or_else(|| "process".to_string()),
         })?,
+        tick_period: tick_period.map(Duration::from_millis),
+        linger: Duration::from_secs_f64(linger),
     })
 }
 
@@ -326,6 +391,12 @@ fn params(s: &Settings, scenario: &Scenario) -> ParamTable {
         .int("resend_max_ms", s.resend_max.as_millis() as i64)
         .unsigned("progress_every", s.progress_every)
         .string("layout", s.layout.name())
+        .unsigned(
+            "tick_period_ms",
+            s.tick_period
+                .map_or(scenario.world.tick_period_ms, |p| p.as_millis() as u64),
+        )
+        .double("linger_s", s.linger.as_secs_f64())
         .string("result", &shown(&s.result))
         .string("trace", &shown(&s.trace))
         .string("hold_until", &shown(&s.hold_until))
@@ -336,5 +407,6 @@ fn params(s: &Settings, scenario: &Scenario) -> ParamTable {
         .int("agents.evaders", i64::from(scenario.agents.evaders))
         .int("organizer.life", i64::from(scenario.organizer.life))
         .string("evader.policy", scenario.evader.policy.name());
+    params::describe(&mut t, params::WORLD);
     t
 }

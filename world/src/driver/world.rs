@@ -4,11 +4,17 @@
 //! `WorldMachine` and publishes the next state. Lost samples are repaired by re-publishing a
 //! state whose moves are late (agents answer a repeat by re-sending); an agent still silent at
 //! the per-tick deadline stays in place for that tick. At the end the final state goes out a
-//! few times (the agents end on it), then the result.
+//! few times (the agents end on it), then the result. A run of several episodes (a
+//! `RunPlan`) goes straight on to the next episode after each result, on the same nodes:
+//! its first state moves every agent to it.
 
-use super::{Backoff, Driver, Ending, Endpoint, Level, Outbox, Output, Report, Sender, Timeouts};
+use super::{
+    Admit, Backoff, Driver, Ending, Endpoint, Episodes, Level, Outbox, Output, Report, Sender,
+    Timeouts,
+};
 use crate::coalition_checks::{self, Counts};
 use crate::moves::{MoveBook, MoveRejection};
+use crate::plan::RunPlan;
 use crate::result::{EpisodeResult, Timing};
 use crate::rules::Side;
 use crate::schedule::RoundLedger;
@@ -31,6 +37,8 @@ pub struct WorldConfig {
     /// How the nodes are laid out and in how many processes, for the result's `timing`.
     pub layout: String,
     pub processes: u32,
+    /// Overrides the scenario's `world.tick_period_ms` (the world node's flag and parameter).
+    pub tick_period: Option<Duration>,
 }
 
 impl WorldConfig {
@@ -43,6 +51,7 @@ impl WorldConfig {
             progress_every: 50,
             layout: "process".to_string(),
             processes: 0,
+            tick_period: None,
         }
     }
 }
@@ -139,6 +148,10 @@ enum Phase {
         deadline: Instant,
     },
     Ticking(Box<Tick>),
+    /// A paced run between ticks: the next state goes out at `until`.
+    Pacing {
+        until: Instant,
+    },
     /// The final state has gone out `sent` times; the next repeat (or the result) at `next`.
     Finishing {
         sent: u32,
@@ -161,7 +174,9 @@ pub struct WorldStats {
 }
 
 pub struct WorldDriver {
+    /// The current episode's scenario.
     scenario: Scenario,
+    episodes: Episodes,
     config: WorldConfig,
     machine: WorldMachine,
     rounds: RoundLedger,
@@ -173,6 +188,11 @@ pub struct WorldDriver {
     typical_tick: Option<Duration>,
     launched: Instant,
     joined: Option<Instant>,
+    /// When the current episode's first state went out.
+    episode_started: Instant,
+    /// Ticks of the run's earlier episodes (each from tick 0 to its final tick), for the sim
+    /// time.
+    ticks_before: u64,
     first_tick: Option<Duration>,
     last_tick_end: Option<Instant>,
     endpoints: Vec<Endpoint>,
@@ -180,8 +200,10 @@ pub struct WorldDriver {
 
 impl WorldDriver {
     /// A world that starts waiting for hellos at `now`; `launched` is when its process
-    /// started, from which the result's `timing` counts the join.
-    pub fn new(scenario: &Scenario, config: WorldConfig, launched: Instant, now: Instant) -> Self {
+    /// started, from which the result's `timing` counts the join. The run is `plan`'s
+    /// episodes in turn.
+    pub fn new(plan: RunPlan, config: WorldConfig, launched: Instant, now: Instant) -> Self {
+        let scenario = &plan.scenario(0);
         let agents = (scenario.agents.pursuers + scenario.agents.evaders) as usize;
         let endpoints = vec![
             Endpoint::read(&topics::HELLO, 1 + agents),
@@ -189,16 +211,21 @@ impl WorldDriver {
             Endpoint::read(&topics::ASSIGNMENT, 1),
             Endpoint::write(&topics::WORLD_STATE, 1 + agents),
             Endpoint::write(&topics::RESULT, 0),
+            Endpoint::write(&topics::CLOCK, 0),
         ];
         let roster = Roster::new(scenario);
         let mut out = Outbox::default();
         out.log(
             Level::Info,
             format!(
-                "episode `{}` ({}, seed {}): waiting for {} nodes",
+                "episode `{}` ({}, seed {}{}): waiting for {} nodes",
                 scenario.name,
                 scenario.organizer.case,
                 scenario.seed,
+                match plan.len() {
+                    1 => String::new(),
+                    n => format!(", the first of {n}"),
+                },
                 roster.expected()
             ),
         );
@@ -214,12 +241,20 @@ impl WorldDriver {
             typical_tick: None,
             launched,
             joined: None,
+            episode_started: now,
+            ticks_before: 0,
             first_tick: None,
             last_tick_end: None,
             endpoints,
             scenario: scenario.clone(),
+            episodes: Episodes::new(plan),
             config,
         }
+    }
+
+    /// The current episode.
+    pub fn episode(&self) -> u32 {
+        self.episodes.current()
     }
 
     /// The machine, for the pump's checks and the in-process runner's bound.
@@ -274,6 +309,15 @@ impl WorldDriver {
                 self.roster.last
             ),
         );
+        self.start_episode(now);
+    }
+
+    /// Opens the current episode: its trace header and first line, then its first tick.
+    fn start_episode(&mut self, now: Instant) {
+        self.out.set_episode(self.episodes.current());
+        self.episode_started = now;
+        self.first_tick = None;
+        self.last_tick_end = None;
         let header = self.machine.trace_header(
             self.scenario.organizer.case.name(),
             self.scenario.seed,
@@ -288,9 +332,34 @@ impl WorldDriver {
     /// is the final state, starts the final repeats.
     fn open_tick(&mut self, now: Instant) {
         let state = self.machine.state();
-        if state.finished {
+        let episode = self.episodes.current();
+        self.out.push(Output::Clock(self.sim_time()));
+        if state.finished && self.episodes.is_last() {
             self.phase = Phase::Finishing { sent: 0, next: now };
             self.on_finishing(now);
+            return;
+        }
+        if state.finished {
+            // Not the run's last episode: the final state once, the result, and on to the
+            // next, whose first state ends this one for every agent that missed both.
+            self.out.publish(Message::WorldState(state.clone()));
+            self.end_episode(now);
+            let next = self.episodes.start(episode + 1);
+            self.out.log(
+                Level::Info,
+                format!(
+                    "episode {} of {}: {}, seed {}",
+                    episode + 2,
+                    self.episodes.plan().len(),
+                    next.organizer.case,
+                    next.seed
+                ),
+            );
+            self.ticks_before += self.machine.tick() + 1;
+            self.machine = WorldMachine::new(&next);
+            self.rounds = RoundLedger::new(next.organizer.reorganize_on_capture);
+            self.scenario = next;
+            self.start_episode(now);
             return;
         }
         self.out.stamp("state", state.tick, now);
@@ -409,17 +478,19 @@ impl WorldDriver {
             });
         }
         let report = self.machine.step(&tick.book);
-        let joined = self.joined.unwrap_or(now);
+        let started = self.episode_started;
         if self.first_tick.is_none() {
-            let d = now - joined;
+            let d = now - started;
             self.first_tick = Some(d);
-            self.out.log(
-                Level::Info,
-                format!(
-                    "first tick done {:.1} ms after the join",
-                    d.as_secs_f64() * 1e3
-                ),
-            );
+            if self.episodes.current() == 0 {
+                self.out.log(
+                    Level::Info,
+                    format!(
+                        "first tick done {:.1} ms after the join",
+                        d.as_secs_f64() * 1e3
+                    ),
+                );
+            }
         }
         self.last_tick_end = Some(now);
         for id in &report.captured {
@@ -430,8 +501,32 @@ impl WorldDriver {
         }
         self.out
             .push(Output::Trace(self.machine.trace_line(&report.captured)));
-        self.progress(now - joined);
-        self.open_tick(now);
+        self.progress(now - started);
+        // Paced: the next state a period after this one went out.
+        let next = tick.started + self.tick_period();
+        if next > now {
+            self.phase = Phase::Pacing { until: next };
+        } else {
+            self.open_tick(now);
+        }
+    }
+
+    /// Wall time per tick, zero when unpaced.
+    fn tick_period(&self) -> Duration {
+        self.config
+            .tick_period
+            .unwrap_or(Duration::from_millis(self.scenario.world.tick_period_ms))
+    }
+
+    /// The sim time of the current state: the ticks of the run so far, each one tick period
+    /// (a fixed step when unpaced).
+    fn sim_time(&self) -> Duration {
+        let step = match self.tick_period() {
+            p if p.is_zero() => Duration::from_millis(crate::scenario::UNPACED_SIM_STEP_MS),
+            p => p,
+        };
+        let ticks = self.ticks_before + self.machine.tick();
+        step.saturating_mul(u32::try_from(ticks).unwrap_or(u32::MAX))
     }
 
     fn on_tick_timeout(&mut self, now: Instant) {
@@ -482,17 +577,28 @@ impl WorldDriver {
         if *sent < FINAL_REPEATS {
             *sent += 1;
             *next = now + FINAL_GAP;
-            self.out.publish(Message::WorldState(self.machine.state()));
+            let state = Message::WorldState(self.machine.state());
+            self.out.publish(state);
             return;
         }
         self.phase = Phase::Done;
+        self.end_episode(now);
+        self.out.end(Ending::Finished);
+    }
+
+    /// Publishes the current episode's result and reports it.
+    fn end_episode(&mut self, now: Instant) {
         // The same function builds the in-process runner's result, so both count alike.
         let result = EpisodeResult::of(&self.scenario, self.machine.outcome(), &self.rounds);
+        let episode = self.episodes.current();
         self.out.publish(Message::Result(result.clone().into()));
         let timing = self.timing(&result);
         self.summary(&result, &timing, now);
-        self.out
-            .end(Ending::Result(Box::new(Report { result, timing })));
+        self.out.push(Output::Report(Box::new(Report {
+            episode,
+            result,
+            timing,
+        })));
     }
 
     fn progress(&mut self, since_join: Duration) {
@@ -520,14 +626,15 @@ impl WorldDriver {
         );
     }
 
-    /// The start-up and tick figures of the result file. The ticks run from the join to the
-    /// last tick's end, the first tick from the join to its end: the first tick still carries
-    /// the last of discovery, so the rate leaves it out.
+    /// The start-up and tick figures of the result file. The ticks run from the episode's
+    /// start (the join, for the first) to its last tick's end, the first tick from the start
+    /// to its end: the first tick still carries the last of discovery, so the rate leaves it
+    /// out.
     fn timing(&self, result: &EpisodeResult) -> Timing {
         let joined = self.joined.unwrap_or(self.launched);
         let ticks_time = self
             .last_tick_end
-            .map_or(Duration::ZERO, |end| end - joined);
+            .map_or(Duration::ZERO, |end| end - self.episode_started);
         let later_ticks = result.iterations.saturating_sub(1);
         let ticks_per_s = self
             .first_tick
@@ -591,6 +698,11 @@ impl Driver for WorldDriver {
     }
 
     fn handle(&mut self, now: Instant, message: &Message, from: Sender) {
+        // Only the current episode's moves and assignments count; the world alone moves the
+        // run to the next episode.
+        if self.episodes.admit(message) != Admit::Current {
+            return;
+        }
         match message {
             Message::Hello(h) => self.on_hello(now, h, from),
             Message::Move(m) => self.on_move(now, m, from),
@@ -612,6 +724,7 @@ impl Driver for WorldDriver {
                 self.out.end(Ending::Failed(why));
             }
             Phase::Ticking(_) => self.on_tick_timeout(now),
+            Phase::Pacing { until } if now >= *until => self.open_tick(now),
             Phase::Finishing { .. } => self.on_finishing(now),
             _ => {}
         }
@@ -625,6 +738,7 @@ impl Driver for WorldDriver {
         match &self.phase {
             Phase::Joining { deadline } => Some(*deadline),
             Phase::Ticking(t) => Some(t.backoff.due().min(t.deadline)),
+            Phase::Pacing { until } => Some(*until),
             Phase::Finishing { next, .. } => Some(*next),
             Phase::Done => None,
         }
