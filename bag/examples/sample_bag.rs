@@ -62,6 +62,7 @@ fn write(
                     node_name: "/pursuer_2".into(),
                 }),
                 "WorldState" => cdr::encode(&WorldState {
+                    episode: 0,
                     tick: 0,
                     width: 10,
                     height: 10,
@@ -76,6 +77,7 @@ fn write(
                     finished: false,
                 }),
                 "Move" => cdr::encode(&Move {
+                    episode: 0,
                     tick: 0,
                     role: 0,
                     agent_id: 0,

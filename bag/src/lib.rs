@@ -58,6 +58,7 @@ mod tests {
 
     fn state(tick: u64) -> WorldState {
         WorldState {
+            episode: 0,
             tick,
             width: 10,
             height: 8,
