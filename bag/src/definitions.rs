@@ -172,14 +172,20 @@ pub fn full_text(type_name: &str) -> Result<String, UnknownType> {
     Ok(out)
 }
 
-/// The `topic_type_hash` of a type: `RIHS01_<sha256>` of its type description, or empty when
-/// it is not known. Empty is what rosbag2 writes for a type without a hash, and every reader
-/// accepts it. This is the one place the hashes come from: when the RIHS01 hashes of
-/// `pursuit_msgs` are computed, return them here and every bag written from then on carries
-/// them, in the channel metadata and in metadata.yaml alike.
+/// The `topic_type_hash` of a type: `RIHS01_<sha256>` of its type description
+/// (`pursuit_msgs::type_description`, as rosidl computes it; the standard types from
+/// `ros_std_msgs`' field lists), or empty when it is not known (`rcl_interfaces/msg/Log`).
+/// Empty is what rosbag2 writes for a type without a hash, and every reader accepts it. The one
+/// place the hashes come from, for the channel metadata and metadata.yaml alike.
 pub fn type_hash(type_name: &str) -> String {
-    let _ = type_name;
-    String::new()
+    use pursuit_msgs::type_description::Registry;
+    static REGISTRY: std::sync::OnceLock<Registry> = std::sync::OnceLock::new();
+    let registry = REGISTRY.get_or_init(|| {
+        let mut r = Registry::pursuit_msgs();
+        r.extend(&ros_std_msgs::registry());
+        r
+    });
+    registry.hash(type_name).unwrap_or_default()
 }
 
 #[cfg(test)]
