@@ -27,6 +27,8 @@ pub enum ReplayError {
     },
     #[error("the bag has no WorldState messages")]
     NoStates,
+    #[error("the bag holds a run of {0} episodes; replay rebuilds the bag of one episode")]
+    SeveralEpisodes(usize),
     #[error("the bag has no state for tick {missing} (its states run from tick {first} to {last}, {count} distinct)")]
     Gap {
         missing: u64,
@@ -99,6 +101,20 @@ fn check_state(s: &WorldState, first: &WorldState) -> Result<(), ReplayError> {
     Ok(())
 }
 
+/// How many episodes the bag's states belong to.
+fn count_episodes(bag: &Bag) -> Result<usize, ReplayError> {
+    let mut episodes = std::collections::BTreeSet::new();
+    for m in bag.messages() {
+        let m = m?;
+        if m.type_name() == WorldState::ros_type_name() {
+            if let Ok(s) = m.decode::<WorldState>() {
+                episodes.insert(s.episode);
+            }
+        }
+    }
+    Ok(episodes.len())
+}
+
 /// Reads the episode out of `bag` and checks its states against its result.
 pub fn replay(bag: &Bag) -> Result<Replayed, ReplayError> {
     let state_type = WorldState::ros_type_name();
@@ -106,6 +122,7 @@ pub fn replay(bag: &Bag) -> Result<Replayed, ReplayError> {
     let mut states: BTreeMap<u64, WorldState> = BTreeMap::new();
     let mut state_messages = 0u64;
     let mut result: Option<ResultMsg> = None;
+    let mut episodes = std::collections::BTreeSet::new();
     for (i, m) in bag.messages().enumerate() {
         let m = m?;
         let index = i as u64 + 1;
@@ -118,6 +135,11 @@ pub fn replay(bag: &Bag) -> Result<Replayed, ReplayError> {
         if m.type_name() == state_type {
             let s: WorldState = m.decode().map_err(|e| decode_err(e.to_string()))?;
             state_messages += 1;
+            episodes.insert(s.episode);
+            if episodes.len() > 1 {
+                // Every episode starts at tick 0: told apart here, not as a conflict.
+                continue;
+            }
             match states.get(&s.tick) {
                 Some(seen) if *seen != s => return Err(ReplayError::Conflict(s.tick)),
                 Some(_) => {}
@@ -127,12 +149,19 @@ pub fn replay(bag: &Bag) -> Result<Replayed, ReplayError> {
             }
         } else if m.type_name() == result_type {
             let r: ResultMsg = m.decode().map_err(|e| decode_err(e.to_string()))?;
+            episodes.insert(r.episode);
+            if episodes.len() > 1 {
+                continue;
+            }
             match &result {
                 Some(seen) if *seen != r => return Err(ReplayError::TwoResults),
                 Some(_) => {}
                 None => result = Some(r),
             }
         }
+    }
+    if episodes.len() > 1 {
+        return Err(ReplayError::SeveralEpisodes(count_episodes(bag)?));
     }
     let (first, last) = match (states.keys().next(), states.keys().next_back()) {
         (Some(&f), Some(&l)) => (f, l),

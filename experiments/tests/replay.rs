@@ -185,6 +185,17 @@ fn missing_ticks_conflicts_and_missing_records_are_named() {
     assert!(matches!(e, ReplayError::Conflict(2)), "{e}");
     std::fs::remove_dir_all(&bag).unwrap();
 
+    // A run of two episodes (both start at tick 0) is named as such, not as a conflict.
+    let mut two = states.clone();
+    two.extend(states.iter().cloned().map(|mut st| {
+        st.episode = 1;
+        st
+    }));
+    let bag = bag_of(&dir.0, &s, &two, msg.clone(), true);
+    let e = replay(&Bag::open(&bag).unwrap()).err().unwrap();
+    assert!(matches!(e, ReplayError::SeveralEpisodes(2)), "{e}");
+    std::fs::remove_dir_all(&bag).unwrap();
+
     // Without the scenario record the hash still checks; only the trace cannot be written.
     let bag = bag_of(&dir.0, &s, &states, msg.clone(), false);
     let r = replay(&Bag::open(&bag).unwrap()).unwrap();

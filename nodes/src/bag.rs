@@ -16,6 +16,7 @@ use pursuit_msgs::{
 use ros_node::ros2_client::dds::rustdds::{no_key::SerializerAdapter, CDRSerializerAdapter};
 use ros_node::ros2_client::MessageTypeName;
 use ros_std_msgs::nav_msgs::OccupancyGrid;
+use ros_std_msgs::rosgraph_msgs::Clock;
 use ros_std_msgs::tf2_msgs::TFMessage;
 use ros_std_msgs::visualization_msgs::MarkerArray;
 use serde::de::DeserializeOwned;
@@ -71,8 +72,7 @@ macro_rules! pursuit_type {
 pursuit_msgs::with_every_message!(pursuit_type);
 
 /// Calls `f` with the Rust type of `type_name` (`pkg/msg/Type`): a message of the topic
-/// table, a type of the visualizer's topics, or `/rosout`'s `rcl_interfaces/msg/Log`; `None`
-/// for any other.
+/// table, a type of the visualizer's topics, `/clock`'s or `/rosout`'s; `None` for any other.
 pub fn with_type<F: OfType>(type_name: &str, f: F) -> Option<F::Out> {
     let (pkg, bare) = type_name.split_once("/msg/")?;
     let name = MessageTypeName::new(pkg, bare);
@@ -81,13 +81,14 @@ pub fn with_type<F: OfType>(type_name: &str, f: F) -> Option<F::Out> {
         (MarkerArray::PACKAGE, MarkerArray::TYPE_NAME) => Some(f.of::<MarkerArray>(name)),
         (OccupancyGrid::PACKAGE, OccupancyGrid::TYPE_NAME) => Some(f.of::<OccupancyGrid>(name)),
         (TFMessage::PACKAGE, TFMessage::TYPE_NAME) => Some(f.of::<TFMessage>(name)),
+        (Clock::PACKAGE, Clock::TYPE_NAME) => Some(f.of::<Clock>(name)),
         ("rcl_interfaces", "Log") => Some(f.of::<Log>(name)),
         _ => None,
     }
 }
 
-/// The QoS the publishers of a type offer, by its table topic (the protocol's and the
-/// visualizer's types each have one QoS) or `/rosout`'s; deep.
+/// The QoS the publishers of a type offer, by its table topic (the protocol's, the
+/// visualizer's and `/clock`'s types each have one QoS) or `/rosout`'s; deep.
 pub fn played_qos(type_name: &str) -> Option<Qos> {
     if type_name == pursuit_bag::topics::ROSOUT_TYPE {
         return Some(rosout_qos());
@@ -95,6 +96,7 @@ pub fn played_qos(type_name: &str) -> Option<Qos> {
     topics::ALL
         .iter()
         .chain(topics::VIZ)
+        .chain([&topics::CLOCK])
         .find(|t| pursuit_bag::topics::type_of(t) == type_name)
         .map(|t| deep(&t.qos))
 }
@@ -212,6 +214,7 @@ mod tests {
         assert_eq!(paper.writers_of(&topics::WORLD_STATE), 1);
         assert_eq!(paper.writers_of(&topics::RESULT), 1);
         assert_eq!(paper.writers_of(&topics::MARKERS), 0);
+        assert_eq!(paper.writers_of(&topics::CLOCK), 1);
         let viz = Nodes {
             visualizer: true,
             ..paper
@@ -237,7 +240,11 @@ mod tests {
 
     #[test]
     fn every_recorded_type_has_its_rust_type_and_qos() {
-        for t in topics::ALL.iter().chain(topics::VIZ) {
+        for t in topics::ALL
+            .iter()
+            .chain(topics::VIZ)
+            .chain([&topics::CLOCK])
+        {
             let ty = pursuit_bag::topics::type_of(t);
             let picked = with_type(&ty, Name).unwrap_or_else(|| panic!("{ty}"));
             assert!(picked.ends_with(t.type_name), "{ty}: {picked}");

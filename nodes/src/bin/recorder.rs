@@ -1,5 +1,5 @@
-//! The recorder: a ROS 2 node that subscribes to every topic of the table and `/rosout` (with
-//! `--viz` the visualizer's topics too) and writes what arrives to a rosbag2 bag
+//! The recorder: a ROS 2 node that subscribes to every topic of the table, `/clock` and
+//! `/rosout` (with `--viz` the visualizer's topics too) and writes what arrives to a rosbag2 bag
 //! (docs/BAGS.md). It publishes nothing of the protocol (no hello: the world's roster does not
 //! know it), so a run with it is the same episode as a run without. It is not a protocol role
 //! and runs its own loop, not the pump. Start it first: once its readers exist it writes
@@ -7,7 +7,8 @@
 //! `--matched-file`; launch_scripts/run_scenario.sh --record starts the nodes after the first
 //! and holds the world's episode until the second (`world --hold-until`).
 //!
-//! It stops by itself a grace period after the episode's result, or on SIGINT/SIGTERM; either
+//! It stops by itself a grace period after the run's last result (a run of several episodes has
+//! one per episode, `--episodes`, `--cases`), or on SIGINT/SIGTERM; either
 //! way the bag is finished (MCAP summary, metadata.yaml) and the exit status is 0.
 
 use clap::Parser;
@@ -43,11 +44,11 @@ struct Args {
     /// Chunk compression: none (rosbag2's default) or zstd.
     #[arg(long, value_name = "KIND", default_value = "none")]
     compression: BagCompression,
-    /// Keep recording this long after the episode's result, for the final states and log
-    /// lines still on their way.
+    /// Keep recording this long after the run's last result (one per episode), for the final
+    /// states and log lines still on their way.
     #[arg(long, value_name = "MS", default_value_t = 1000)]
     grace_ms: u64,
-    /// Do not stop after the result: record until SIGINT/SIGTERM.
+    /// Do not stop after the last result: record until SIGINT/SIGTERM.
     #[arg(long)]
     no_stop_on_result: bool,
     /// Also record the visualizer's topics (markers, the obstacle map, each group's payoff
@@ -90,10 +91,12 @@ fn run() -> Result<(), Exit> {
         .string("output", &args.output.display().to_string())
         .int("grace_ms", args.grace_ms as i64)
         .boolean("viz", args.viz);
+    // A run of several episodes (--episodes, --cases) ends with its last episode's result.
+    let results = common.load_plan()?.len();
     let rt = ros_node::runtime()?;
     rt.block_on(async {
         let mut node = launch.start_node(&params)?;
-        let result = record(&mut node, &args, &scenario).await;
+        let result = record(&mut node, &args, &scenario, results).await;
         node.shutdown().await;
         result
     })
@@ -141,8 +144,8 @@ struct Recorded {
     writers: usize,
 }
 
-/// What the recorder records: the table's topics, with `--viz` the visualizer's (one payoff
-/// grid topic per possible group), then `/rosout`.
+/// What the recorder records: the table's topics, the world's sim time on `/clock`, with
+/// `--viz` the visualizer's topics (one payoff grid topic per possible group), then `/rosout`.
 fn recorded(node: &RosNode, scenario: &Scenario, viz: bool) -> Result<Vec<Recorded>, Exit> {
     let who = Nodes {
         pursuers: scenario.agents.pursuers,
@@ -159,7 +162,7 @@ fn recorded(node: &RosNode, scenario: &Scenario, viz: bool) -> Result<Vec<Record
         })
     };
     let mut out = Vec::new();
-    for t in topics::ALL {
+    for t in topics::ALL.iter().chain([&topics::CLOCK]) {
         out.push(of_table(t, t.name)?);
     }
     if viz {
@@ -229,7 +232,12 @@ impl OfType for Subscribe<'_> {
     }
 }
 
-async fn record(node: &mut RosNode, args: &Args, scenario: &Scenario) -> Result<(), Exit> {
+async fn record(
+    node: &mut RosNode,
+    args: &Args,
+    scenario: &Scenario,
+    results: u32,
+) -> Result<(), Exit> {
     let fail = |e: pursuit_bag::BagError| Exit::failure(e.to_string());
     let topics = recorded(node, scenario, args.viz)?;
     let mut bag = BagWriter::create(
@@ -303,12 +311,13 @@ async fn record(node: &mut RosNode, args: &Args, scenario: &Scenario) -> Result<
     // Far in the future until the result is in.
     let mut stop_at = Instant::now() + Duration::from_secs(100 * 365 * 86_400);
     let mut result_seen = false;
+    let mut results_in = 0u32;
     let mut unread = 0u64;
     let mut last_ns = 0u64;
     let ended_by = loop {
         tokio::select! {
             _ = &mut terminated => break "a signal",
-            _ = sleep_until(stop_at), if result_seen => break "the episode's result",
+            _ = sleep_until(stop_at), if result_seen => break "the run's last result",
             _ = poll.tick(), if matched_pending => {
                 if heard.len() >= hello_writers && links.short().is_empty() {
                     matched_pending = false;
@@ -327,7 +336,10 @@ async fn record(node: &mut RosNode, args: &Args, scenario: &Scenario) -> Result<
                     if index == hello_index && matched_pending {
                         heard.insert(writer);
                     }
-                    if index == result_index && !result_seen && !args.no_stop_on_result {
+                    if index == result_index {
+                        results_in += 1;
+                    }
+                    if results_in >= results && !result_seen && !args.no_stop_on_result {
                         result_seen = true;
                         stop_at = Instant::now() + Duration::from_millis(args.grace_ms);
                     }
