@@ -70,6 +70,7 @@ mod tests {
 
     fn state(tick: u64, captured: &[bool]) -> WorldState {
         WorldState {
+            episode: 0,
             tick,
             width: 5,
             height: 4,
