@@ -168,6 +168,11 @@ pub const WORLD: &[(&str, &str)] = &[
         "trace",
         "File the trace (JSON lines, one per tick) is written to, or empty.",
     ),
+    (
+        "hold_until",
+        "File the world's driver waits for before the episode starts (a recorder's matched \
+         file), or empty.",
+    ),
     ("world.width", "Grid width in cells (world.width)."),
     ("world.height", "Grid height in cells (world.height)."),
     (
@@ -186,6 +191,22 @@ pub const VISUALIZER: &[(&str, &str)] = &[
         "frame_id",
         "The frame every marker and grid is published in.",
     ),
+];
+
+/// The recorder's own.
+pub const RECORDER: &[(&str, &str)] = &[
+    ("output", "The bag directory the recording is written to."),
+    (
+        "grace_ms",
+        "Milliseconds the recorder goes on after the run's last result.",
+    ),
+    ("viz", "Whether the visualizer's topics are recorded too."),
+];
+
+/// The player's own.
+pub const PLAYER: &[(&str, &str)] = &[
+    ("bag", "The bag played."),
+    ("rate", "Pace relative to the recording."),
 ];
 
 /// Describes every parameter of `t` from the shared catalogue and `own`.

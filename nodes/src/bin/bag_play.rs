@@ -77,6 +77,7 @@ fn run() -> Result<(), Exit> {
     params
         .string("bag", &args.bag.display().to_string())
         .double("rate", args.rate);
+    pursuit_nodes::params::describe(&mut params, pursuit_nodes::params::PLAYER);
     let rt = ros_node::runtime()?;
     rt.block_on(async {
         let mut node = launch.start_node(&params)?;

@@ -91,6 +91,7 @@ fn run() -> Result<(), Exit> {
         .string("output", &args.output.display().to_string())
         .int("grace_ms", args.grace_ms as i64)
         .boolean("viz", args.viz);
+    pursuit_nodes::params::describe(&mut params, pursuit_nodes::params::RECORDER);
     // A run of several episodes (--episodes, --cases) ends with its last episode's result.
     let results = common.load_plan()?.len();
     let rt = ros_node::runtime()?;
