@@ -201,6 +201,33 @@ mod tests {
         assert_eq!(value(&map, 0, 1), 1.0);
     }
 
+    /// Every width the scenario accepts (world::scenario::{MIN_SIGMA, MAX_SIGMA}) gives a
+    /// finite map with its peak at the evader; 1e-170, which it once accepted, gave NaN.
+    #[test]
+    fn accepted_widths_give_finite_maps() {
+        use world::scenario::{PayoffConfig, MAX_SIGMA, MIN_SIGMA};
+        let grid = Grid::new(60, 40);
+        let s = [src(5, 5, 4.0, 0.25), src(50, 30, 1.0, 3.0)];
+        for sigma in [MIN_SIGMA, 0.5, 1.0, 7.0, MAX_SIGMA] {
+            let margin = PayoffConfig {
+                sigma,
+                window_margin: 0,
+            }
+            .margin();
+            let map = payoff_map(&grid, &s, sigma, margin, LABEL);
+            assert!(map.values.iter().all(|v| v.is_finite()), "σ = {sigma}");
+            assert!(
+                value(&map, 50, 30) > 0.0 && value(&map, 5, 5) > 0.0,
+                "σ = {sigma}"
+            );
+        }
+        let nan = payoff_map(&grid, &s, 1e-170, 1, LABEL);
+        assert!(
+            nan.values.iter().any(|v| v.is_nan()),
+            "the case the bound keeps out"
+        );
+    }
+
     #[test]
     fn no_sources_empty_map() {
         let map = payoff_map(&Grid::new(5, 5), &[], 1.0, 2, LABEL);

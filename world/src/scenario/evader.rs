@@ -86,6 +86,9 @@ impl LearningConfig {
     /// The smallest `sigma` accepted: below it the Gaussian is one spike on the pursuer's own
     /// cell (its neighbours get exp(−50) and less), so the map stops telling cells apart.
     pub const MIN_SIGMA: f64 = 0.1;
+    /// The largest `sigma` accepted: wider than any window (at most 129 cells), and small
+    /// enough that 2σ² stays a finite number.
+    pub const MAX_SIGMA: f64 = 10_000.0;
 
     fn validate(&self) -> Result<(), ScenarioError> {
         check(
@@ -94,12 +97,13 @@ impl LearningConfig {
             || format!("must be in 1..={} (got {})", Self::MAX_RADIUS, self.radius),
         )?;
         check(
-            self.sigma.is_finite() && self.sigma >= Self::MIN_SIGMA,
+            (Self::MIN_SIGMA..=Self::MAX_SIGMA).contains(&self.sigma),
             "evader.learning.sigma",
             || {
                 format!(
-                    "must be finite and ≥ {} (got {})",
+                    "must be in {}..={} (got {})",
                     Self::MIN_SIGMA,
+                    Self::MAX_SIGMA,
                     self.sigma
                 )
             },

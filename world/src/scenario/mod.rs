@@ -16,7 +16,7 @@ pub use error::ScenarioError;
 pub use evader::{EvaderConfig, EvaderPolicy, LearningConfig};
 pub use organizer::{
     AgrMembership, Case, DbscanConfig, Formation, KmeansConfig, OrganizerConfig, PayoffConfig,
-    SofmConfig,
+    SofmConfig, MAX_SIGMA, MIN_SIGMA,
 };
 pub use pursuer::{BlockedMove, CaptureStep, MapUse, PursuerConfig, QLearningConfig, Split};
 pub use world::{CaptureCheck, ConflictRule, TurnOrder, WorldConfig};

@@ -310,8 +310,13 @@ impl OrganizerConfig {
     }
 }
 
-/// The narrowest Gaussian accepted for eq. 4, in cells.
+/// The narrowest Gaussian accepted for eq. 4, in cells: 2σ² = 2·10⁻⁴ is a normal number, and
+/// far below a cell the Gaussian is a single spike anyway.
 pub const MIN_SIGMA: f64 = 0.01;
+/// The widest Gaussian accepted for eq. 4, in cells: already flat over the largest grid
+/// (`MAX_SIDE` cells a side), and small enough that 2σ² and the window margin ⌈3σ⌉ + 1 stay
+/// finite numbers.
+pub const MAX_SIGMA: f64 = 10_000.0;
 
 /// `[payoff]`: the immediate payoff map of eq. 4.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -335,13 +340,13 @@ impl Default for PayoffConfig {
 impl PayoffConfig {
     pub(crate) fn validate(&self) -> Result<(), ScenarioError> {
         // Eq. 4 divides by 2σ²: below MIN_SIGMA that underflows to 0 and every map is NaN;
-        // far below a cell the Gaussian is a single spike anyway.
+        // above MAX_SIGMA it overflows and the window margin ⌈3σ⌉ + 1 leaves u32.
         check(
-            self.sigma.is_finite() && self.sigma >= MIN_SIGMA,
+            (MIN_SIGMA..=MAX_SIGMA).contains(&self.sigma),
             "payoff.sigma",
             || {
                 format!(
-                    "must be a finite width ≥ {MIN_SIGMA} cells (got {:?})",
+                    "must be a width in {MIN_SIGMA}..={MAX_SIGMA} cells (got {:?})",
                     self.sigma
                 )
             },

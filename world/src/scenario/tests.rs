@@ -223,13 +223,24 @@ fn huge_lattices_and_vanishing_widths_are_refused_naming_the_key() {
         let e = err(text);
         assert_eq!(e.field, "organizer.sofm.rows", "{text}: {e}");
     }
-    // 2σ² underflows to 0 here, which made every payoff map NaN.
-    for sigma in ["1e-170", "0.0", "-1.0", "0.001"] {
+    // 2σ² underflows to 0 at the first four, which made every payoff map NaN; it overflows at
+    // the next two, and the window margin ⌈3σ⌉ + 1 left u32 from 1.5e9 on.
+    for sigma in [
+        "1e-170", "0.0", "-1.0", "0.001", "1e300", "1e155", "2e9", "10000.5", "nan", "inf",
+    ] {
         let e = err(&format!("[payoff]\nsigma = {sigma}"));
         assert_eq!(e.field, "payoff.sigma", "{sigma}: {e}");
         assert!(!e.to_string().contains('\n'), "{e}");
+        let e = err(&format!("[evader.learning]\nsigma = {sigma}"));
+        assert_eq!(e.field, "evader.learning.sigma", "{sigma}: {e}");
     }
-    assert!(Scenario::from_toml("[payoff]\nsigma = 0.01").is_ok());
+    for sigma in ["0.01", "1.0", "10000.0"] {
+        let s = Scenario::from_toml(&format!("[payoff]\nsigma = {sigma}")).unwrap();
+        let two_s2 = 2.0 * s.payoff.sigma * s.payoff.sigma;
+        assert!(two_s2.is_normal() && two_s2 > 0.0, "{sigma}");
+        assert!(s.payoff.margin() > 0);
+    }
+    assert!(Scenario::from_toml("[evader.learning]\nsigma = 10000.0").is_ok());
 }
 
 #[test]
