@@ -1,82 +1,78 @@
-//! The reference bound of an episode: the fewest iterations in which the pursuers could
-//! capture every evader if the evaders stood still. Each evader e needs k_e pursuers on
-//! distinct free neighbour cells (k_e = d_e minus the walls and obstacles around it, at least
-//! one where the scenario requires an adjacent pursuer). Pursuers move one cell per iteration
-//! at the same time, so the episode takes as long as the longest walk: the bound is the
-//! optimal *bottleneck* assignment of pursuers to those cells, found by binary search on the
-//! walk length with a max-flow feasibility check (pursuer → cell → evader, unit capacities).
+//! The lower bound of an episode: the fewest iterations in which the pursuers could capture
+//! every evader if the evaders stood still. Evader e is captured once k_e pursuers stand on
+//! distinct free cells beside it (k_e = d_e minus the walls and obstacles around it, at least
+//! one where the scenario requires an adjacent pursuer, eq. 2). A pursuer moves one cell per
+//! iteration, and it may serve the evaders in turn: having helped to capture one it walks on
+//! to the next. So each evader on its own is captured no sooner than its *own* bottleneck —
+//! the smallest t such that k_e distinct pursuers can each reach a distinct free neighbour
+//! cell within t moves (binary search on t with a max-flow check: pursuer → cell → evader,
+//! unit capacities) — and the episode, which ends with the last capture, no sooner than the
+//! largest of these.
 //!
-//! Walk lengths are shortest paths around obstacles (BFS), ignoring the other agents: the
-//! bound is a relaxation. A cell next to two evaders can serve only one of them here, which
-//! can only raise the bound in that rare case; docs/REPRODUCTION.md notes it.
+//! Every step of that is a relaxation, so it is a true lower bound when the evaders do not
+//! move (`evader.policy = "static"`): walks are shortest paths around obstacles (BFS) ignoring
+//! the other agents, who can only be in the way; a neighbour cell held by another evader counts
+//! as free, since that evader may be captured and gone first; one pursuer may stand beside two
+//! evaders at once, as eq. 2 allows. Moving evaders can walk into a trap, so for them it is a
+//! reference scale, not a bound. (Until this definition each pursuer could serve only one
+//! evader: an assignment, not a bound, which static evaders beat and which had no value at all
+//! when the evaders together needed more pursuers than there are.)
 
 use pathfinding::directed::edmonds_karp::edmonds_karp_sparse;
 use std::collections::VecDeque;
 use world::{Cell, Grid, Surroundings, WorldMachine};
 
-/// The bound for the world's current state (call it on a fresh world: tick 0).
-/// `None` when no assignment exists at all (too few pursuers, or walled-in cells).
+/// The bound for the world's current state (call it on a fresh world: tick 0), counted from
+/// its tick. `None` when some evader can never be captured however long the pursuers walk
+/// (it needs more pursuers than there are, or more than the free cells beside it that they
+/// can reach).
 pub fn lower_bound(world: &WorldMachine) -> Option<u64> {
     let grid = world.grid();
     let rule = world.capture_rule();
-    let evader_cells: Vec<Cell> = world
-        .evaders()
-        .iter()
-        .filter(|e| e.captured_at.is_none())
-        .map(|e| e.cell)
-        .collect();
-    let mut needs = Vec::new();
-    let mut slots: Vec<(usize, Cell)> = Vec::new();
-    for (k, e) in world
-        .evaders()
-        .iter()
-        .filter(|e| e.captured_at.is_none())
-        .enumerate()
-    {
-        needs.push(Surroundings::pursuers_needed(
-            grid,
-            e.cell,
-            e.difficulty,
-            rule,
-        ));
-        for n in e.cell.neighbours() {
-            if grid.is_free(n) && !evader_cells.contains(&n) {
-                slots.push((k, n));
-            }
-        }
-    }
-    let total: u32 = needs.iter().sum();
-    if total == 0 {
-        return Some(0);
-    }
     let pursuers = world.pursuers();
-    if (pursuers.len() as u32) < total {
-        return None;
+    // Walk lengths around obstacles; on an open grid the Manhattan distance is the walk.
+    let fields: Option<Vec<Vec<Option<u32>>>> = grid
+        .has_obstacles()
+        .then(|| pursuers.iter().map(|&p| bfs_distances(grid, p)).collect());
+    let walk = |p: usize, c: Cell| match &fields {
+        Some(f) => grid.index(c).and_then(|i| f[p][i]),
+        None => Some(pursuers[p].manhattan(c)),
+    };
+    let mut bound = 0;
+    for e in world.evaders().iter().filter(|e| e.captured_at.is_none()) {
+        let need = Surroundings::pursuers_needed(grid, e.cell, e.difficulty, rule);
+        if need == 0 {
+            continue;
+        }
+        let slots: Vec<(usize, Cell)> = e
+            .cell
+            .neighbours()
+            .into_iter()
+            .filter(|n| grid.is_free(*n))
+            .map(|n| (0, n))
+            .collect();
+        // dist[p][s]: walk length from pursuer p to slot s.
+        let dist: Vec<Vec<Option<u32>>> = (0..pursuers.len())
+            .map(|p| slots.iter().map(|(_, c)| walk(p, *c)).collect())
+            .collect();
+        bound = bound.max(bottleneck(&dist, &slots, need)?);
     }
-    // dist[p][s]: walk length from pursuer p to slot s.
-    let dist: Vec<Vec<Option<u32>>> = pursuers
-        .iter()
-        .map(|&p| {
-            if grid.has_obstacles() {
-                let field = bfs_distances(grid, p);
-                slots
-                    .iter()
-                    .map(|(_, c)| field[grid.index(*c).expect("slot on grid")])
-                    .collect()
-            } else {
-                slots.iter().map(|(_, c)| Some(p.manhattan(*c))).collect()
-            }
-        })
-        .collect();
+    Some(u64::from(bound))
+}
+
+/// The smallest walk length `t` such that `need` distinct pursuers can stand on distinct
+/// slots each within `t` of it; `None` if no length is enough.
+fn bottleneck(dist: &[Vec<Option<u32>>], slots: &[(usize, Cell)], need: u32) -> Option<u32> {
+    let needs = [need];
     let mut candidates: Vec<u32> = dist.iter().flatten().flatten().copied().collect();
     candidates.sort_unstable();
     candidates.dedup();
-    let feasible = |t: u32| max_flow(&dist, &slots, &needs, t) == total;
-    let (mut lo, mut hi) = (0usize, candidates.len());
-    if hi == 0 || !feasible(*candidates.last().unwrap()) {
+    let feasible = |t: u32| max_flow(dist, slots, &needs, t) == need;
+    let last = *candidates.last()?;
+    if !feasible(last) {
         return None;
     }
-    hi -= 1;
+    let (mut lo, mut hi) = (0usize, candidates.len() - 1);
     while lo < hi {
         let mid = (lo + hi) / 2;
         if feasible(candidates[mid]) {
@@ -85,7 +81,7 @@ pub fn lower_bound(world: &WorldMachine) -> Option<u64> {
             lo = mid + 1;
         }
     }
-    Some(u64::from(candidates[lo]))
+    Some(candidates[lo])
 }
 
 /// Node ids: 0 source, 1 sink, then pursuers, cells (split in/out), evaders.
@@ -195,5 +191,30 @@ mod tests {
         // Too few pursuers.
         let w = world_with(&[[9, 9]], &[[5, 5]], &[4], &[]);
         assert_eq!(lower_bound(&w), None);
+    }
+
+    #[test]
+    fn pursuers_serve_evaders_in_turn() {
+        // Two d=4 evaders need eight pursuer places, and there are four pursuers: they take
+        // one evader, then the other. The old assignment (one evader a pursuer) had no value.
+        let p = [[1, 1], [1, 3], [0, 2], [2, 0]];
+        let w = world_with(&p, &[[1, 2], [7, 7]], &[4, 4], &[]);
+        // (1,2) is surrounded after (2,0) -> (2,2), 2 moves. Around (7,7) the cells (7,8) and
+        // (8,7) are 13 moves from every pursuer but (1,3) (11), so one of them takes 13.
+        assert_eq!(lower_bound(&w), Some(13));
+    }
+
+    #[test]
+    fn one_pursuer_may_stand_beside_two_evaders() {
+        // Evaders at (3,5) and (5,5), d=1 each (a pursuer next to each): the pursuer at (4,4)
+        // steps to (4,5), beside both, in one move.
+        let w = world_with(&[[4, 4]], &[[3, 5], [5, 5]], &[1, 1], &[]);
+        assert_eq!(lower_bound(&w), Some(1));
+        // A neighbour held by another evader may be free once that one is taken: (5,5) d=4 in
+        // the open needs all four of its sides, one of them (4,5) is an evader's cell.
+        let p = [[5, 4], [5, 6], [6, 5], [4, 7]];
+        let w = world_with(&p, &[[5, 5], [4, 5]], &[4, 1], &[]);
+        // (4,5) is reached from (4,7) in 2 moves; the other three pursuers stand beside (5,5).
+        assert_eq!(lower_bound(&w), Some(2));
     }
 }

@@ -1,5 +1,5 @@
 //! The in-process experiment runner: the paper's five cases over many episodes, single
-//! episodes with traces, the reference bound and the benchmarks. Every agent is still its own
+//! episodes with traces, the lower bound and the benchmarks. Every agent is still its own
 //! state machine; only the transport is a function call instead of DDS.
 
 pub mod animation;

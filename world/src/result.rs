@@ -3,7 +3,7 @@
 //! `pursuit_msgs/EpisodeResult` it publishes). Built by one function from what each has at the
 //! end — the world machine's [`Outcome`] and the [`RoundLedger`] of the assignments it saw —
 //! so the two cannot count differently. What only one runner knows stays with it: the
-//! reference bound and the reward curve in `experiments`, the start-up [`Timing`] in the node.
+//! lower bound and the reward curve in `experiments`, the start-up [`Timing`] in the node.
 //! docs/TRACE.md describes the JSON.
 
 use crate::machine::Outcome;
