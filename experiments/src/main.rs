@@ -46,7 +46,7 @@ enum Command {
         #[arg(long, default_value_t = 100)]
         runs: u64,
         /// Seed of the first episode; episode i uses seed + i in every case.
-        #[arg(long, default_value_t = 1)]
+        #[arg(long, default_value_t = 1, value_parser = parse_seed)]
         seed: u64,
         /// Comma-separated cases (default: all five).
         #[arg(long, value_delimiter = ',', value_parser = parse_case)]
@@ -73,7 +73,7 @@ enum Command {
         #[arg(long)]
         runs: u64,
         /// Seed of the first episode; episode i uses seed + i at every point and in every case.
-        #[arg(long, default_value_t = 1)]
+        #[arg(long, default_value_t = 1, value_parser = parse_seed)]
         seed: u64,
         /// Comma-separated cases (default: the grid's `cases`, else all five).
         #[arg(long, value_delimiter = ',', value_parser = parse_case)]
@@ -100,7 +100,7 @@ enum Command {
         #[arg(long, value_parser = parse_case)]
         case: Option<Case>,
         /// Seed (default: the scenario's).
-        #[arg(long)]
+        #[arg(long, value_parser = parse_seed)]
         seed: Option<u64>,
         /// Write the result JSON here (it is printed to stdout as well).
         #[arg(long)]
@@ -118,7 +118,7 @@ enum Command {
         #[arg(long, value_parser = parse_case)]
         case: Option<Case>,
         /// Seed (default: the scenario's).
-        #[arg(long)]
+        #[arg(long, value_parser = parse_seed)]
         seed: Option<u64>,
         /// The coalition round to draw, counted from 0 (the first).
         #[arg(long, default_value_t = 0)]
@@ -181,7 +181,10 @@ fn parse_policy(s: &str) -> Result<EvaderPolicy, String> {
     s.parse()
 }
 
-/// Bad input: one line on stderr, exit status 2.
+fn parse_seed(s: &str) -> Result<u64, String> {
+    world::cli::parse_seed(s)
+}
+
 /// A bad command line in one line on stderr, exit status 2, as for every other bad input
 /// (clap's own rendering spans a usage block and a tip); help and version print as usual.
 fn command_line_error(e: clap::Error) -> ExitCode {
@@ -194,27 +197,7 @@ fn command_line_error(e: clap::Error) -> ExitCode {
     ) {
         e.exit();
     }
-    let text = e.render().to_string();
-    let lines: Vec<&str> = text
-        .lines()
-        .map(str::trim)
-        .filter(|l| !l.is_empty())
-        .collect();
-    // The error and what it lists (e.g. the missing arguments), up to the usage block.
-    let body: Vec<&str> = lines
-        .iter()
-        .copied()
-        .take_while(|l| !l.starts_with("Usage:") && !l.starts_with("tip: "))
-        .collect();
-    let first = body.first().copied().unwrap_or("bad command line");
-    let mut message = first.strip_prefix("error: ").unwrap_or(first).to_string();
-    if body.len() > 1 {
-        message.push(' ');
-        message.push_str(&body[1..].join(", "));
-    }
-    if let Some(tip) = lines.iter().find_map(|l| l.strip_prefix("tip: ")) {
-        message.push_str(&format!(" ({tip})"));
-    }
+    let message = world::cli::clap_error_line(&e.render().to_string());
     usage_error(format!("{message}; see --help"))
 }
 

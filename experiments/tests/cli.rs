@@ -545,9 +545,76 @@ fn bad_flags_are_one_line() {
         assert_eq!(stderr.trim().lines().count(), 1, "{args:?}: {stderr}");
         assert!(stderr.starts_with("experiments: "), "{stderr}");
         assert!(stderr.contains(names), "{args:?}: {stderr}");
+        assert!(!stderr.contains("For more information"), "{stderr}");
+    }
+    for args in [&["run", "--seed", "-1"][..], &["paper", "--seed", "x"][..]] {
+        let out = experiments(args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            stderr.contains("a seed is a whole number from 0 to 18446744073709551615"),
+            "{args:?}: {stderr}"
+        );
     }
     // Help still prints in full and succeeds.
     let out = experiments(&["run", "--help"]);
     assert!(out.status.success());
     assert!(String::from_utf8_lossy(&out.stdout).lines().count() > 3);
+}
+
+/// The README's commands as a new user runs them, on a fresh checkout, as root (issue 11):
+/// none begins with `sudo` (a fresh machine of this project's kind has none), and its two
+/// experiment commands, with one episode a case instead of 100 and `out/` in a scratch
+/// directory that does not exist yet, write their JSON and their figures.
+#[test]
+fn readme_commands_run_as_given() {
+    let readme = include_str!("../../README.md");
+    let mut in_block = false;
+    let mut commands = Vec::new();
+    for line in readme.lines() {
+        if line.starts_with("```") {
+            in_block = !in_block;
+            continue;
+        }
+        if in_block {
+            assert!(
+                !line.trim_start().starts_with("sudo "),
+                "README: `{line}` needs sudo"
+            );
+            if let Some(args) = line.strip_prefix("cargo run --release -p experiments -- paper ") {
+                commands.push(args.to_string());
+            }
+        }
+    }
+    assert_eq!(commands.len(), 2, "the README's two experiment commands");
+    let root = format!("{}/..", env!("CARGO_MANIFEST_DIR"));
+    let out = scratch("readme").join("fresh").join("out");
+    assert!(!out.exists());
+    for args in commands {
+        let args = args
+            .replace("--runs 100", "--runs 1")
+            .replace("out/", &format!("{}/", out.display()));
+        let words: Vec<&str> = std::iter::once("paper")
+            .chain(args.split_whitespace())
+            .collect();
+        let run = Command::new(env!("CARGO_BIN_EXE_experiments"))
+            .args(&words)
+            .current_dir(&root)
+            .output()
+            .unwrap();
+        assert!(
+            run.status.success(),
+            "{words:?}: {}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        let json = words[words.iter().position(|w| *w == "--json").unwrap() + 1];
+        let plots = words[words.iter().position(|w| *w == "--plots").unwrap() + 1];
+        assert!(std::path::Path::new(json).is_file(), "{json}");
+        for figure in ["capture_time_vs_paper.png", "fig5_capture_time.png"] {
+            assert!(
+                std::path::Path::new(plots).join(figure).is_file(),
+                "{plots}/{figure}"
+            );
+        }
+    }
+    std::fs::remove_dir_all(out.parent().unwrap()).ok();
 }

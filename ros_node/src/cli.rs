@@ -74,7 +74,13 @@ pub fn parse_from<T: clap::Parser>(
     args: impl IntoIterator<Item = OsString>,
 ) -> Result<(T, RosArgs), Exit> {
     let (own, ros) = split_ros_args(args).map_err(|e| Exit::usage(e.to_string()))?;
-    match T::try_parse_from(own) {
+    // Every flag takes a negative number as its value, so that `--seed -1` is refused as a
+    // seed instead of as an unknown argument `-1`.
+    let parsed = T::command()
+        .mut_args(|a| a.allow_negative_numbers(true))
+        .try_get_matches_from(own)
+        .and_then(|m| T::from_arg_matches(&m));
+    match parsed {
         Ok(t) => Ok((t, ros)),
         Err(e) => {
             use clap::error::ErrorKind;
@@ -91,17 +97,11 @@ pub fn parse_from<T: clap::Parser>(
     }
 }
 
-/// clap's first line, without its `error: ` prefix, plus where to look for more.
+/// clap's error in one line (`world::cli::clap_error_line`), plus where to look for more.
 fn clap_one_line(e: &clap::Error) -> String {
-    let text = e.render().to_string();
-    let first = text
-        .lines()
-        .map(str::trim)
-        .find(|l| !l.is_empty())
-        .unwrap_or("invalid arguments");
     format!(
         "{} (see --help)",
-        first.strip_prefix("error: ").unwrap_or(first)
+        world::cli::clap_error_line(&e.render().to_string())
     )
 }
 
@@ -117,7 +117,7 @@ pub struct CommonArgs {
     #[arg(long, value_name = "NAME")]
     pub case: Option<String>,
     /// Overrides the scenario's seed. Parameter `seed`.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = world::cli::parse_seed)]
     pub seed: Option<u64>,
     /// Per-tick deadline in ms [default: 2000]. The world steps without the moves still missing
     /// after it; the other nodes give up when the world has been silent for ten deadlines.
@@ -388,6 +388,30 @@ mod tests {
         let e = parse_from::<Demo>(argv(&["--ros-args", "-r", "nonsense"])).unwrap_err();
         assert_eq!(e.code, EXIT_USAGE);
         assert!(e.message.contains("nonsense"), "{}", e.message);
+    }
+
+    /// What every node binary prints for the bad flags of issue 11 (they all parse here).
+    #[test]
+    fn a_negative_seed_is_refused_as_a_seed_in_one_line() {
+        for (args, needle) in [
+            (&["--seed", "-1"][..], "a seed is a whole number"),
+            (
+                &["--seed", "18446744073709551616"][..],
+                "a seed is a whole number",
+            ),
+            (&["--deadline-ms", "-5"][..], "--deadline-ms"),
+            (&["--id", "-1"][..], "--id"),
+            (&["--seed"][..], "--seed"),
+        ] {
+            let e = parse_from::<Demo>(argv(args)).unwrap_err();
+            assert_eq!(e.code, EXIT_USAGE, "{args:?}");
+            assert!(!e.message.contains('\n'), "{args:?}: {}", e.message);
+            assert!(e.message.contains(needle), "{args:?}: {}", e.message);
+            assert!(!e.message.contains("unexpected argument"), "{}", e.message);
+            assert!(!e.message.contains("For more information"), "{}", e.message);
+        }
+        let (d, _) = parse_from::<Demo>(argv(&["--seed", "18446744073709551615"])).unwrap();
+        assert_eq!(d.common.seed, Some(u64::MAX));
     }
 
     #[test]

@@ -5,6 +5,7 @@
 //! file on request, no clocks.
 
 pub mod assignment;
+pub mod cli;
 pub mod coalition_checks;
 pub mod driver;
 pub mod grid;
