@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeSet;
 use std::io::Write;
 use std::time::{Duration, Instant};
-use world::driver::{Level, Timeouts, WorldConfig, WorldDriver};
+use world::driver::{Driver, Level, Timeouts, WorldConfig, WorldDriver};
 use world::{EpisodeResult, Scenario, WorldMachine};
 
 /// An episode run in process: the result both runners report (`world::result`), plus what
@@ -26,7 +26,8 @@ use world::{EpisodeResult, Scenario, WorldMachine};
 pub struct EpisodeRun {
     #[serde(flatten)]
     pub result: EpisodeResult,
-    /// The reference bound (see `bound`); `None` when no assignment exists.
+    /// The lower bound for static evaders (see `bound`); `None` when some evader can never be
+    /// captured.
     pub lower_bound: Option<u64>,
     /// Rewards handed out, summed over pursuers, at each round's end: (tick, cumulative).
     /// Feeds the paper report's reward curve (Fig. 7); not part of the result file.
@@ -173,17 +174,27 @@ impl Observer for Both<'_, '_> {
 /// Every driver of `scenario` on a network, all starting at `start`: the world, the
 /// organizer, the pursuers and the evaders, with the nodes' default timeouts.
 pub fn network_of<'a>(scenario: &Scenario, conditions: Conditions, start: Instant) -> Network<'a> {
-    let timeouts = Timeouts::DEFAULT;
     let mut net = Network::new(start, conditions);
+    for (role, driver) in drivers_of(scenario, start) {
+        net.add(role, driver);
+    }
+    net
+}
+
+/// The drivers of [`network_of`], in its order (the world, the organizer, the pursuers by id,
+/// the evaders by id), for a pump of one's own (the fuzz tests drive them one at a time).
+pub fn drivers_of(scenario: &Scenario, start: Instant) -> Vec<(Role, Box<dyn Driver>)> {
+    let timeouts = Timeouts::DEFAULT;
+    let mut drivers: Vec<(Role, Box<dyn Driver>)> = Vec::new();
     let mut config = WorldConfig::new(timeouts);
     config.progress_every = 0;
     config.layout = "memory".to_string();
     config.processes = 1;
-    net.add(
+    drivers.push((
         Role::World,
         Box::new(WorldDriver::new(scenario, config, start, start)),
-    );
-    net.add(
+    ));
+    drivers.push((
         Role::Organizer,
         Box::new(OrganizerDriver::new(
             scenario,
@@ -191,22 +202,22 @@ pub fn network_of<'a>(scenario: &Scenario, conditions: Conditions, start: Instan
             "/organizer",
             start,
         )),
-    );
+    ));
     for id in 0..scenario.agents.pursuers {
         let name = format!("/pursuer_{id}");
-        net.add(
+        drivers.push((
             Role::Pursuer,
             Box::new(PursuerDriver::new(scenario, id, timeouts, &name, start)),
-        );
+        ));
     }
     for id in 0..scenario.agents.evaders {
         let name = format!("/evader_{id}");
-        net.add(
+        drivers.push((
             Role::Evader,
             Box::new(EvaderDriver::new(scenario, id, timeouts, &name, start)),
-        );
+        ));
     }
-    net
+    drivers
 }
 
 /// The most virtual time an episode may take: every tick at its deadline, plus the join.

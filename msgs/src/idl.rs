@@ -149,6 +149,8 @@ pub fn rust_source(spec: &MsgSpec) -> String {
     s.push_str(&format!(
         "#[derive(Debug, Clone, {extra}PartialEq, Default, serde::Serialize, serde::Deserialize)]\n"
     ));
+    // Generated values of every type for the fuzz tests (`--features arbitrary`).
+    s.push_str("#[cfg_attr(feature = \"arbitrary\", derive(arbitrary::Arbitrary))]\n");
     s.push_str(&format!("pub struct {} {{\n", spec.name));
     for f in &spec.fields {
         s.push_str(&doc_lines(&f.doc, "    "));

@@ -32,6 +32,7 @@ macro_rules! message_enum {
     ($($variant:ident($ty:ty)),* $(,)?) => {
         /// One message of the protocol, tagged by its topic.
         #[derive(Debug, Clone, PartialEq)]
+        #[cfg_attr(feature = "arbitrary", derive(arbitrary::Arbitrary))]
         pub enum Message {
             $($variant($ty),)*
         }
