@@ -6,9 +6,10 @@
 //! TOML round trip and, on grids small enough to build fast, places its agents on distinct
 //! free cells.
 //!
-//! Texts: 20 000 by default (about a second); `PURSUIT_FUZZ_INPUTS=1000000` for the full run
-//! of docs/RELIABILITY.md. A failure names its case seed; keep it in
-//! `tests/fuzz_scenario_regressions.txt` once fixed (replayed first in every run).
+//! Texts: 20 000 by default (under 2 s); `PURSUIT_FUZZ_INPUTS=1000000` for the full run of
+//! docs/RELIABILITY.md. A failure names its case seed; keep it in
+//! `tests/fuzz_scenario_regressions.txt` once fixed (replayed first in every run), as the
+//! texts of issue 11 are kept in `KEPT`.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -90,6 +91,21 @@ const VALUES: &[&str] = &[
     "'''x'''",
     "0x10",
     "1_000",
+];
+
+/// Texts that once went wrong (issue 11): each is checked before the generated ones.
+const KEPT: &[&str] = &[
+    "[organizer.sofm]\nrows = 65536\ncols = 65536",
+    "[organizer.sofm]\nrows = 4294967295\ncols = 4294967295",
+    "[payoff]\nsigma = 1e-170",
+    "[payoff]\nsigma = 1e300",
+    "[evader.learning]\nsigma = 1e300",
+    "[world]\nobstacles = [[1,2,3,4,5]]",
+    "[agents]\npursuers = 2\npursuer_cells = [[0,0,99],[5,5,\"x\"]]",
+    "name = \"x\"\n[organizer]\ncase = SOFM",
+    "[world]\nwidth = 9223372036854775808",
+    "seed = 6\n[agents]\nevader_cells = [[10, 10], [20, 20], [30, 30], [40, 40], [50, 50], \
+     [60, 60], [70, 70], [80, 80], [90, 90]]",
 ];
 
 /// Every `(section, key)` of a scenario, from the default's TOML, so that a key added to the
@@ -304,6 +320,9 @@ fn the_scenario_parser_survives_any_text() {
         .filter(|l| !l.is_empty())
         .map(|l| l.parse().expect("a case seed"))
         .collect();
+    for text in KEPT {
+        check(text);
+    }
     let keys = keys();
     let started = std::time::Instant::now();
     let (mut done, mut accepted) = (0u64, 0u64);

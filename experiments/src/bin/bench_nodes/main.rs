@@ -34,7 +34,7 @@ struct Cli {
     #[arg(long, value_name = "NAME")]
     case: Option<String>,
     /// Overrides the scenario's seed.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = world::cli::parse_seed, allow_negative_numbers = true)]
     seed: Option<u64>,
     /// Episodes over DDS.
     #[arg(long, default_value_t = 3)]
@@ -67,7 +67,15 @@ struct Cli {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if !e.use_stderr() => e.exit(),
+        Err(e) => {
+            let message = world::cli::clap_error_line(&e.render().to_string());
+            eprintln!("bench_nodes: {message}; see --help");
+            return ExitCode::from(2);
+        }
+    };
     match run(&cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(message) => {
@@ -78,11 +86,12 @@ fn main() -> ExitCode {
 }
 
 fn run(cli: &Cli) -> Result<(), String> {
+    // A bad scenario or flag is said first, wherever the benchmark runs.
+    let scenario = load(cli)?;
     in_private_netns()?;
     if let Some(p) = cli.drop {
         drop_incoming(p)?;
     }
-    let scenario = load(cli)?;
     let bin_dir = match &cli.bin_dir {
         Some(d) => d.clone(),
         None => std::env::current_exe()
