@@ -149,7 +149,7 @@ fn paper_report(plan: &PaperPlan, episodes: &[EpisodeRun]) -> PaperReport {
 
 /// The report of a plan whose episodes ran elsewhere — the node system's world over DDS
 /// (`--episodes`) — from their results in plan order: the same summary as [`run_paper`]'s,
-/// with the reference bound recomputed from each start state. The reward curve stays empty:
+/// with the lower bound recomputed from each start state. The reward curve stays empty:
 /// the world does not see the organizer's outcomes (a recorded bag holds them).
 pub fn report_of_results(plan: &PaperPlan, results: Vec<EpisodeResult>) -> PaperReport {
     let scenarios = plan
