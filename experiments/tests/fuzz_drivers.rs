@@ -24,7 +24,7 @@ use rand_chacha::ChaCha8Rng;
 use std::cell::RefCell;
 use std::rc::Rc;
 use std::time::{Duration, Instant};
-use world::driver::{Driver, Endpoint, Output, Sender};
+use world::driver::{Driver, Ending, Endpoint, Output, Sender};
 use world::Scenario;
 
 /// What one node received in an episode, in order.
@@ -89,9 +89,11 @@ fn record(text: &str, seed: u64) -> Recorded {
         );
     }
     let run = net.run(virtual_limit(&scenario)).expect("the episode runs");
+    // The world (the first driver) ended, and not by giving up.
     assert!(
-        run.report.is_some(),
-        "the genuine episode ends with a result"
+        matches!(run.endings.first(), Some((_, Some(e))) if !matches!(e, Ending::Failed(_))),
+        "the genuine episode ends: {:?}",
+        run.endings.first()
     );
     let inboxes = inboxes
         .into_iter()
