@@ -65,11 +65,22 @@ fn node_binaries_refuse_bad_input_in_one_line() {
         cases.push((flags.iter().map(|f| f.to_string()).collect(), needle));
     }
     let mut started = Vec::new();
-    for bin in ["world", "organizer", "pursuer", "evader", "visualizer"] {
+    for bin in [
+        "world",
+        "organizer",
+        "pursuer",
+        "evader",
+        "visualizer",
+        "recorder",
+    ] {
         for (i, (flags, needle)) in cases.iter().enumerate() {
             let mut args: Vec<String> = Vec::new();
             if matches!(bin, "pursuer" | "evader") {
                 args.extend(["--id".to_string(), "0".to_string()]);
+            }
+            if bin == "recorder" {
+                let bag = fleet.path(&format!("bag-{i}"));
+                args.extend(["--output".to_string(), bag.display().to_string()]);
             }
             args.extend(flags.iter().cloned());
             let name = format!("{bin}-{i}");
