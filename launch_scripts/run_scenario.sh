@@ -24,6 +24,11 @@
 #                        all pursuers and one for all evaders, a node each on one DDS
 #                        participant) or all-in-one (the world's process hosts every node)
 #   --log-dir DIR        one log file per process (default: a new directory under /tmp)
+#   --record DIR         record every topic and /rosout (with --viz the visualizer's topics
+#                        too) into the rosbag2 bag DIR (a new directory): the recorder starts
+#                        first, then the nodes, and the world holds the episode until the
+#                        recorder has matched every node's writers; it stops a second after
+#                        the result (docs/BAGS.md)
 #   --viz                also start the visualizer node, which publishes the episode for RViz2
 #                        and Foxglove (/pursuit/markers, /pursuit/map, /pursuit/payoff/group_<k>,
 #                        /tf_static; rviz/pursuit.rviz, docs/RUNNING.md)
@@ -50,10 +55,10 @@ die() {
 }
 
 SCENARIO="" CASE="" SEED="" EPISODES="" CASES="" TICK_PERIOD="" LINGER=2 RESULT="" TRACE="" DEADLINE="" JOIN="" LOG_DIR="" NETNS=0 PROFILE=release
-LAYOUT=process VIZ=0 VIZ_LINGER=""
+LAYOUT=process VIZ=0 VIZ_LINGER="" RECORD=""
 while (($#)); do
   case "$1" in
-  --scenario | --case | --seed | --episodes | --cases | --tick-period-ms | --linger-s | --result | --trace | --deadline-ms | --join-timeout-s | --log-dir | --layout | --viz-linger)
+  --scenario | --case | --seed | --episodes | --cases | --tick-period-ms | --linger-s | --result | --trace | --deadline-ms | --join-timeout-s | --log-dir | --layout | --viz-linger | --record)
     (($# >= 2)) || die "$1 needs a value"
     case "$1" in
     --scenario) SCENARIO="$2" ;;
@@ -70,6 +75,7 @@ while (($#)); do
     --log-dir) LOG_DIR="$2" ;;
     --layout) LAYOUT="$2" ;;
     --viz-linger) VIZ=1 && VIZ_LINGER="$2" ;;
+    --record) RECORD="$2" ;;
     esac
     shift 2
     ;;
@@ -88,6 +94,11 @@ done
 [[ "$LAYOUT" =~ ^(process|composed|all-in-one)$ ]] || die "--layout must be process, composed or all-in-one"
 [[ -z "$VIZ_LINGER" || "$VIZ_LINGER" =~ ^[0-9]+(\.[0-9]+)?$ ]] || die "--viz-linger must be a number of seconds"
 ((VIZ)) && BINS+=(visualizer)
+if [[ -n "$RECORD" ]]; then
+  [[ -e "$RECORD" && -n "$(ls -A "$RECORD" 2>/dev/null)" ]] &&
+    die "--record $RECORD exists and is not empty; a bag is written into a new directory"
+  BINS+=(recorder)
+fi
 if ((NETNS)) && [[ "$(id -u)" != 0 ]]; then
   die "--netns needs root (ip netns); run as root or without --netns"
 fi
@@ -102,7 +113,7 @@ needs_build() {
   done
   # Any source, manifest or message definition newer than the oldest binary.
   newest="$(cd "$REPO" && find Cargo.toml Cargo.lock msgs world organizer pursuer evader nodes \
-    ros_node ros_std_msgs viz \( -name '*.rs' -o -name '*.toml' -o -name '*.msg' \) \
+    ros_node ros_std_msgs viz bag \( -name '*.rs' -o -name '*.toml' -o -name '*.msg' \) \
     -newer "$BIN_DIR/$(oldest_bin)" -print -quit 2>/dev/null)"
   [[ -n "$newest" ]]
 }
@@ -138,6 +149,13 @@ fi
 WORLD_ARGS=(--result "$RESULT" --layout "$LAYOUT" --linger-s "$LINGER")
 [[ -n "$TICK_PERIOD" ]] && WORLD_ARGS+=(--tick-period-ms "$TICK_PERIOD")
 [[ -n "$TRACE" ]] && WORLD_ARGS+=(--trace "$TRACE")
+if [[ -n "$RECORD" ]]; then
+  # The world holds the episode (its nodes and endpoints up, nothing sent) until the recorder
+  # has matched the writers of every node, whichever process hosts them: with all-in-one the
+  # world's own process hosts them all, so it cannot simply start after the match.
+  rm -f "$LOG_DIR/recorder.ready" "$LOG_DIR/recorder.matched"
+  WORLD_ARGS+=(--hold-until "$LOG_DIR/recorder.matched")
+fi
 
 # --- children and cleanup ----------------------------------------------------------------
 # Each child runs in its own process group (job control), so stopping a group also stops
@@ -190,6 +208,22 @@ start() { # start NAME CMD...: runs CMD in the background, its stderr and stdout
 }
 
 printf 'run_scenario.sh: %s pursuers, %s evaders; logs in %s\n' "$PURSUERS" "$EVADERS" "$LOG_DIR" >&2
+RECORDER_PID=""
+if [[ -n "$RECORD" ]]; then
+  # The recorder is given the episode's scenario, case and seed and listens before any node
+  # starts (a participant that discovers the others late would miss what they sent before).
+  REC_ARGS=(--output "$RECORD" --ready-file "$LOG_DIR/recorder.ready" --matched-file "$LOG_DIR/recorder.matched")
+  ((VIZ)) && REC_ARGS+=(--viz)
+  start recorder "$BIN_DIR/recorder" "${COMMON[@]}" "${REC_ARGS[@]}"
+  RECORDER_PID="${CHILDREN[-1]}"
+  for ((i = 0; i < 300; i++)); do
+    [[ -f "$LOG_DIR/recorder.ready" ]] && break
+    kill -0 "$RECORDER_PID" 2>/dev/null || die "the recorder exited before it was ready: $(tail -n1 "$LOG_DIR/recorder.log")"
+    sleep 0.1
+  done
+  [[ -f "$LOG_DIR/recorder.ready" ]] || die "the recorder was not ready after 30 s (log: $LOG_DIR/recorder.log)"
+  printf 'run_scenario.sh: recording into %s\n' "$RECORD" >&2
+fi
 # The visualizer first, so that it is listening by the first state and the first round.
 if ((VIZ)); then
   VIZ_ARGS=()
@@ -217,12 +251,30 @@ esac
 
 wait "$WORLD_PID"
 STATUS=$?
+if [[ -n "$RECORDER_PID" ]]; then
+  # It stops by itself a moment after the result; a failed run has none, so it is told to
+  # stop (SIGINT finishes the bag too).
+  for ((i = 0; i < 100; i++)); do
+    kill -0 "$RECORDER_PID" 2>/dev/null || break
+    ((STATUS != 0 && i == 0)) && kill -INT "$RECORDER_PID" 2>/dev/null
+    ((i == 50)) && kill -INT "$RECORDER_PID" 2>/dev/null
+    sleep 0.1
+  done
+  wait "$RECORDER_PID"
+  REC_STATUS=$?
+  if ((REC_STATUS != 0)); then
+    printf 'run_scenario.sh: the recorder exited with status %s: %s\n' "$REC_STATUS" "$(tail -n1 "$LOG_DIR/recorder.log")" >&2
+    ((STATUS == 0)) && STATUS=1
+  else
+    printf 'run_scenario.sh: %s\n' "$(grep -o 'stopped by .*' "$LOG_DIR/recorder.log" | tail -n1)" >&2
+  fi
+fi
 if ((STATUS == 0)); then
   # The agents exit on the final state; give them a moment before the cleanup stops them.
   for ((i = 0; i < 20; i++)); do
     alive=0
     for pid in "${CHILDREN[@]}"; do
-      [[ "$pid" == "$WORLD_PID" || "$pid" == "${VIZ_PID:-}" ]] && continue
+      [[ "$pid" == "$WORLD_PID" || "$pid" == "${VIZ_PID:-}" || "$pid" == "$RECORDER_PID" ]] && continue
       kill -0 "$pid" 2>/dev/null && alive=1
     done
     ((alive)) || break

@@ -12,6 +12,7 @@ pub mod paired;
 pub mod paper;
 pub mod plots;
 pub mod render;
+pub mod replay;
 pub mod stats;
 pub mod sweep;
 

@@ -1,6 +1,7 @@
-//! What the node binaries share beyond `ros_node`: each role's parameters, and hosting one
-//! agent or several of a role in a process.
+//! What the node binaries share beyond `ros_node`: each role's parameters, hosting one
+//! agent or several of a role in a process, and what the bag recorder and player share.
 
+pub mod bag;
 pub mod params;
 
 use ros_node::pump;
@@ -35,7 +36,7 @@ pub fn serve_agents(
         })
         .collect();
     let make = |i: usize, node: &RosNode| driver_of(ids[i], node);
-    let pumped = pump::host(launch, common, &nodes, &make, None, Duration::ZERO)?;
+    let pumped = pump::host(launch, common, &nodes, &make, None, None, Duration::ZERO)?;
     pumped.failure().map_or(Ok(()), Err)
 }
 

@@ -12,7 +12,7 @@ use crate::qos::profile;
 use crate::ros_args::NodeArgs;
 use crate::type_service::{GetTypeDescriptionRequest, GetTypeDescriptionResponse, UsedTypes};
 use futures::stream::{BoxStream, StreamExt};
-use pursuit_msgs::topics::Topic;
+use pursuit_msgs::topics::{Qos, Topic};
 use pursuit_msgs::RosMessage;
 use ros2_client::dds::rustdds::DomainParticipantBuilder;
 use ros2_client::log::Log;
@@ -197,14 +197,17 @@ impl RosNode {
 
     /// The fully qualified, remapped name of a topic of the table.
     pub fn topic_name(&self, topic: &Topic) -> Result<String, NameError> {
-        let fqn = resolve(topic.name, &self.namespace, &self.name)?;
+        self.resolve_name(topic.name)
+    }
+
+    /// The fully qualified, remapped name of a topic name (relative ones in the node's
+    /// namespace), for topics outside the table's static names (one per group).
+    pub fn resolve_name(&self, name: &str) -> Result<String, NameError> {
+        let fqn = resolve(name, &self.namespace, &self.name)?;
         Ok(self.remapper.apply(&fqn).to_string())
     }
 
-    fn dds_topic<M: RosMessage>(
-        &self,
-        topic: &Topic,
-    ) -> Result<ros2_client::dds::rustdds::Topic, NodeError> {
+    fn check_type<M: RosMessage>(topic: &Topic) -> Result<(), NodeError> {
         if M::PACKAGE != topic.package || M::TYPE_NAME != topic.type_name {
             return Err(NodeError::TypeMismatch {
                 topic: topic.name,
@@ -212,18 +215,27 @@ impl RosNode {
                 got: M::TYPE_NAME,
             });
         }
-        let fqn = self.topic_name(topic)?;
-        self.used_types.insert(M::ros_type_name());
-        let name = Name::parse(&fqn).map_err(|e| NameError {
-            name: fqn.clone(),
+        Ok(())
+    }
+
+    fn dds_topic(
+        &self,
+        fqn: &str,
+        type_name: MessageTypeName,
+        qos: &Qos,
+    ) -> Result<ros2_client::dds::rustdds::Topic, NodeError> {
+        // For ~/get_type_description, which answers for the types it can describe.
+        self.used_types.insert(format!(
+            "{}/msg/{}",
+            type_name.package_name(),
+            type_name.type_name()
+        ));
+        let name = Name::parse(fqn).map_err(|e| NameError {
+            name: fqn.to_string(),
             why: e.to_string(),
         })?;
         self.node
-            .create_topic(
-                &name,
-                MessageTypeName::new(M::PACKAGE, M::TYPE_NAME),
-                &profile(&topic.qos),
-            )
+            .create_topic(&name, type_name, &profile(qos))
             .map_err(|e| NodeError::Dds(format!("cannot create topic {fqn}: {e}")))
     }
 
@@ -231,20 +243,47 @@ impl RosNode {
         &mut self,
         topic: &Topic,
     ) -> Result<Publisher<M>, NodeError> {
-        let t = self.dds_topic::<M>(topic)?;
-        self.node
-            .create_publisher(&t, Some(profile(&topic.qos)))
-            .map_err(|e| NodeError::Dds(format!("cannot publish on {}: {e}", topic.name)))
+        Self::check_type::<M>(topic)?;
+        let fqn = self.topic_name(topic)?;
+        let type_name = MessageTypeName::new(M::PACKAGE, M::TYPE_NAME);
+        self.publisher_as(&fqn, type_name, &topic.qos)
     }
 
     pub fn subscription<M: RosMessage + DeserializeOwned + 'static>(
         &mut self,
         topic: &Topic,
     ) -> Result<Subscription<M>, NodeError> {
-        let t = self.dds_topic::<M>(topic)?;
+        Self::check_type::<M>(topic)?;
+        let fqn = self.topic_name(topic)?;
+        let type_name = MessageTypeName::new(M::PACKAGE, M::TYPE_NAME);
+        self.subscription_as(&fqn, type_name, &topic.qos)
+    }
+
+    /// A writer on the fully qualified topic `fqn` of `type_name` with `qos`, for what the
+    /// topic table does not name: a bag's recorded topics, `/rosout`.
+    pub fn publisher_as<M: Serialize>(
+        &mut self,
+        fqn: &str,
+        type_name: MessageTypeName,
+        qos: &Qos,
+    ) -> Result<Publisher<M>, NodeError> {
+        let t = self.dds_topic(fqn, type_name, qos)?;
         self.node
-            .create_subscription(&t, Some(profile(&topic.qos)))
-            .map_err(|e| NodeError::Dds(format!("cannot subscribe to {}: {e}", topic.name)))
+            .create_publisher(&t, Some(profile(qos)))
+            .map_err(|e| NodeError::Dds(format!("cannot publish on {fqn}: {e}")))
+    }
+
+    /// A reader of the fully qualified topic `fqn` (see [`Self::publisher_as`]).
+    pub fn subscription_as<M: DeserializeOwned + 'static>(
+        &mut self,
+        fqn: &str,
+        type_name: MessageTypeName,
+        qos: &Qos,
+    ) -> Result<Subscription<M>, NodeError> {
+        let t = self.dds_topic(fqn, type_name, qos)?;
+        self.node
+            .create_subscription(&t, Some(profile(qos)))
+            .map_err(|e| NodeError::Dds(format!("cannot subscribe to {fqn}: {e}")))
     }
 
     /// Runs the node's background work (graph bookkeeping, parameter services) on the current

@@ -22,6 +22,7 @@ use ros_std_msgs::builtin_interfaces::Time;
 use ros_std_msgs::rosgraph_msgs::Clock as SimClock;
 use std::future::Future;
 use std::io::Write;
+use std::path::Path;
 use std::pin::Pin;
 use std::time::{Duration, Instant};
 use tokio::time::sleep_until;
@@ -159,18 +160,36 @@ pub struct Sinks<'a, 'w> {
     /// How long the writers stay after every driver has ended, for reliable delivery of the
     /// last samples and for late readers of transient-local ones (the world's result).
     pub linger: Duration,
+    /// A driver held until a file appears (see [`Hold`]).
+    pub hold: Option<Hold<'a>>,
+}
+
+/// Holds one hosted driver (the world's, which starts the episode) until `file` exists, at
+/// most the links' limit: it gets no samples and no timeouts meanwhile, and what arrives for
+/// it waits, in order, for the release. The other hosted drivers run, so the agents of an
+/// all-in-one process say their hellos. A recorder started beside the run writes the file once
+/// it listens to every writer and has heard every hello (run_scenario.sh --record), so the
+/// bag misses nothing of the episode, whichever process hosts which node. After the limit the
+/// driver starts anyway, with a warning.
+#[derive(Debug, Clone, Copy)]
+pub struct Hold<'a> {
+    pub file: &'a Path,
+    /// Its index among the hosted drivers.
+    pub driver: usize,
 }
 
 /// A whole node process: a tokio runtime, the nodes `(built-in name, parameters)` on one DDS
 /// participant (a composed process when there are several), a driver on each (`driver_of`
 /// gets the node's index and the node), and [`serve`]. `trace` receives the drivers' trace
-/// lines, `linger` is left for reliable delivery at the end.
+/// lines, `hold` holds one of them (see [`Hold`]), `linger` is left for reliable delivery at
+/// the end.
 pub fn host(
     launch: &crate::Launch,
     common: &crate::Common,
     nodes: &[(String, crate::ParamTable)],
     driver_of: &dyn Fn(usize, &RosNode) -> Box<dyn Driver>,
     trace: Option<&mut dyn Write>,
+    hold: Option<Hold<'_>>,
     linger: Duration,
 ) -> Result<Pumped, Exit> {
     let rt = crate::runtime()?;
@@ -184,7 +203,7 @@ pub fn host(
                 node,
             })
             .collect();
-        serve(hosted, common, trace, linger).await
+        serve(hosted, common, trace, hold, linger).await
     })
 }
 
@@ -195,6 +214,7 @@ pub async fn serve(
     mut hosted: Vec<Hosted>,
     common: &crate::Common,
     trace: Option<&mut dyn Write>,
+    hold: Option<Hold<'_>>,
     linger: Duration,
 ) -> Result<Pumped, Exit> {
     let mut stamps = Stamps::new(common.stats.clone());
@@ -205,6 +225,7 @@ pub async fn serve(
         trace,
         join_timeout: common.join_timeout,
         linger,
+        hold,
     };
     let pumped = run(&mut hosted, sinks, terminated.as_mut()).await;
     if let Err(e) = stamps.write() {
@@ -302,7 +323,10 @@ pub async fn run<F: Future<Output = u8>>(
                 }
             }
             for e in h.driver.endpoints() {
-                let remote = e.peers.saturating_sub(local(i, e.topic, Direction::Read));
+                // A held process is held for a listener of every writer (a recorder): each
+                // writer waits for its reader too, so nothing sent after the hold misses it.
+                let listener = usize::from(sinks.hold.is_some());
+                let remote = e.peers.saturating_sub(local(i, e.topic, Direction::Read)) + listener;
                 if e.direction == Direction::Write && remote > 0 {
                     if let Some((_, w)) = slots[i].writers.iter().find(|(n, _)| *n == e.topic.name)
                     {
@@ -320,6 +344,13 @@ pub async fn run<F: Future<Output = u8>>(
         )
         .await?;
     }
+    let mut held = sinks.hold.map(|h| Held {
+        hold: h,
+        since: Instant::now(),
+        until: Instant::now() + links_limit(sinks.join_timeout),
+        look_at: Instant::now(),
+        waiting: Vec::new(),
+    });
     let clock = Clock::now();
     let Sinks {
         stamps,
@@ -349,13 +380,37 @@ pub async fn run<F: Future<Output = u8>>(
         if out.slots.iter().all(|s| s.ending.is_some()) {
             break;
         }
-        let next = hosted
+        // Looked at on a fixed beat, not on a timer made afresh each turn: samples for the
+        // held driver (the hellos of 43 nodes) arrive more often than the beat.
+        let now = Instant::now();
+        if held.as_ref().is_some_and(|h| now >= h.look_at) {
+            let mut h = held.take().expect("a driver is held");
+            if h.released(now, &out.slots[h.hold.driver].name) {
+                let i = h.hold.driver;
+                // What came meanwhile, in the order it came.
+                for (m, from) in h.waiting {
+                    if out.slots[i].ending.is_none() {
+                        hosted[i].driver.handle(now, &m, from);
+                        out.drain(i, hosted[i].driver.as_mut())?;
+                    }
+                }
+                continue;
+            }
+            h.look_at = now + HOLD_POLL;
+            held = Some(h);
+        }
+        let held_driver = held.as_ref().map(|h| h.hold.driver);
+        let mut next = hosted
             .iter()
             .zip(out.slots.iter())
-            .filter(|(_, s)| s.ending.is_none())
-            .filter_map(|(h, _)| h.driver.poll_timeout())
+            .enumerate()
+            .filter(|(i, (_, s))| s.ending.is_none() && Some(*i) != held_driver)
+            .filter_map(|(_, (h, _))| h.driver.poll_timeout())
             .min()
             .unwrap_or_else(far);
+        if let Some(h) = &held {
+            next = next.min(h.look_at);
+        }
         tokio::select! {
             code = &mut terminated => {
                 tracing::warn!("stopped by signal before the episode ended");
@@ -369,7 +424,13 @@ pub async fn run<F: Future<Output = u8>>(
                 match r.sample {
                     Ok((m, info)) => {
                         let from = Sender(info.publisher_gid().to_bytes16());
-                        hosted[i].driver.handle(Instant::now(), &m, from);
+                        match held.as_mut() {
+                            Some(h) if h.hold.driver == i => {
+                                h.waiting.push((m, from));
+                                continue;
+                            }
+                            _ => hosted[i].driver.handle(Instant::now(), &m, from),
+                        }
                     }
                     Err(e) => tracing::warn!("{}: sample not read: {e}", out.slots[i].name),
                 }
@@ -378,7 +439,8 @@ pub async fn run<F: Future<Output = u8>>(
             _ = sleep_until(next.into()) => {
                 let now = Instant::now();
                 for (i, h) in hosted.iter_mut().enumerate() {
-                    if out.slots[i].ending.is_none()
+                    if Some(i) != held_driver
+                        && out.slots[i].ending.is_none()
                         && h.driver.poll_timeout().is_some_and(|t| t <= now)
                     {
                         h.driver.handle_timeout(now);
@@ -403,6 +465,43 @@ pub async fn run<F: Future<Output = u8>>(
             .collect(),
         reports,
     })
+}
+
+/// How often a held driver's file is looked for.
+const HOLD_POLL: Duration = Duration::from_millis(20);
+
+/// A driver held (see [`Hold`]) and the samples that came for it meanwhile.
+struct Held<'a> {
+    hold: Hold<'a>,
+    since: Instant,
+    until: Instant,
+    /// When the file is looked for next.
+    look_at: Instant,
+    waiting: Vec<(Message, Sender)>,
+}
+
+impl Held<'_> {
+    /// Whether the hold ends now (its file is there, or its time is up); says so in the log.
+    fn released(&self, now: Instant, who: &str) -> bool {
+        let file = self.hold.file;
+        if file.exists() {
+            tracing::info!(
+                "{who}: held {:.0} ms until {} appeared",
+                (now - self.since).as_secs_f64() * 1e3,
+                file.display()
+            );
+            true
+        } else if now >= self.until {
+            tracing::warn!(
+                "{who}: {} did not appear within {:.0} s; starting anyway",
+                file.display(),
+                (self.until - self.since).as_secs_f64()
+            );
+            true
+        } else {
+            false
+        }
+    }
 }
 
 /// Carries out a driver's outputs.

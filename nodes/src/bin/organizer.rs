@@ -67,6 +67,14 @@ fn run() -> Result<(), Exit> {
             Instant::now(),
         ))
     };
-    let pumped = pump::host(&launch, &common, &nodes, &driver_of, None, Duration::ZERO)?;
+    let pumped = pump::host(
+        &launch,
+        &common,
+        &nodes,
+        &driver_of,
+        None,
+        None,
+        Duration::ZERO,
+    )?;
     pumped.failure().map_or(Ok(()), Err)
 }

@@ -64,6 +64,13 @@ struct Args {
     /// /pursuit/result` still gets it [default: 0.3]. Parameter `linger_s`.
     #[arg(long, value_name = "S")]
     linger_s: Option<f64>,
+    /// Hold the episode until this file exists: every hosted node and its endpoints are up,
+    /// the world's driver waits (hosted agents say their hellos; at most the links' limit,
+    /// then the episode starts anyway).
+    /// run_scenario.sh --record passes the recorder's matched file, so the bag holds the
+    /// episode from its first message in every layout. Parameter `hold_until`.
+    #[arg(long, value_name = "FILE")]
+    hold_until: Option<PathBuf>,
     /// Print the scenario's agent counts as "PURSUERS EVADERS" and exit (no DDS).
     #[arg(long)]
     print_agents: bool,
@@ -119,6 +126,7 @@ struct Settings {
     common: ros_node::Common,
     result: Option<PathBuf>,
     trace: Option<PathBuf>,
+    hold_until: Option<PathBuf>,
     resend: Duration,
     resend_max: Duration,
     progress_every: u64,
@@ -222,6 +230,11 @@ fn run() -> Result<(), Exit> {
         &nodes,
         &driver_of,
         trace.as_mut().map(|t| t as &mut dyn Write),
+        // The world's driver (node 0) starts the episode; hosted agents say their hellos.
+        settings
+            .hold_until
+            .as_deref()
+            .map(|file| pump::Hold { file, driver: 0 }),
         settings.linger,
     )?;
     if let Some(w) = trace.as_mut() {
@@ -310,6 +323,7 @@ fn settings(args: &Args, launch: &Launch) -> Result<Settings, Exit> {
         common: args.common.resolve(o)?,
         result: path(&args.result, "result")?,
         trace: path(&args.trace, "trace")?,
+        hold_until: path(&args.hold_until, "hold_until")?,
         resend: Duration::from_millis(resend),
         resend_max: Duration::from_millis(resend_max),
         progress_every: num(args.progress_every, "progress_every", 50)?,
@@ -385,6 +399,7 @@ fn params(s: &Settings, scenario: &Scenario) -> ParamTable {
         .double("linger_s", s.linger.as_secs_f64())
         .string("result", &shown(&s.result))
         .string("trace", &shown(&s.trace))
+        .string("hold_until", &shown(&s.hold_until))
         .int("world.width", i64::from(scenario.world.width))
         .int("world.height", i64::from(scenario.world.height))
         .unsigned("world.max_iterations", scenario.world.max_iterations)
