@@ -128,38 +128,7 @@ enum Command {
         out: PathBuf,
     },
     /// Draw an episode from its trace: an animated GIF (--out) and/or PNG frames (--png).
-    Render {
-        /// The JSONL trace (docs/TRACE.md) of `run --trace` or of the multi-process world.
-        #[arg(long)]
-        trace: PathBuf,
-        /// The scenario the trace was run with (default: scenarios/<its name>.toml, or the
-        /// built-in paper setup). Coalitions and maps are recomputed from it and checked
-        /// against every position of the trace.
-        #[arg(long)]
-        scenario: Option<PathBuf>,
-        /// Write the animation here (GIF).
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Write these ticks side by side here (PNG); see --ticks.
-        #[arg(long)]
-        png: Option<PathBuf>,
-        /// Ticks for --png: comma-separated numbers or `last` (default: four spread evenly).
-        #[arg(long)]
-        ticks: Option<String>,
-        /// Panels per row of --png.
-        #[arg(long, default_value_t = 4)]
-        columns: usize,
-        /// Shade the payoff map of this evader's group (default: the group with the most free
-        /// evaders).
-        #[arg(long, value_name = "ID")]
-        map_of_evader: Option<u32>,
-        /// Animation: draw every N-th tick (and the last).
-        #[arg(long, default_value_t = 1, value_name = "N")]
-        every: usize,
-        /// Animation: milliseconds a frame (the last is held 2 s).
-        #[arg(long, default_value_t = 200)]
-        delay_ms: u32,
-    },
+    Render(RenderArgs),
     /// Rebuild an episode from a recorded bag (docs/BAGS.md): check its states against its
     /// result's trajectory hash, print the result, optionally write its trace.
     Replay {
@@ -535,27 +504,7 @@ fn run(command: Command) -> Result<(), ExitCode> {
             );
             Ok(())
         }
-        Command::Render {
-            trace,
-            scenario,
-            out,
-            png,
-            ticks,
-            columns,
-            map_of_evader,
-            every,
-            delay_ms,
-        } => render(RenderArgs {
-            trace,
-            scenario,
-            out,
-            png,
-            ticks,
-            columns,
-            map_of_evader,
-            every,
-            delay_ms,
-        }),
+        Command::Render(args) => render(args),
         Command::Replay { bag, trace } => replay_bag(&bag, trace.as_deref()),
         Command::Bench {
             scenario,
@@ -572,15 +521,37 @@ fn run(command: Command) -> Result<(), ExitCode> {
     }
 }
 
+#[derive(Args)]
 struct RenderArgs {
+    /// The JSONL trace (docs/TRACE.md) of `run --trace` or of the multi-process world.
+    #[arg(long)]
     trace: PathBuf,
+    /// The scenario the trace was run with (default: scenarios/<its name>.toml, or the
+    /// built-in paper setup). Coalitions and maps are recomputed from it and checked
+    /// against every position of the trace.
+    #[arg(long)]
     scenario: Option<PathBuf>,
+    /// Write the animation here (GIF).
+    #[arg(long)]
     out: Option<PathBuf>,
+    /// Write these ticks side by side here (PNG); see --ticks.
+    #[arg(long)]
     png: Option<PathBuf>,
+    /// Ticks for --png: comma-separated numbers or `last` (default: four spread evenly).
+    #[arg(long)]
     ticks: Option<String>,
+    /// Panels per row of --png.
+    #[arg(long, default_value_t = 4)]
     columns: usize,
+    /// Shade the payoff map of this evader's group (default: the group with the most free
+    /// evaders).
+    #[arg(long, value_name = "ID")]
     map_of_evader: Option<u32>,
+    /// Animation: draw every N-th tick (and the last).
+    #[arg(long, default_value_t = 1, value_name = "N")]
     every: usize,
+    /// Animation: milliseconds a frame (the last is held 2 s).
+    #[arg(long, default_value_t = 200)]
     delay_ms: u32,
 }
 

@@ -8,7 +8,7 @@
 
 use clap::Parser;
 use futures::StreamExt;
-use pursuit_msgs::{topics, CoalitionAssignment, EpisodeResult, Message, PayoffMap, WorldState};
+use pursuit_msgs::{topics, CoalitionAssignment, EpisodeResult, PayoffMap, WorldState};
 use ros_node::ros2_client::Publisher;
 use ros_node::{Common, CommonArgs, Exit, Launch, ParamTable};
 use ros_std_msgs::builtin_interfaces::Time;
@@ -109,8 +109,8 @@ impl Outputs {
 
 /// Follows the run from episode to episode: `false` for a sample of an episode that is over;
 /// a later episode's first sample starts its scene afresh (and sends its obstacle map).
-fn follow(episodes: &mut Episodes, scene: &mut Scene, out: &Outputs, m: Message) -> bool {
-    match episodes.admit(&m) {
+fn follow(episodes: &mut Episodes, scene: &mut Scene, out: &Outputs, episode: u32) -> bool {
+    match episodes.admit_episode(Some(episode)) {
         Admit::Current => true,
         Admit::Other => false,
         Admit::Next(k) => {
@@ -189,7 +189,7 @@ async fn serve(
             Some(s) = states.next() => {
                 let Some(state) = ros_node::sample(s, "world state") else { continue };
                 watch.saw_state(Instant::now());
-                if !follow(&mut episodes, &mut scene, &out, Message::WorldState(state.clone())) {
+                if !follow(&mut episodes, &mut scene, &out, state.episode) {
                     continue;
                 }
                 match scene.on_world_state(&state) {
@@ -200,7 +200,7 @@ async fn serve(
             }
             Some(a) = assignments.next() => {
                 let Some(a) = ros_node::sample(a, "assignment") else { continue };
-                if !follow(&mut episodes, &mut scene, &out, Message::Assignment(a.clone())) {
+                if !follow(&mut episodes, &mut scene, &out, a.episode) {
                     continue;
                 }
                 match scene.on_assignment(&a) {
@@ -218,7 +218,7 @@ async fn serve(
             }
             Some(m) = maps.next() => {
                 let Some(m) = ros_node::sample(m, "payoff map") else { continue };
-                if !follow(&mut episodes, &mut scene, &out, Message::PayoffMap(m.clone())) {
+                if !follow(&mut episodes, &mut scene, &out, m.episode) {
                     continue;
                 }
                 match scene.on_payoff_map(&m) {
@@ -229,7 +229,7 @@ async fn serve(
             }
             Some(r) = results.next() => {
                 let Some(r) = ros_node::sample(r, "result") else { continue };
-                let current = follow(&mut episodes, &mut scene, &out, Message::Result(r));
+                let current = follow(&mut episodes, &mut scene, &out, r.episode);
                 if current && episodes.is_last() {
                     tracing::info!("episode result received at tick {:?}", scene.tick());
                     break;

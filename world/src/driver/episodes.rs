@@ -47,7 +47,13 @@ impl Episodes {
     }
 
     pub fn admit(&self, m: &Message) -> Admit {
-        match m.episode() {
+        self.admit_episode(m.episode())
+    }
+
+    /// [`admit`](Self::admit) for a message's episode alone (`None`: a hello), for a reader
+    /// that holds the typed message rather than a [`Message`].
+    pub fn admit_episode(&self, episode: Option<u32>) -> Admit {
+        match episode {
             None => Admit::Current,
             Some(e) if e == self.current => Admit::Current,
             Some(e) if e > self.current && e < self.plan.len() => Admit::Next(e),
