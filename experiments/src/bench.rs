@@ -9,12 +9,13 @@
 use crate::episode::{
     run_episode_observed, run_episode_profiled, EpisodeError, Profile, RoundRecorder,
 };
-use crate::paper::{run_paper, PaperPlan};
+use crate::paper::run_paper;
 use organizer::payoff::{payoff_map, MapLabel, PayoffSource};
 use organizer::round::{plan_round, RoundInput};
 use organizer::sofm::Sofm;
 use pursuer::qlearning::QTable;
 use std::time::{Duration, Instant};
+use world::plan::RunPlan;
 use world::seeding::{agent_rng, Role};
 use world::{Case, Grid, Scenario};
 
@@ -31,16 +32,15 @@ pub fn run(scenario: &Scenario, runs: u64) -> Result<(), EpisodeError> {
 
 fn full_experiment(scenario: &Scenario, runs: u64) -> Result<(), EpisodeError> {
     let threads = rayon::current_num_threads();
-    let plan = PaperPlan {
-        scenario: scenario.clone(),
-        cases: Case::ALL.to_vec(),
-        runs,
+    let base = Scenario {
         seed: 1,
+        ..scenario.clone()
     };
+    let plan = RunPlan::new(base, Case::ALL.to_vec(), runs).expect("at least one episode");
     let started = Instant::now();
     let report = run_paper(&plan, &|| {})?;
     let secs = started.elapsed().as_secs_f64();
-    let episodes = plan.cases.len() as f64 * runs as f64;
+    let episodes = f64::from(plan.len());
     let iterations: f64 = report
         .cases
         .iter()
@@ -49,7 +49,7 @@ fn full_experiment(scenario: &Scenario, runs: u64) -> Result<(), EpisodeError> {
     println!(
         "full experiment: {} cases x {runs} episodes on {threads} threads: {secs:.2} s \
          ({:.1} ms/episode, {:.0} iterations/s; target <= 10 s for 500 episodes)",
-        plan.cases.len(),
+        plan.cases().len(),
         secs * 1e3 / episodes,
         iterations / secs
     );

@@ -3,13 +3,14 @@
 
 use clap::{Args, Parser, Subcommand};
 use experiments::grouping::{self, GroupingError};
-use experiments::paper::{format_table, run_paper, PaperPlan};
+use experiments::paper::{format_table, run_paper};
 use experiments::sweep::{self, Grid, SweepPlan};
 use experiments::{bench, plots, run_episode};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use world::plan::RunPlan;
 use world::{Case, EvaderPolicy, Scenario};
 
 #[derive(Parser)]
@@ -310,13 +311,13 @@ fn run(command: Command) -> Result<(), ExitCode> {
             if let Some(dir) = &plot_dir {
                 prepare_output(&dir.join("capture_time_vs_paper.png"))?;
             }
-            let plan = PaperPlan {
-                scenario,
-                cases: cases.unwrap_or_else(|| Case::ALL.to_vec()),
+            let plan = RunPlan::new(
+                Scenario { seed, ..scenario },
+                cases.unwrap_or_else(|| Case::ALL.to_vec()),
                 runs,
-                seed,
-            };
-            let total = plan.cases.len() as u64 * runs;
+            )
+            .ok_or_else(|| usage_error("--runs times the cases is more than 2^32 episodes"))?;
+            let total = u64::from(plan.len());
             let bar = progress_bar(total);
             let started = std::time::Instant::now();
             let report = run_paper(&plan, &|| bar.inc(1)).map_err(|e| {

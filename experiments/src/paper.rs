@@ -5,8 +5,8 @@ use crate::paired::{attach_vs_agrmf, PairedDiff};
 use crate::stats::{summarize, Summary};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use world::plan::{episode_scenario, RunPlan};
-use world::{Case, EpisodeResult, Scenario, WorldMachine};
+use world::plan::RunPlan;
+use world::{Case, EpisodeResult, WorldMachine};
 
 /// One episode as the JSON's `episodes_detail` lists it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -53,40 +53,9 @@ pub struct PaperReport {
     pub cases: Vec<CaseReport>,
 }
 
-/// What to run.
-#[derive(Debug, Clone)]
-pub struct PaperPlan {
-    pub scenario: Scenario,
-    pub cases: Vec<Case>,
-    pub runs: u64,
-    pub seed: u64,
-}
-
-impl PaperPlan {
-    /// The plan of a node system's run of several episodes (`--episodes`, `--cases`).
-    pub fn of_run(run: &RunPlan) -> Self {
-        Self {
-            scenario: run.base().clone(),
-            cases: run.cases().to_vec(),
-            runs: run.per_case(),
-            seed: run.base().seed,
-        }
-    }
-
-    /// Episode `i` of every case uses seed `seed + i`: the cases meet the same start states
-    /// (the node system's episodes are numbered the same way, `world::plan`).
-    pub fn scenario_for(&self, case: Case, i: u64) -> Scenario {
-        let base = Scenario {
-            seed: self.seed,
-            ..self.scenario.clone()
-        };
-        episode_scenario(&base, case, i)
-    }
-}
-
 /// Runs the plan on the current rayon pool; `progress` is called once per finished episode.
 pub fn run_paper(
-    plan: &PaperPlan,
+    plan: &RunPlan,
     progress: &(dyn Fn() + Sync),
 ) -> Result<PaperReport, EpisodeError> {
     Ok(run_plans(std::slice::from_ref(plan), progress)?
@@ -98,21 +67,17 @@ pub fn run_paper(
 /// current rayon pool, so a short point never leaves a core idle while a long one finishes.
 /// Results come back in job order whatever the scheduling, so the reports are deterministic.
 pub fn run_plans(
-    plans: &[PaperPlan],
+    plans: &[RunPlan],
     progress: &(dyn Fn() + Sync),
 ) -> Result<Vec<PaperReport>, EpisodeError> {
-    let jobs: Vec<(&PaperPlan, Case, u64)> = plans
+    let jobs: Vec<(&RunPlan, u32)> = plans
         .iter()
-        .flat_map(|p| {
-            p.cases
-                .iter()
-                .flat_map(move |&c| (0..p.runs).map(move |i| (p, c, i)))
-        })
+        .flat_map(|p| (0..p.len()).map(move |k| (p, k)))
         .collect();
     let results: Vec<Result<EpisodeRun, EpisodeError>> = jobs
         .par_iter()
-        .map(|&(plan, case, i)| {
-            let r = run_episode(&plan.scenario_for(case, i), None);
+        .map(|&(plan, k)| {
+            let r = run_episode(&plan.scenario(k), None);
             progress();
             r
         })
@@ -122,27 +87,27 @@ pub fn run_plans(
     for plan in plans {
         let episodes: Vec<EpisodeRun> = results
             .by_ref()
-            .take(plan.cases.len() * plan.runs as usize)
+            .take(plan.len() as usize)
             .collect::<Result<_, _>>()?;
         reports.push(paper_report(plan, &episodes));
     }
     Ok(reports)
 }
 
-/// The report of a plan's episodes, case by case in the plan's order (`runs` each).
-fn paper_report(plan: &PaperPlan, episodes: &[EpisodeRun]) -> PaperReport {
+/// The report of a plan's episodes, case by case in the plan's order.
+fn paper_report(plan: &RunPlan, episodes: &[EpisodeRun]) -> PaperReport {
     let mut cases: Vec<CaseReport> = plan
-        .cases
+        .cases()
         .iter()
-        .zip(episodes.chunks(plan.runs.max(1) as usize))
+        .zip(episodes.chunks(plan.per_case() as usize))
         .map(|(&case, runs)| case_report(case, runs))
         .collect();
     attach_vs_agrmf(&mut cases);
     let config = serde_json::json!({
-        "runs": plan.runs,
-        "seed": plan.seed,
-        "cases": plan.cases.iter().map(|c| c.name()).collect::<Vec<_>>(),
-        "scenario": plan.scenario,
+        "runs": plan.per_case(),
+        "seed": plan.base().seed,
+        "cases": plan.cases().iter().map(|c| c.name()).collect::<Vec<_>>(),
+        "scenario": plan.base(),
     });
     PaperReport { config, cases }
 }
@@ -151,16 +116,12 @@ fn paper_report(plan: &PaperPlan, episodes: &[EpisodeRun]) -> PaperReport {
 /// (`--episodes`) — from their results in plan order: the same summary as [`run_paper`]'s,
 /// with the lower bound recomputed from each start state. The reward curve stays empty:
 /// the world does not see the organizer's outcomes (a recorded bag holds them).
-pub fn report_of_results(plan: &PaperPlan, results: Vec<EpisodeResult>) -> PaperReport {
-    let scenarios = plan
-        .cases
-        .iter()
-        .flat_map(|&c| (0..plan.runs).map(move |i| (c, i)));
-    let episodes: Vec<EpisodeRun> = scenarios
+pub fn report_of_results(plan: &RunPlan, results: Vec<EpisodeResult>) -> PaperReport {
+    let episodes: Vec<EpisodeRun> = (0..plan.len())
         .zip(results)
-        .map(|((case, i), result)| EpisodeRun {
+        .map(|(k, result)| EpisodeRun {
             result,
-            lower_bound: crate::bound::lower_bound(&WorldMachine::new(&plan.scenario_for(case, i))),
+            lower_bound: crate::bound::lower_bound(&WorldMachine::new(&plan.scenario(k))),
             reward_curve: Vec::new(),
         })
         .collect();

@@ -9,12 +9,13 @@
 
 use crate::episode::EpisodeError;
 use crate::paired::PairedDiff;
-use crate::paper::{format_paired, run_plans, CaseReport, PaperPlan};
+use crate::paper::{format_paired, run_plans, CaseReport};
 use serde::de::{Deserializer, MapAccess, Visitor};
 use serde::ser::{SerializeMap, Serializer};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::path::{Path, PathBuf};
+use world::plan::RunPlan;
 use world::{Case, Scenario};
 
 /// Overrides in the order the grid file wrote them: the order of the factorial expansion and of
@@ -341,14 +342,15 @@ pub fn run_sweep(
     plan: &SweepPlan,
     progress: &(dyn Fn() + Sync),
 ) -> Result<SweepReport, EpisodeError> {
-    let plans: Vec<PaperPlan> = plan
+    let plans: Vec<RunPlan> = plan
         .points
         .iter()
-        .map(|p| PaperPlan {
-            scenario: p.scenario.clone(),
-            cases: plan.cases.clone(),
-            runs: plan.runs,
-            seed: plan.seed,
+        .map(|p| {
+            let base = Scenario {
+                seed: plan.seed,
+                ..p.scenario.clone()
+            };
+            RunPlan::new(base, plan.cases.clone(), plan.runs).expect("a sweep has episodes")
         })
         .collect();
     let reports = run_plans(&plans, progress)?;

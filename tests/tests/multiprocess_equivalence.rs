@@ -223,15 +223,15 @@ fn small_scenario_composed_is_identical_over_a_lossy_network() {
 /// in-process one: every seed's iterations, flexibility degrees, bound and trajectory hash.
 #[test]
 fn a_run_of_episodes_over_dds_is_the_in_process_experiment() {
-    use experiments::paper::{run_paper, PaperPlan};
+    use experiments::paper::run_paper;
+    use world::plan::RunPlan;
     let path = repo_root().join("scenarios/small.toml");
     let scenario = Scenario::load(&path).expect("shipped scenario");
-    let plan = PaperPlan {
-        scenario: scenario.clone(),
-        cases: vec![Case::Agrmf, Case::SofmAgrmf],
-        runs: 3,
+    let base = Scenario {
         seed: 2,
+        ..scenario.clone()
     };
+    let plan = RunPlan::new(base, vec![Case::Agrmf, Case::SofmAgrmf], 3).expect("6 episodes");
     let want = run_paper(&plan, &|| {}).expect("in-process experiment");
 
     let dir = Scratch::new("episodes");

@@ -4,7 +4,6 @@
 
 use clap::Parser;
 use evader::EvaderDriver;
-use experiments::paper::PaperPlan;
 use organizer::{OrganizerConfig, OrganizerDriver};
 use pursuer::PursuerDriver;
 use pursuit_nodes::params;
@@ -267,7 +266,7 @@ fn write_result(settings: &Settings, plan: &RunPlan, reports: Vec<Report>) -> Re
     } else {
         let timing: Vec<Timing> = reports.iter().map(|r| r.timing.clone()).collect();
         let results = reports.into_iter().map(|r| r.result).collect();
-        let paper = experiments::paper::report_of_results(&PaperPlan::of_run(plan), results);
+        let paper = experiments::paper::report_of_results(plan, results);
         serde_json::to_value(&paper).map(|mut v| {
             v["timing"] = serde_json::json!(timing);
             v
