@@ -15,6 +15,15 @@
 #   netns.sh list                     the namespaces this script made
 #   netns.sh prune                    delete those whose creating process has exited
 #
+# Several hosts on one machine (as a library only): pursuit_hosts_create N makes N "host"
+# namespaces, each with loopback and one Ethernet link (eth0, 10.77.0.<i>/24, multicast routed
+# to it) into a switch: a bridge in a namespace of its own. DDS discovers across them by
+# multicast as across real hosts on one subnet. Their names are in PURSUIT_HOSTS (host i at
+# index i-1), the switch's in PURSUIT_HOSTS_SWITCH; all are deleted with the others.
+# pursuit_hosts_drop P makes every host drop each datagram arriving on its link with
+# probability P (iptables; this kernel has no netem), loss on the links only: traffic inside a
+# host stays lossless.
+#
 # As a library (`source launch_scripts/netns.sh`): the same as functions pursuit_netns_run,
 # pursuit_netns_create, pursuit_netns_exec, pursuit_netns_delete, pursuit_netns_list,
 # pursuit_netns_prune. pursuit_netns_create sets PURSUIT_NETNS_NAME and registers the namespace
@@ -61,6 +70,64 @@ pursuit_netns_create() {
   _pursuit_netns_arm_trap
   # shellcheck disable=SC2034 # read by the caller
   PURSUIT_NETNS_NAME="$name"
+}
+
+# Usage: pursuit_hosts_create N   (N >= 1; see the header)
+pursuit_hosts_create() {
+  local n="$1" i host
+  [[ "$n" =~ ^[1-9][0-9]?$ ]] || {
+    _pursuit_netns_log "pursuit_hosts_create: N must be 1..99, not $n"
+    return 2
+  }
+  pursuit_netns_create || return 1
+  PURSUIT_HOSTS_SWITCH="$PURSUIT_NETNS_NAME"
+  ip -n "$PURSUIT_HOSTS_SWITCH" link add br0 type bridge &&
+    ip -n "$PURSUIT_HOSTS_SWITCH" link set br0 up || {
+    _pursuit_netns_log "cannot make the switch's bridge in $PURSUIT_HOSTS_SWITCH"
+    return 1
+  }
+  PURSUIT_HOSTS=()
+  for ((i = 1; i <= n; i++)); do
+    pursuit_netns_create || return 1
+    host="$PURSUIT_NETNS_NAME"
+    if ! {
+      ip -n "$host" link add eth0 type veth peer name "port$i" netns "$PURSUIT_HOSTS_SWITCH" &&
+        ip -n "$PURSUIT_HOSTS_SWITCH" link set "port$i" master br0 &&
+        ip -n "$PURSUIT_HOSTS_SWITCH" link set "port$i" up &&
+        ip -n "$host" addr add "10.77.0.$i/24" dev eth0 &&
+        ip -n "$host" link set eth0 multicast on &&
+        ip -n "$host" link set eth0 up &&
+        # Multicast leaves by the link (the default made by pursuit_netns_create keeps it on lo).
+        ip -n "$host" route replace 224.0.0.0/4 dev eth0
+    }; then
+      _pursuit_netns_log "cannot connect host $i ($host) to the switch"
+      return 1
+    fi
+    PURSUIT_HOSTS+=("$host")
+  done
+  _pursuit_netns_log "hosts ${PURSUIT_HOSTS[*]} on one switch ($PURSUIT_HOSTS_SWITCH), 10.77.0.1-$n"
+}
+
+# Usage: pursuit_hosts_drop P   (0 <= P < 1; after pursuit_hosts_create)
+pursuit_hosts_drop() {
+  local p="$1" host
+  for host in "${PURSUIT_HOSTS[@]}"; do
+    ip netns exec "$host" iptables -A INPUT -i eth0 -m statistic --mode random \
+      --probability "$p" -j DROP || {
+      _pursuit_netns_log "iptables refused the drop rule in $host"
+      return 1
+    }
+  done
+}
+
+# Datagrams each host received on its link: "host_i=N ..." (after pursuit_hosts_create).
+pursuit_hosts_rx() {
+  local i=0 host
+  for host in "${PURSUIT_HOSTS[@]}"; do
+    i=$((i + 1))
+    printf 'host_%s=%s ' "$i" "$(ip netns exec "$host" cat /sys/class/net/eth0/statistics/rx_packets)"
+  done
+  printf '\n'
 }
 
 # Runs a command inside a namespace. Usage: pursuit_netns_exec NAME CMD [ARGS...]

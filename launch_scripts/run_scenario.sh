@@ -36,6 +36,12 @@
 #                        serving the last picture to viewers; the script waits for it
 #   --netns              run every process in a private network namespace (root only), so no
 #                        DDS traffic leaves this machine; the namespace is deleted at the end
+#   --hosts N            like --netns, but over N "hosts": namespaces joined by Ethernet links
+#                        (veth) to one switch (a bridge), discovery by multicast across them:
+#                        2 = world and organizer | the agents; 3 = world and organizer |
+#                        the pursuers | the evaders (recorder and visualizer beside the world)
+#   --link-loss P        with --hosts: each host drops every datagram arriving on its link with
+#                        probability P (iptables); the episode is the same, only slower
 #   --debug              use the debug build instead of the release build
 #   -h, --help           this text
 #
@@ -55,10 +61,10 @@ die() {
 }
 
 SCENARIO="" CASE="" SEED="" EPISODES="" CASES="" TICK_PERIOD="" LINGER=2 RESULT="" TRACE="" DEADLINE="" JOIN="" LOG_DIR="" NETNS=0 PROFILE=release
-LAYOUT=process VIZ=0 VIZ_LINGER="" RECORD=""
+LAYOUT=process VIZ=0 VIZ_LINGER="" RECORD="" HOSTS=1 LINK_LOSS=""
 while (($#)); do
   case "$1" in
-  --scenario | --case | --seed | --episodes | --cases | --tick-period-ms | --linger-s | --result | --trace | --deadline-ms | --join-timeout-s | --log-dir | --layout | --viz-linger | --record)
+  --scenario | --case | --seed | --episodes | --cases | --tick-period-ms | --linger-s | --result | --trace | --deadline-ms | --join-timeout-s | --log-dir | --layout | --viz-linger | --record | --hosts | --link-loss)
     (($# >= 2)) || die "$1 needs a value"
     case "$1" in
     --scenario) SCENARIO="$2" ;;
@@ -76,6 +82,8 @@ while (($#)); do
     --layout) LAYOUT="$2" ;;
     --viz-linger) VIZ=1 && VIZ_LINGER="$2" ;;
     --record) RECORD="$2" ;;
+    --hosts) HOSTS="$2" && NETNS=1 ;;
+    --link-loss) LINK_LOSS="$2" ;;
     esac
     shift 2
     ;;
@@ -92,6 +100,12 @@ done
 [[ -z "$TICK_PERIOD" || "$TICK_PERIOD" =~ ^[0-9]+$ ]] || die "--tick-period-ms must be a non-negative integer"
 [[ "$LINGER" =~ ^[0-9]+(\.[0-9]+)?$ ]] || die "--linger-s must be a non-negative number"
 [[ "$LAYOUT" =~ ^(process|composed|all-in-one)$ ]] || die "--layout must be process, composed or all-in-one"
+[[ "$HOSTS" =~ ^[1-3]$ ]] || die "--hosts must be 1, 2 or 3"
+[[ "$HOSTS" == 1 || "$LAYOUT" != all-in-one ]] || die "--layout all-in-one is one process: it cannot span --hosts $HOSTS"
+if [[ -n "$LINK_LOSS" ]]; then
+  [[ "$LINK_LOSS" =~ ^0?\.[0-9]+$|^0$ ]] || die "--link-loss must be a probability in [0, 1)"
+  ((HOSTS > 1)) || die "--link-loss needs --hosts 2 or 3 (it drops on the links between hosts)"
+fi
 [[ -z "$VIZ_LINGER" || "$VIZ_LINGER" =~ ^[0-9]+(\.[0-9]+)?$ ]] || die "--viz-linger must be a number of seconds"
 ((VIZ)) && BINS+=(visualizer)
 if [[ -n "$RECORD" ]]; then
@@ -178,32 +192,50 @@ trap cleanup EXIT
 trap 'exit 130' INT
 trap 'exit 143' TERM
 
-PREFIX=()
+# HOST_NS[i]: the namespace of host i (0: the world's); empty without --netns.
+HOST_NS=()
 if ((NETNS)); then
   if [[ -f "$REPO/launch_scripts/netns.sh" ]]; then
     # shellcheck source=netns.sh
     source "$REPO/launch_scripts/netns.sh"
-    # Keeps our EXIT trap and deletes the namespace after it.
-    pursuit_netns_create || die "cannot create a network namespace"
-    NS="$PURSUIT_NETNS_NAME"
+    # Keeps our EXIT trap and deletes the namespaces after it.
+    if ((HOSTS > 1)); then
+      pursuit_hosts_create "$HOSTS" || die "cannot create $HOSTS hosts"
+      [[ -z "$LINK_LOSS" ]] || pursuit_hosts_drop "$LINK_LOSS" || die "cannot drop on the links (iptables)"
+      HOST_NS=("${PURSUIT_HOSTS[@]}")
+    else
+      pursuit_netns_create || die "cannot create a network namespace"
+      HOST_NS=("$PURSUIT_NETNS_NAME")
+    fi
   else
+    ((HOSTS == 1)) || die "--hosts needs launch_scripts/netns.sh"
     NS="pursuit-run-$$"
     ip netns add "$NS" || die "cannot create network namespace $NS"
     trap 'cleanup; ip netns del "$NS" 2>/dev/null' EXIT
     ip netns exec "$NS" ip link set lo up &&
       ip netns exec "$NS" ip link set lo multicast on &&
       ip netns exec "$NS" ip route add 224.0.0.0/4 dev lo || die "cannot configure $NS"
+    HOST_NS=("$NS")
   fi
-  PREFIX=(ip netns exec "$NS")
-  printf 'run_scenario.sh: network namespace %s\n' "$NS" >&2
+  printf 'run_scenario.sh: network namespace(s) %s\n' "${HOST_NS[*]}" >&2
 elif [[ "${ROS_LOCALHOST_ONLY:-}" != 1 && "${ROS_AUTOMATIC_DISCOVERY_RANGE:-}" != LOCALHOST ]]; then
   printf 'run_scenario.sh: warning: DDS traffic may leave this machine; use --netns, or set ROS_LOCALHOST_ONLY=1\n' >&2
 fi
 
-start() { # start NAME CMD...: runs CMD in the background, its stderr and stdout in NAME.log
-  local name="$1"
+on_host() { # on_host H CMD...: runs CMD on host H (0: the world's, 1: the pursuers', 2: the evaders')
+  local h="$1"
   shift
-  "${PREFIX[@]}" "$@" >"$LOG_DIR/$name.log" 2>&1 &
+  ((h < HOSTS)) || h=$((HOSTS - 1))
+  if ((${#HOST_NS[@]})); then
+    ip netns exec "${HOST_NS[$h]}" "$@"
+  else
+    "$@"
+  fi
+}
+start() { # start H NAME CMD...: runs CMD on host H in the background, its output in NAME.log
+  local host="$1" name="$2"
+  shift 2
+  on_host "$host" "$@" >"$LOG_DIR/$name.log" 2>&1 &
   CHILDREN+=("$!")
 }
 
@@ -214,7 +246,7 @@ if [[ -n "$RECORD" ]]; then
   # starts (a participant that discovers the others late would miss what they sent before).
   REC_ARGS=(--output "$RECORD" --ready-file "$LOG_DIR/recorder.ready" --matched-file "$LOG_DIR/recorder.matched")
   ((VIZ)) && REC_ARGS+=(--viz)
-  start recorder "$BIN_DIR/recorder" "${COMMON[@]}" "${REC_ARGS[@]}"
+  start 0 recorder "$BIN_DIR/recorder" "${COMMON[@]}" "${REC_ARGS[@]}"
   RECORDER_PID="${CHILDREN[-1]}"
   for ((i = 0; i < 300; i++)); do
     [[ -f "$LOG_DIR/recorder.ready" ]] && break
@@ -228,29 +260,31 @@ fi
 if ((VIZ)); then
   VIZ_ARGS=()
   [[ -n "$VIZ_LINGER" ]] && VIZ_ARGS+=(--linger-s "$VIZ_LINGER")
-  start visualizer "$BIN_DIR/visualizer" "${COMMON[@]}" "${VIZ_ARGS[@]}"
+  start 0 visualizer "$BIN_DIR/visualizer" "${COMMON[@]}" "${VIZ_ARGS[@]}"
   VIZ_PID="${CHILDREN[-1]}"
 fi
 # The world's log is also followed on stderr (its progress lines).
-"${PREFIX[@]}" "$BIN_DIR/world" "${COMMON[@]}" "${WORLD_ARGS[@]}" 2> >(tee "$LOG_DIR/world.log" >&2) &
+on_host 0 "$BIN_DIR/world" "${COMMON[@]}" "${WORLD_ARGS[@]}" 2> >(tee "$LOG_DIR/world.log" >&2) &
 WORLD_PID=$!
 CHILDREN+=("$WORLD_PID")
 case "$LAYOUT" in
 process)
-  start organizer "$BIN_DIR/organizer" "${COMMON[@]}"
-  for ((i = 0; i < PURSUERS; i++)); do start "pursuer_$i" "$BIN_DIR/pursuer" --id "$i" "${COMMON[@]}"; done
-  for ((i = 0; i < EVADERS; i++)); do start "evader_$i" "$BIN_DIR/evader" --id "$i" "${COMMON[@]}"; done
+  start 0 organizer "$BIN_DIR/organizer" "${COMMON[@]}"
+  for ((i = 0; i < PURSUERS; i++)); do start 1 "pursuer_$i" "$BIN_DIR/pursuer" --id "$i" "${COMMON[@]}"; done
+  for ((i = 0; i < EVADERS; i++)); do start 2 "evader_$i" "$BIN_DIR/evader" --id "$i" "${COMMON[@]}"; done
   ;;
 composed)
-  start organizer "$BIN_DIR/organizer" "${COMMON[@]}"
-  ((PURSUERS > 0)) && start pursuers "$BIN_DIR/pursuer" --ids "0-$((PURSUERS - 1))" "${COMMON[@]}"
-  ((EVADERS > 0)) && start evaders "$BIN_DIR/evader" --ids "0-$((EVADERS - 1))" "${COMMON[@]}"
+  start 0 organizer "$BIN_DIR/organizer" "${COMMON[@]}"
+  ((PURSUERS > 0)) && start 1 pursuers "$BIN_DIR/pursuer" --ids "0-$((PURSUERS - 1))" "${COMMON[@]}"
+  ((EVADERS > 0)) && start 2 evaders "$BIN_DIR/evader" --ids "0-$((EVADERS - 1))" "${COMMON[@]}"
   ;;
 all-in-one) ;; # the world's process hosts them all
 esac
 
 wait "$WORLD_PID"
 STATUS=$?
+# What crossed the links: every host must have received (discovery at least) from the others.
+((HOSTS > 1)) && printf 'run_scenario.sh: datagrams received on each host'"'"'s link: %s\n' "$(pursuit_hosts_rx)" >&2
 if [[ -n "$RECORDER_PID" ]]; then
   # It stops by itself a moment after the result; a failed run has none, so it is told to
   # stop (SIGINT finishes the bag too).

@@ -18,6 +18,10 @@ enum Network {
     Clean,
     /// A private namespace that drops each incoming datagram with this probability.
     Lossy(f64),
+    /// Three hosts (network namespaces on one switch: world and organizer, pursuers,
+    /// evaders; run_scenario.sh --hosts 3), each link dropping every arriving datagram with
+    /// this probability.
+    Hosts(f64),
 }
 
 fn compare(scenario_file: &str, case: Case, seed: u64, limit: Duration) {
@@ -74,6 +78,14 @@ fn compare_on(
             eprintln!("{dropped} datagrams dropped at {p}");
             ran
         }
+        Network::Hosts(p) => {
+            let p = p.to_string();
+            args.extend(["--hosts", "3", "--link-loss", &p]);
+            args.extend(["--deadline-ms", "10000", "--join-timeout-s", "120"]);
+            let ran = run_scenario(&args, limit);
+            assert_crossed_every_link(&ran.2);
+            ran
+        }
     };
     assert!(
         status.success(),
@@ -101,6 +113,49 @@ fn compare_on(
     for (i, (x, y)) in a.iter().zip(&b).enumerate() {
         assert_eq!(x, y, "trace line {i} differs");
     }
+}
+
+/// run_scenario.sh's count of what each host received on its link: none may be 0 (every host
+/// hears the others' discovery and data, so the episode really ran across the switch).
+fn assert_crossed_every_link(stderr: &str) {
+    let line = stderr
+        .lines()
+        .find(|l| l.contains("datagrams received on each host's link"))
+        .unwrap_or_else(|| panic!("no link counters in run_scenario.sh's output:\n{stderr}"));
+    let counts: Vec<u64> = line
+        .split_whitespace()
+        .filter_map(|w| w.strip_prefix("host_"))
+        .map(|w| w.split_once('=').and_then(|(_, n)| n.parse().ok()).unwrap_or(0))
+        .collect();
+    assert_eq!(counts.len(), 3, "{line}");
+    assert!(counts.iter().all(|&n| n > 0), "a host received nothing: {line}");
+}
+
+/// The paper's episode over three hosts (network namespaces joined by Ethernet links to a
+/// bridge, discovery by multicast across them) is the in-process one.
+#[test]
+fn the_paper_episode_over_three_hosts_is_identical() {
+    compare_on(
+        "scenarios/paper.toml",
+        Case::SofmAgrmf,
+        1,
+        Duration::from_secs(240),
+        Network::Hosts(0.0),
+        "process",
+    );
+}
+
+/// ... also when every link loses 1% of the datagrams (discovery included).
+#[test]
+fn three_hosts_on_lossy_links_give_the_same_episode() {
+    compare_on(
+        "scenarios/small.toml",
+        Case::SofmAgrmf,
+        3,
+        Duration::from_secs(240),
+        Network::Hosts(0.01),
+        "process",
+    );
 }
 
 #[test]
