@@ -99,3 +99,33 @@ fn node_binaries_refuse_bad_input_in_one_line() {
         );
     }
 }
+
+/// The launcher's own options: refused before anything is built or started, exit 2, one line.
+#[test]
+fn the_launcher_refuses_bad_options_in_one_line() {
+    let cases: &[(&[&str], &str)] = &[
+        (&["--hosts", "4"], "--hosts must be 1, 2 or 3"),
+        (&["--link-loss", "0.1"], "--link-loss needs --hosts"),
+        (&["--hosts", "3", "--link-loss", "2"], "--link-loss must be"),
+        (
+            &["--hosts", "2", "--layout", "all-in-one"],
+            "cannot span --hosts 2",
+        ),
+        (&["--layout", "pods"], "--layout must be"),
+        (&["--episodes", "0"], "--episodes must be"),
+        (&["--bogus"], "unknown option --bogus"),
+    ];
+    let script = system_tests::repo_root().join("launch_scripts/run_scenario.sh");
+    for (args, needle) in cases {
+        let out = std::process::Command::new("bash")
+            .arg(&script)
+            .args(*args)
+            .stdin(std::process::Stdio::null())
+            .output()
+            .expect("run run_scenario.sh");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: `{needle}` not in {err}");
+    }
+}

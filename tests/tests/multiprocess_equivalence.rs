@@ -125,10 +125,17 @@ fn assert_crossed_every_link(stderr: &str) {
     let counts: Vec<u64> = line
         .split_whitespace()
         .filter_map(|w| w.strip_prefix("host_"))
-        .map(|w| w.split_once('=').and_then(|(_, n)| n.parse().ok()).unwrap_or(0))
+        .map(|w| {
+            w.split_once('=')
+                .and_then(|(_, n)| n.parse().ok())
+                .unwrap_or(0)
+        })
         .collect();
     assert_eq!(counts.len(), 3, "{line}");
-    assert!(counts.iter().all(|&n| n > 0), "a host received nothing: {line}");
+    assert!(
+        counts.iter().all(|&n| n > 0),
+        "a host received nothing: {line}"
+    );
 }
 
 /// The paper's episode over three hosts (network namespaces joined by Ethernet links to a
