@@ -232,10 +232,22 @@ on_host() { # on_host H CMD...: runs CMD on host H (0: the world's, 1: the pursu
     "$@"
   fi
 }
+# supervised NAME CMD...: runs CMD, and again (twice at most) when it ends with status 75: a
+# node whose start stalled gives up with it (ros_node::startup), and a new start goes through.
+supervised() {
+  local name="$1" attempt rc
+  shift
+  for attempt in 1 2 3; do
+    "$@"
+    rc=$?
+    ((rc == 75 && attempt < 3)) || return "$rc"
+    printf 'run_scenario.sh: %s stalled at start-up; starting it again\n' "$name" >&2
+  done
+}
 start() { # start H NAME CMD...: runs CMD on host H in the background, its output in NAME.log
   local host="$1" name="$2"
   shift 2
-  on_host "$host" "$@" >"$LOG_DIR/$name.log" 2>&1 &
+  supervised "$name" on_host "$host" "$@" >"$LOG_DIR/$name.log" 2>&1 &
   CHILDREN+=("$!")
 }
 
@@ -264,7 +276,7 @@ if ((VIZ)); then
   VIZ_PID="${CHILDREN[-1]}"
 fi
 # The world's log is also followed on stderr (its progress lines).
-on_host 0 "$BIN_DIR/world" "${COMMON[@]}" "${WORLD_ARGS[@]}" 2> >(tee "$LOG_DIR/world.log" >&2) &
+supervised world on_host 0 "$BIN_DIR/world" "${COMMON[@]}" "${WORLD_ARGS[@]}" 2> >(tee "$LOG_DIR/world.log" >&2) &
 WORLD_PID=$!
 CHILDREN+=("$WORLD_PID")
 case "$LAYOUT" in
@@ -283,6 +295,8 @@ esac
 
 wait "$WORLD_PID"
 STATUS=$?
+RESTARTED="$(grep -l 'stalled at start-up; starting it again' "$LOG_DIR"/*.log 2>/dev/null | xargs -r -n1 basename | sed 's/\.log$//' | tr '\n' ' ')"
+[[ -z "$RESTARTED" ]] || printf 'run_scenario.sh: started again after a stalled start: %s\n' "$RESTARTED" >&2
 # What crossed the links: every host must have received (discovery at least) from the others.
 ((HOSTS > 1)) && printf 'run_scenario.sh: datagrams received on each host'"'"'s link: %s\n' "$(pursuit_hosts_rx)" >&2
 if [[ -n "$RECORDER_PID" ]]; then

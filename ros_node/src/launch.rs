@@ -8,6 +8,7 @@ use crate::logging::{self, LogConfig, RosoutSink};
 use crate::node::{NodeError, NodeSpec, RosNode};
 use crate::params::{Overrides, ParamTable};
 use crate::ros_args::{NodeArgs, RosArgs};
+use crate::startup::{self, Stage, StartupWatch, PER_NODE, STARTUP_DEADLINE};
 use ros2_client::ParameterValue;
 
 /// The gap between the nodes of one process as they are made, and between their endpoints as
@@ -21,6 +22,7 @@ pub struct Launch {
     pub dds: DdsEnv,
     log: LogConfig,
     rosout: RosoutSink,
+    startup: StartupWatch,
 }
 
 /// `/ns/name` for a namespace and a base name.
@@ -33,6 +35,7 @@ impl Launch {
     /// name is `default_name`.
     pub fn new(default_name: &str, ros: RosArgs) -> Result<Self, Exit> {
         let node_args = ros.for_node(default_name);
+        let startup = StartupWatch::arm(&node_args.node_name, STARTUP_DEADLINE);
         let names = [default_name, node_args.node_name.as_str()];
         let log = LogConfig::new(&ros, &names, std::env::var("RUST_LOG").ok().as_deref());
         let rosout = logging::init(&log, &node_args.node_name);
@@ -53,16 +56,28 @@ impl Launch {
             dds,
             log,
             rosout,
+            startup,
         })
+    }
+
+    /// The DDS participant every node of the process lives on (the start-up watch sees it
+    /// being made).
+    fn participant(&self) -> Result<ros2_client::Context, Exit> {
+        self.startup.stage(Stage::Participant);
+        startup::injected_stall(&self.node_args.node_name);
+        let context = crate::node::participant(&self.dds).map_err(node_exit)?;
+        self.startup.stage(Stage::Nodes);
+        Ok(context)
     }
 
     /// Creates the node with `params` declared, attaches /rosout and starts the spinner. Must
     /// run inside the tokio runtime.
     pub fn start_node(&self, params: &ParamTable) -> Result<RosNode, Exit> {
         self.report_unused(params);
-        let context = crate::node::participant(&self.dds).map_err(node_exit)?;
+        let context = self.participant()?;
         let node = self.start_on(&context, &self.node_args, params)?;
         self.rosout.attach(node.rosout_writer(), node.logger_name());
+        self.startup.up();
         Ok(node)
     }
 
@@ -81,7 +96,9 @@ impl Launch {
         if let Some((_, params)) = nodes.first() {
             self.report_unused(params);
         }
-        let context = crate::node::participant(&self.dds).map_err(node_exit)?;
+        self.startup
+            .allow(PER_NODE * nodes.len().saturating_sub(1) as u32);
+        let context = self.participant()?;
         let mut out = Vec::with_capacity(nodes.len());
         for (i, (name, params)) in nodes.iter().enumerate() {
             if i > 0 {
@@ -94,6 +111,7 @@ impl Launch {
             self.rosout
                 .attach(first.rosout_writer(), first.logger_name());
         }
+        self.startup.up();
         Ok(out)
     }
 

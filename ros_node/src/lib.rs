@@ -18,6 +18,7 @@ pub mod params;
 pub mod pump;
 pub mod qos;
 pub mod ros_args;
+pub mod startup;
 pub mod stats;
 pub mod type_service;
 

@@ -352,11 +352,21 @@ pub fn assert_same_result(
 /// Runs `launch_scripts/run_scenario.sh` with `args` (inside its own namespace via `--netns`)
 /// and returns (exit status, stdout, stderr).
 pub fn run_scenario(args: &[&str], limit: Duration) -> (ExitStatus, String, String) {
+    run_scenario_env(args, &[], limit)
+}
+
+/// [`run_scenario`] with these environment variables set for the launcher and every node.
+pub fn run_scenario_env(
+    args: &[&str],
+    env: &[(&str, &str)],
+    limit: Duration,
+) -> (ExitStatus, String, String) {
     assert_can_use_netns();
     let mut cmd = Command::new("bash");
     cmd.arg(repo_root().join("launch_scripts/run_scenario.sh"))
         .arg("--netns")
-        .args(args);
+        .args(args)
+        .envs(env.iter().copied());
     run_launcher(cmd, limit)
 }
 

@@ -80,6 +80,9 @@ pub struct Launched {
     pub udp_samples: Vec<(u64, Udp)>,
     /// The UDP counters' change from the launch to the last exit.
     pub udp_total: Option<Udp>,
+    /// The nodes started again because their start stalled (status 75, ros_node::startup),
+    /// as run_scenario.sh does.
+    pub restarted: Vec<String>,
 }
 
 /// What the watchdog sampled: the nodes' CPU seconds and the UDP counters, each at an epoch ns.
@@ -112,7 +115,7 @@ pub fn run(plan: &Plan<'_>) -> std::io::Result<Launched> {
             std::thread::sleep(plan.stagger);
         }
         // The reaper starts once every node runs, so no pid can end before it is known.
-        match command(plan, n, &result).and_then(|mut c| c.spawn()) {
+        match command(plan, n, &result, false).and_then(|mut c| c.spawn()) {
             Ok(child) => {
                 alive
                     .lock()
@@ -140,6 +143,7 @@ pub fn run(plan: &Plan<'_>) -> std::io::Result<Launched> {
     };
 
     let mut usage: Vec<Option<Usage>> = vec![None; nodes.len()];
+    let mut restarted = Vec::new();
     loop {
         if alive.lock().unwrap_or_else(|e| e.into_inner()).is_empty() {
             break;
@@ -149,6 +153,21 @@ pub fn run(plan: &Plan<'_>) -> std::io::Result<Launched> {
         };
         let ended = started.elapsed();
         let index = alive.lock().unwrap_or_else(|e| e.into_inner()).remove(&pid);
+        if let Some(i) = index.filter(|_| {
+            exit_code(status) == STALLED
+                && restarted.len() < MAX_RESTARTS
+                && !world_done.load(Ordering::SeqCst)
+        }) {
+            let n = &nodes[i];
+            if let Ok(child) = command(plan, n, &result, true).and_then(|mut c| c.spawn()) {
+                restarted.push(n.name.clone());
+                alive
+                    .lock()
+                    .unwrap_or_else(|e| e.into_inner())
+                    .insert(child.id() as i32, i);
+                continue;
+            }
+        }
         if let Some(i) = index {
             usage[i] = Some(Usage {
                 user: timeval(ru.ru_utime),
@@ -187,8 +206,14 @@ pub fn run(plan: &Plan<'_>) -> std::io::Result<Launched> {
         cpu_samples,
         udp_samples,
         udp_total,
+        restarted,
     })
 }
+
+/// The exit status of a node whose start stalled (ros_node::startup::EXIT_STALLED).
+const STALLED: i32 = 75;
+/// Restarts per run at most, so a node that can never start cannot keep the run going.
+const MAX_RESTARTS: usize = 8;
 
 /// utime + stime of a process in seconds, from /proc/<pid>/stat.
 fn process_cpu(pid: i32) -> Option<f64> {
@@ -246,7 +271,8 @@ fn node(dir: &Path, role: Role, id: u32, base: &str) -> Node {
     }
 }
 
-fn command(plan: &Plan<'_>, n: &Node, result: &Path) -> std::io::Result<Command> {
+/// The node's command; `again` for a restart, whose output goes after the first start's.
+fn command(plan: &Plan<'_>, n: &Node, result: &Path, again: bool) -> std::io::Result<Command> {
     let bin = match n.role {
         Role::World => "world",
         Role::Organizer => "organizer",
@@ -259,7 +285,11 @@ fn command(plan: &Plan<'_>, n: &Node, result: &Path) -> std::io::Result<Command>
         .arg(&n.stats)
         .stdin(Stdio::null())
         .stdout(Stdio::null())
-        .stderr(File::create(&n.log)?);
+        .stderr(if again {
+            File::options().append(true).open(&n.log)?
+        } else {
+            File::create(&n.log)?
+        });
     match n.role {
         Role::World => {
             cmd.arg("--result")

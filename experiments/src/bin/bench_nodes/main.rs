@@ -311,6 +311,8 @@ pub struct Run {
     pub in_process: InProcess,
     pub nodes: Vec<(launch::Node, launch::Usage)>,
     pub wall: Duration,
+    /// Nodes started again after a stalled start.
+    pub restarted: Vec<String>,
     /// Cores' worth of CPU that other processes used during the run (a noisy machine).
     pub others_cores: Option<f64>,
     /// The nodes' CPU seconds from the join to the last tick (sampled, interpolated).
@@ -354,6 +356,7 @@ fn measure(index: u32, l: &Launched, in_process: InProcess) -> Result<Run, Strin
         in_process,
         nodes: l.nodes.clone(),
         wall: l.wall,
+        restarted: l.restarted.clone(),
         episode_cpu_s,
         steady_cpu_s,
         udp_total: l.udp_total,

@@ -205,6 +205,12 @@ pub fn print_run(r: &Run, runs: u32) {
             2
         )
     );
+    if !r.restarted.is_empty() {
+        println!(
+            "  started again after a stalled start: {}",
+            r.restarted.join(", ")
+        );
+    }
     let first_round = t
         .rounds
         .iter()
@@ -338,6 +344,18 @@ pub fn print_summary(runs: &[Run]) {
         opt(med(&|r| r.episode_cores()), "cores", 1.0, 2),
         opt(med(&|r| r.steady_cores()), "cores", 1.0, 2)
     );
+    let firsts: Vec<f64> = runs
+        .iter()
+        .filter_map(|r| r.timeline.first_tick_ms)
+        .collect();
+    let restarts: usize = runs.iter().map(|r| r.restarted.len()).sum();
+    println!(
+        "  start: {} of {} runs joined (launch → first tick {}); {restarts} nodes started again \
+         after a stalled start",
+        firsts.len(),
+        runs.len(),
+        spread(&firsts)
+    );
     let same = runs.iter().filter(|r| r.same_hash()).count();
     println!(
         "  trajectory hash equal to the in-process run in {same} of {} runs",
@@ -413,6 +431,7 @@ pub fn json(scenario: &Scenario, runs: &[Run]) -> Value {
                     "ended_s": u.ended.as_secs_f64(),
                 })).collect::<Vec<_>>(),
                 "wall_s": r.wall.as_secs_f64(),
+                "restarted": r.restarted,
                 "other_processes_cores": r.others_cores,
                 "episode_cpu_s": r.episode_cpu_s,
                 "after_first_tick_cpu_s": r.steady_cpu_s,
