@@ -358,6 +358,7 @@ pub async fn run<F: Future<Output = u8>>(
         linger,
         ..
     } = sinks;
+    stamps.name_nodes(slots.iter().map(|s| s.name.clone()).collect());
     stamps.mark("links", 0);
     let mut incoming: SelectAll<BoxStream<'_, Received>> = SelectAll::new();
     for (i, rs) in readers.iter().enumerate() {
@@ -550,7 +551,8 @@ impl Carry<'_, '_> {
                     }
                 }
                 Output::Stamp(Stamp { event, n, of, at }) => {
-                    self.stamps.record(event, n, of, self.clock.unix_ns(at));
+                    self.stamps
+                        .record_of(i as u16, event, n, of, self.clock.unix_ns(at));
                 }
                 Output::Report(report) => self.reports.push(*report),
                 Output::Clock(sim) => {

@@ -21,14 +21,56 @@ pub enum Role {
     Evader,
 }
 
-/// One node process of the episode.
+/// One node process of the episode (in the composed and all-in-one layouts, a process that
+/// hosts several ROS 2 nodes; `ids` are its agents).
 #[derive(Debug, Clone)]
 pub struct Node {
     pub role: Role,
-    pub id: u32,
+    pub ids: std::ops::Range<u32>,
     pub name: String,
     pub stats: PathBuf,
     pub log: PathBuf,
+}
+
+impl Node {
+    /// The ROS 2 node `name` hosted by the process `host` (for its timeline).
+    pub fn named(name: &str, host: &Node) -> Node {
+        let (role, id) = match name.rsplit_once('_') {
+            Some(("pursuer", id)) => (Role::Pursuer, id.parse().ok()),
+            Some(("evader", id)) => (Role::Evader, id.parse().ok()),
+            _ if name == "organizer" => (Role::Organizer, Some(0)),
+            _ if name == "world" => (Role::World, Some(0)),
+            _ => (host.role, None),
+        };
+        let ids = id.map_or(host.ids.clone(), |i| i..i + 1);
+        Node {
+            role,
+            ids,
+            name: name.to_string(),
+            ..host.clone()
+        }
+    }
+}
+
+/// Which processes host the nodes (run_scenario.sh --layout).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Layout {
+    /// One process per node: the paper's shape.
+    Process,
+    /// The world, the organizer, one process for all pursuers and one for all evaders.
+    Composed,
+    /// The world's process hosts every node.
+    AllInOne,
+}
+
+impl Layout {
+    pub fn name(self) -> &'static str {
+        match self {
+            Layout::Process => "process",
+            Layout::Composed => "composed",
+            Layout::AllInOne => "all-in-one",
+        }
+    }
 }
 
 /// What `wait4` reported for a node.
@@ -57,6 +99,7 @@ pub struct Plan<'a> {
     pub world: &'a [String],
     pub pursuers: u32,
     pub evaders: u32,
+    pub layout: Layout,
     pub dir: &'a Path,
     /// Everything still running this long after the launch is stopped.
     pub limit: Duration,
@@ -97,10 +140,7 @@ const GRACE: Duration = Duration::from_secs(3);
 const KILL_AFTER: Duration = Duration::from_secs(2);
 
 pub fn run(plan: &Plan<'_>) -> std::io::Result<Launched> {
-    let mut nodes = vec![node(plan.dir, Role::World, 0, "world")];
-    nodes.push(node(plan.dir, Role::Organizer, 0, "organizer"));
-    nodes.extend((0..plan.pursuers).map(|i| node(plan.dir, Role::Pursuer, i, "pursuer")));
-    nodes.extend((0..plan.evaders).map(|i| node(plan.dir, Role::Evader, i, "evader")));
+    let nodes = processes(plan);
     let result = plan.dir.join("result.json");
 
     let alive: Arc<Mutex<BTreeMap<i32, usize>>> = Arc::default();
@@ -257,18 +297,38 @@ fn unix_ns() -> u64 {
         .map_or(0, |d| d.as_nanos() as u64)
 }
 
-fn node(dir: &Path, role: Role, id: u32, base: &str) -> Node {
-    let name = match role {
-        Role::World | Role::Organizer => base.to_string(),
-        Role::Pursuer | Role::Evader => format!("{base}_{id}"),
-    };
-    Node {
+/// The processes of the plan's layout, the world first.
+fn processes(plan: &Plan<'_>) -> Vec<Node> {
+    let node = |role: Role, ids: std::ops::Range<u32>, name: String| Node {
         role,
-        id,
-        stats: dir.join(format!("{name}.stats.jsonl")),
-        log: dir.join(format!("{name}.log")),
+        ids,
+        stats: plan.dir.join(format!("{name}.stats.jsonl")),
+        log: plan.dir.join(format!("{name}.log")),
         name,
+    };
+    let mut nodes = vec![node(Role::World, 0..1, "world".into())];
+    match plan.layout {
+        Layout::Process => {
+            nodes.push(node(Role::Organizer, 0..1, "organizer".into()));
+            nodes.extend(
+                (0..plan.pursuers).map(|i| node(Role::Pursuer, i..i + 1, format!("pursuer_{i}"))),
+            );
+            nodes.extend(
+                (0..plan.evaders).map(|i| node(Role::Evader, i..i + 1, format!("evader_{i}"))),
+            );
+        }
+        Layout::Composed => {
+            nodes.push(node(Role::Organizer, 0..1, "organizer".into()));
+            if plan.pursuers > 0 {
+                nodes.push(node(Role::Pursuer, 0..plan.pursuers, "pursuers".into()));
+            }
+            if plan.evaders > 0 {
+                nodes.push(node(Role::Evader, 0..plan.evaders, "evaders".into()));
+            }
+        }
+        Layout::AllInOne => {}
     }
+    nodes
 }
 
 /// The node's command; `again` for a restart, whose output goes after the first start's.
@@ -294,12 +354,16 @@ fn command(plan: &Plan<'_>, n: &Node, result: &Path, again: bool) -> std::io::Re
         Role::World => {
             cmd.arg("--result")
                 .arg(result)
-                .args(["--progress-every", "0"])
+                .args(["--progress-every", "0", "--layout", plan.layout.name()])
                 .args(plan.world);
         }
         Role::Organizer => {}
+        Role::Pursuer | Role::Evader if n.ids.len() == 1 => {
+            cmd.arg("--id").arg(n.ids.start.to_string());
+        }
         Role::Pursuer | Role::Evader => {
-            cmd.arg("--id").arg(n.id.to_string());
+            cmd.arg("--ids")
+                .arg(format!("{}-{}", n.ids.start, n.ids.end - 1));
         }
     }
     Ok(cmd)

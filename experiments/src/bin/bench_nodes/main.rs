@@ -58,6 +58,9 @@ struct Cli {
     /// INPUT, added before the first run), to measure what loss costs.
     #[arg(long, value_name = "P", value_parser = probability)]
     drop: Option<f64>,
+    /// Which processes host the nodes, as run_scenario.sh --layout.
+    #[arg(long, value_enum, default_value = "process")]
+    layout: launch::Layout,
     /// Pause between two process starts, in ms (0: start all at once, as run_scenario.sh does).
     #[arg(long, value_name = "MS", default_value_t = 0)]
     stagger_ms: u64,
@@ -120,12 +123,20 @@ fn run(cli: &Cli) -> Result<(), String> {
         Some(d) => d.clone(),
         None => std::env::temp_dir().join(format!("bench-nodes-{}", std::process::id())),
     };
+    let processes = match cli.layout {
+        launch::Layout::Process => 2 + scenario.agents.pursuers + scenario.agents.evaders,
+        launch::Layout::Composed => {
+            2 + u32::from(scenario.agents.pursuers > 0) + u32::from(scenario.agents.evaders > 0)
+        }
+        launch::Layout::AllInOne => 1,
+    };
     println!(
-        "node system: `{}` ({}, seed {}), {} processes ({} pursuers, {} evaders), {} runs, {} cores",
+        "node system: `{}` ({}, seed {}), layout {}: {processes} processes ({} pursuers, {} \
+         evaders), {} runs, {} cores",
         scenario.name,
         scenario.organizer.case,
         scenario.seed,
-        2 + scenario.agents.pursuers + scenario.agents.evaders,
+        cli.layout.name(),
         scenario.agents.pursuers,
         scenario.agents.evaders,
         cli.runs,
@@ -144,6 +155,7 @@ fn run(cli: &Cli) -> Result<(), String> {
             world: &world_flags,
             pursuers: scenario.agents.pursuers,
             evaders: scenario.agents.evaders,
+            layout: cli.layout,
             dir: &dir,
             limit: Duration::from_secs_f64(cli.join_timeout_s) + Duration::from_secs(120),
             stagger: Duration::from_millis(cli.stagger_ms),
@@ -325,12 +337,16 @@ pub struct Run {
 }
 
 fn measure(index: u32, l: &Launched, in_process: InProcess) -> Result<Run, String> {
+    // One timeline entry per ROS 2 node, whichever process hosted it.
     let mut stamped = Vec::new();
     for (n, _) in &l.nodes {
-        stamped.push((
-            n.clone(),
-            Stamps::read(&n.stats).map_err(|e| e.to_string())?,
-        ));
+        for (name, stamps) in Stamps::read_nodes(&n.stats).map_err(|e| e.to_string())? {
+            let node = match name {
+                Some(name) => launch::Node::named(&name, n),
+                None => n.clone(),
+            };
+            stamped.push((node, stamps));
+        }
     }
     let timeline = timeline::build(l.launched_ns, &stamped);
     let cpu_between = |a: Option<u64>, b: Option<u64>| {

@@ -13,6 +13,9 @@ use std::path::Path;
 
 #[derive(Debug, Deserialize)]
 struct Line {
+    /// The node, in the file of a process hosting several (`None`: the process's one node).
+    #[serde(default)]
+    node: Option<String>,
     event: String,
     n: u64,
     of: Option<u64>,
@@ -24,8 +27,21 @@ struct Line {
 pub struct Stamps(Vec<Line>);
 
 impl Stamps {
-    /// A missing file (a node that never got going) is an empty timeline, not an error.
-    pub fn read(path: &Path) -> std::io::Result<Self> {
+    /// A process's stamps, node by node (in the order each first appears; a line without a
+    /// node is the process's own, `None`). A missing file (a process that never got going) is
+    /// an empty timeline, not an error.
+    pub fn read_nodes(path: &Path) -> std::io::Result<Vec<(Option<String>, Self)>> {
+        let mut by_node: Vec<(Option<String>, Self)> = Vec::new();
+        for line in Self::read(path)?.0 {
+            match by_node.iter_mut().find(|(n, _)| *n == line.node) {
+                Some((_, s)) => s.0.push(line),
+                None => by_node.push((line.node.clone(), Self(vec![line]))),
+            }
+        }
+        Ok(by_node)
+    }
+
+    fn read(path: &Path) -> std::io::Result<Self> {
         let file = match std::fs::File::open(path) {
             Ok(f) => f,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Self::default()),
