@@ -105,6 +105,9 @@ pub struct Plan<'a> {
     pub limit: Duration,
     /// Pause between two process starts (0: all at once).
     pub stagger: Duration,
+    /// When not zero: the agents' processes start first, the world and the organizer this
+    /// long after them (else the world first, as run_scenario.sh starts them).
+    pub agents_first: Duration,
 }
 
 pub struct Launched {
@@ -141,6 +144,14 @@ const KILL_AFTER: Duration = Duration::from_secs(2);
 
 pub fn run(plan: &Plan<'_>) -> std::io::Result<Launched> {
     let nodes = processes(plan);
+    // The order of the starts: the world and organizer after the agents, or first.
+    let order: Vec<usize> = if plan.agents_first.is_zero() {
+        (0..nodes.len()).collect()
+    } else {
+        let (hubs, agents): (Vec<usize>, Vec<usize>) =
+            (0..nodes.len()).partition(|&i| matches!(nodes[i].role, Role::World | Role::Organizer));
+        agents.into_iter().chain(hubs).collect()
+    };
     let result = plan.dir.join("result.json");
 
     let alive: Arc<Mutex<BTreeMap<i32, usize>>> = Arc::default();
@@ -150,9 +161,18 @@ pub fn run(plan: &Plan<'_>) -> std::io::Result<Launched> {
     let udp_before = udp::read();
     let started = Instant::now();
     let launched_ns = unix_ns();
-    for (i, n) in nodes.iter().enumerate() {
-        if i > 0 && !plan.stagger.is_zero() {
+    for (k, &i) in order.iter().enumerate() {
+        let n = &nodes[i];
+        if k > 0 && !plan.stagger.is_zero() {
             std::thread::sleep(plan.stagger);
+        }
+        let first_hub = !plan.agents_first.is_zero()
+            && matches!(n.role, Role::World | Role::Organizer)
+            && order[..k]
+                .iter()
+                .all(|&j| !matches!(nodes[j].role, Role::World | Role::Organizer));
+        if first_hub && k > 0 {
+            std::thread::sleep(plan.agents_first);
         }
         // The reaper starts once every node runs, so no pid can end before it is known.
         match command(plan, n, &result, false).and_then(|mut c| c.spawn()) {

@@ -64,6 +64,9 @@ struct Cli {
     /// Pause between two process starts, in ms (0: start all at once, as run_scenario.sh does).
     #[arg(long, value_name = "MS", default_value_t = 0)]
     stagger_ms: u64,
+    /// Start the agents first and the world and the organizer MS later (0: the world first).
+    #[arg(long, value_name = "MS", default_value_t = 0)]
+    agents_first_ms: u64,
     /// Extra flags for the world, e.g. "--resend-ms 5" (split on spaces).
     #[arg(long, value_name = "FLAGS", allow_hyphen_values = true)]
     world_flags: Option<String>,
@@ -159,6 +162,7 @@ fn run(cli: &Cli) -> Result<(), String> {
             dir: &dir,
             limit: Duration::from_secs_f64(cli.join_timeout_s) + Duration::from_secs(120),
             stagger: Duration::from_millis(cli.stagger_ms),
+            agents_first: Duration::from_millis(cli.agents_first_ms),
         };
         let launched = launch::run(&plan).map_err(|e| e.to_string())?;
         let in_process = in_process(&scenario)?;
