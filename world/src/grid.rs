@@ -2,6 +2,7 @@
 
 use pursuit_msgs::GridCell;
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 
 /// A grid cell. `x` is the column (grows right), `y` the row (grows down).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -104,31 +105,55 @@ impl Action {
 }
 
 /// The static part of the world: its size and obstacle cells.
+///
+/// Every agent's view of every state holds the grid, so it is shared rather than copied: the
+/// obstacles are a bitmap (one bit per cell) and their list, both behind an `Arc`, and a clone
+/// costs a reference count whatever the grid's size (a 1000 × 1000 grid as one `bool` per
+/// cell, copied into each of 330 pursuers' views per tick, was most of a large scenario's time).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Grid {
     width: u32,
     height: u32,
-    obstacles: Vec<bool>,
+    /// Bit `i % 64` of word `i / 64` is set when the cell of row-major index `i` is an obstacle.
+    bits: Arc<[u64]>,
+    /// The obstacle cells in row-major order, without repeats.
+    list: Arc<[Cell]>,
 }
 
 impl Grid {
     /// A grid without obstacles. Sizes are validated by the scenario; zero is rejected there.
     pub fn new(width: u32, height: u32) -> Self {
-        Self {
-            width,
-            height,
-            obstacles: vec![false; width as usize * height as usize],
-        }
+        Self::with_obstacles(width, height, &[])
     }
 
     pub fn with_obstacles(width: u32, height: u32, obstacles: &[Cell]) -> Self {
-        let mut grid = Self::new(width, height);
-        for &c in obstacles {
-            if let Some(i) = grid.index(c) {
-                grid.obstacles[i] = true;
-            }
+        let n = width as usize * height as usize;
+        let mut bits = vec![0u64; n.div_ceil(64)];
+        let mut indices: Vec<usize> = obstacles
+            .iter()
+            .filter(|c| Self::inside(width, height, **c))
+            .map(|c| c.y as usize * width as usize + c.x as usize)
+            .collect();
+        indices.sort_unstable();
+        indices.dedup();
+        for &i in &indices {
+            bits[i / 64] |= 1 << (i % 64);
         }
-        grid
+        let w = width as usize;
+        let list = indices
+            .iter()
+            .map(|&i| Cell::new((i % w) as i32, (i / w) as i32))
+            .collect();
+        Self {
+            width,
+            height,
+            bits: bits.into(),
+            list,
+        }
+    }
+
+    fn inside(width: u32, height: u32, c: Cell) -> bool {
+        c.x >= 0 && c.y >= 0 && (c.x as u32) < width && (c.y as u32) < height
     }
 
     pub fn width(&self) -> u32 {
@@ -140,11 +165,11 @@ impl Grid {
     }
 
     pub fn cell_count(&self) -> usize {
-        self.obstacles.len()
+        self.width as usize * self.height as usize
     }
 
     pub fn contains(&self, c: Cell) -> bool {
-        c.x >= 0 && c.y >= 0 && (c.x as u32) < self.width && (c.y as u32) < self.height
+        Self::inside(self.width, self.height, c)
     }
 
     /// Row-major index of an in-grid cell.
@@ -158,24 +183,30 @@ impl Grid {
         Cell::new((index % w) as i32, (index / w) as i32)
     }
 
+    fn bit(&self, i: usize) -> bool {
+        self.bits[i / 64] & (1 << (i % 64)) != 0
+    }
+
     pub fn is_obstacle(&self, c: Cell) -> bool {
-        self.index(c).is_some_and(|i| self.obstacles[i])
+        self.index(c).is_some_and(|i| self.bit(i))
     }
 
     pub fn has_obstacles(&self) -> bool {
-        self.obstacles.iter().any(|&o| o)
+        !self.list.is_empty()
+    }
+
+    /// The obstacle cells in row-major order.
+    pub fn obstacles(&self) -> &[Cell] {
+        &self.list
     }
 
     pub fn obstacle_cells(&self) -> Vec<Cell> {
-        (0..self.obstacles.len())
-            .filter(|&i| self.obstacles[i])
-            .map(|i| self.cell_at(i))
-            .collect()
+        self.list.to_vec()
     }
 
     /// In the grid and not an obstacle: a cell an agent may stand on.
     pub fn is_free(&self, c: Cell) -> bool {
-        self.index(c).is_some_and(|i| !self.obstacles[i])
+        self.index(c).is_some_and(|i| !self.bit(i))
     }
 
     /// The diagonal length, the largest Euclidean distance between two cells.
@@ -216,5 +247,24 @@ mod tests {
             Some(Action::Right)
         );
         assert_eq!(Action::between(Cell::new(0, 0), Cell::new(1, 1)), None);
+    }
+
+    #[test]
+    fn obstacles_are_kept_once_in_row_major_order_and_off_grid_ones_dropped() {
+        let cells = [
+            Cell::new(70, 1),
+            Cell::new(2, 0),
+            Cell::new(70, 1),
+            Cell::new(-1, 0),
+            Cell::new(0, 2),
+        ];
+        let g = Grid::with_obstacles(100, 2, &cells);
+        assert_eq!(g.obstacle_cells(), vec![Cell::new(2, 0), Cell::new(70, 1)]);
+        assert!(g.is_obstacle(Cell::new(70, 1)) && !g.is_obstacle(Cell::new(69, 1)));
+        assert!(g.has_obstacles() && !Grid::new(100, 2).has_obstacles());
+        // A clone is the same grid (it shares the cells, not copies them).
+        assert_eq!(g.clone(), g);
+        assert_ne!(Grid::new(100, 2), g);
+        assert_eq!(g.cell_count(), 200);
     }
 }

@@ -28,8 +28,10 @@ pub struct StateView {
     /// Pursuer cells by id.
     pub pursuers: Vec<Cell>,
     pub evaders: Vec<EvaderView>,
-    /// Per cell: 0 empty, 1 pursuer, 2 live evader.
-    occupancy: Vec<u8>,
+    /// The occupied cells by row-major index, sorted, each once: 1 pursuer, 2 live evader
+    /// (a live evader wins a shared cell). Sparse, because a view is built per agent and
+    /// state: a dense per-cell array would cost the grid's size for a few hundred agents.
+    occupancy: Vec<(usize, u8)>,
 }
 
 /// A state that does not fit the scenario (wrong size or agent counts, agents off the grid):
@@ -64,7 +66,7 @@ impl StateView {
                 s.evaders.len()
             )));
         }
-        let mut occupancy = vec![0u8; grid.cell_count()];
+        let mut occupancy = Vec::with_capacity(s.pursuers.len() + s.evaders.len());
         let mut pursuers = Vec::with_capacity(s.pursuers.len());
         for (i, p) in s.pursuers.iter().enumerate() {
             let c = Cell::from(p.cell);
@@ -72,7 +74,7 @@ impl StateView {
                 .index(c)
                 .filter(|_| p.id as usize == i)
                 .ok_or_else(|| StateMismatch(format!("pursuer entry {i}")))?;
-            occupancy[idx] = 1;
+            occupancy.push((idx, 1));
             pursuers.push(c);
         }
         let mut evaders = Vec::with_capacity(s.evaders.len());
@@ -83,7 +85,7 @@ impl StateView {
                 .filter(|_| e.id as usize == i)
                 .ok_or_else(|| StateMismatch(format!("evader entry {i}")))?;
             if !e.captured {
-                occupancy[idx] = 2;
+                occupancy.push((idx, 2));
             }
             evaders.push(EvaderView {
                 id: e.id,
@@ -92,6 +94,12 @@ impl StateView {
                 captured: e.captured,
             });
         }
+        // Stable, so of a cell's entries the last pushed (a live evader over a pursuer) is
+        // kept, as a dense array written in this order would hold.
+        occupancy.sort_by_key(|&(i, _)| i);
+        occupancy.reverse();
+        occupancy.dedup_by_key(|&mut (i, _)| i);
+        occupancy.reverse();
         Ok(Self {
             tick: s.tick,
             grid: grid.clone(),
@@ -106,11 +114,17 @@ impl StateView {
 
     /// Occupied by a pursuer or a live evader.
     pub fn is_occupied(&self, c: Cell) -> bool {
-        self.grid.index(c).is_some_and(|i| self.occupancy[i] != 0)
+        self.occupant(c).is_some()
     }
 
     pub fn is_pursuer(&self, c: Cell) -> bool {
-        self.grid.index(c).is_some_and(|i| self.occupancy[i] == 1)
+        self.occupant(c) == Some(1)
+    }
+
+    fn occupant(&self, c: Cell) -> Option<u8> {
+        let i = self.grid.index(c)?;
+        let at = self.occupancy.binary_search_by_key(&i, |&(j, _)| j).ok()?;
+        Some(self.occupancy[at].1)
     }
 
     pub fn live_evaders(&self) -> impl Iterator<Item = &EvaderView> {
@@ -119,5 +133,44 @@ impl StateView {
 
     pub fn captured_count(&self) -> usize {
         self.evaders.iter().filter(|e| e.captured).count()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use pursuit_msgs::{AgentPose, EvaderStatus, GridCell};
+
+    #[test]
+    fn a_shared_cell_reads_as_a_dense_array_written_in_order_would() {
+        let mut s = Scenario::paper();
+        s.agents.pursuers = 3;
+        s.agents.evaders = 2;
+        let pose = |id: u32, x: i32, y: i32| AgentPose {
+            id,
+            cell: GridCell::new(x, y),
+        };
+        let evader = |id: u32, x: i32, y: i32, captured: bool| EvaderStatus {
+            id,
+            cell: GridCell::new(x, y),
+            difficulty: 2,
+            captured,
+            captured_tick: 0,
+        };
+        let state = WorldState {
+            episode: 0,
+            tick: 0,
+            width: 100,
+            height: 100,
+            pursuers: vec![pose(0, 5, 5), pose(1, 6, 5), pose(2, 7, 5)],
+            // A live evader on pursuer 1's cell, a captured one on pursuer 2's.
+            evaders: vec![evader(0, 6, 5, false), evader(1, 7, 5, true)],
+            finished: false,
+        };
+        let v = StateView::new(&s, &Grid::new(100, 100), &state).expect("valid");
+        assert!(v.is_pursuer(Cell::new(5, 5)));
+        assert!(v.is_occupied(Cell::new(6, 5)) && !v.is_pursuer(Cell::new(6, 5)));
+        assert!(v.is_pursuer(Cell::new(7, 5)));
+        assert!(!v.is_occupied(Cell::new(8, 5)) && !v.is_occupied(Cell::new(-1, 5)));
     }
 }
