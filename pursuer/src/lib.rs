@@ -15,6 +15,8 @@ pub mod capability;
 pub mod capture;
 pub mod driver;
 pub mod machine;
+mod mapshare;
+mod memo;
 pub mod qcache;
 pub mod qlearning;
 pub mod steer;

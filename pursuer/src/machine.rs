@@ -29,6 +29,7 @@ use pursuit_msgs::{
     CoalitionAssignment, CoalitionInquiry, CoalitionOutcome, InquiryResponse, Move, PayoffMap,
     WorldState,
 };
+use std::sync::Arc;
 use world::scenario::{BlockedMove, CaptureStep, MapUse};
 use world::schedule::{round_due, RoundClock};
 use world::{Action, Cell, Grid, Scenario, StateView};
@@ -69,7 +70,9 @@ struct Seen {
 
 /// A solved table and what it was solved from.
 struct Plan {
-    map: PayoffMap,
+    /// Shared with `PursuerMachine::map`, so that the check on every tick that the map is
+    /// still the one solved is a pointer comparison, not one over a window's every value.
+    map: Arc<PayoffMap>,
     target: u32,
     table: QTable,
 }
@@ -85,7 +88,7 @@ pub struct PursuerMachine {
     chosen: Option<Move>,
     assignment: Option<CoalitionAssignment>,
     /// This pursuer's group's map for the held assignment's round.
-    map: Option<PayoffMap>,
+    map: Option<Arc<PayoffMap>>,
     early_maps: Vec<PayoffMap>,
     plan: Option<Plan>,
     answered: Option<InquiryResponse>,
@@ -245,7 +248,7 @@ impl PursuerMachine {
                 .iter()
                 .position(|m| m.round == round && m.group_id == g)
             {
-                self.map = Some(self.early_maps.swap_remove(k));
+                self.map = Some(crate::mapshare::shared(&self.early_maps.swap_remove(k)));
             }
         }
         self.early_maps.retain(|m| m.round > round);
@@ -284,7 +287,7 @@ impl PursuerMachine {
             // A repeat (the first one counts).
             return Ok(Vec::new());
         }
-        self.map = Some(map.clone());
+        self.map = Some(crate::mapshare::shared(map));
         Ok(self.release_move())
     }
 
@@ -487,9 +490,9 @@ impl PursuerMachine {
                 share_of(map, self.sightings.as_ref(), &c.evader_ids, target.id)
             };
             let table =
-                crate::qcache::solve(&self.grid, share.as_ref().unwrap_or(map), &cfg.qlearning);
+                crate::qcache::solve(&self.grid, share.as_deref().unwrap_or(map), &cfg.qlearning);
             self.plan = Some(Plan {
-                map: map.clone(),
+                map: Arc::clone(map),
                 target: planned_for,
                 table,
             });
@@ -520,11 +523,11 @@ fn covers(map: &PayoffMap, cell: Cell) -> bool {
 /// nearest of the group's evaders when the round opened (ties shared). `None` when the map
 /// is all its own (one evader) or the round's sightings are unknown.
 fn share_of(
-    map: &PayoffMap,
+    map: &Arc<PayoffMap>,
     sightings: Option<&CoalitionInquiry>,
     group: &[u32],
     target: u32,
-) -> Option<PayoffMap> {
+) -> Option<Arc<PayoffMap>> {
     let q = sightings.filter(|q| q.round == map.round)?;
     let cells: Vec<(u32, Cell)> = q
         .evaders
@@ -536,6 +539,12 @@ fn share_of(
     if cells.len() < 2 {
         return None;
     }
+    crate::mapshare::share(map, &cells, target, || Some(cut(map, &cells, own)))
+}
+
+/// The cells of `map` for which `own` is the nearest of `cells` (ties shared), cropped to
+/// those that pay.
+fn cut(map: &PayoffMap, cells: &[(u32, Cell)], own: Cell) -> PayoffMap {
     let w = map.width as usize;
     let mine = |i: usize| {
         let c = Cell::new(map.origin_x + (i % w) as i32, map.origin_y + (i / w) as i32);
@@ -544,35 +553,43 @@ fn share_of(
     };
     // Cropped to the cells kept, so that the sweeps cover the share, not the whole group.
     let (mut c0, mut r0, mut c1, mut r1) = (usize::MAX, usize::MAX, 0, 0);
-    for i in (0..map.values.len()).filter(|&i| mine(i) && map.values[i] != 0.0) {
+    // The value first: it is one load, and most cells of a wide group's window pay 0.
+    for i in (0..map.values.len()).filter(|&i| map.values[i] != 0.0 && mine(i)) {
         c0 = c0.min(i % w);
         c1 = c1.max(i % w);
         r0 = r0.min(i / w);
         r1 = r1.max(i / w);
     }
     if c0 > c1 || r0 > r1 {
-        return Some(PayoffMap {
-            width: 0,
-            height: 0,
-            values: Vec::new(),
-            ..map.clone()
-        });
+        return window_of(map, (map.origin_x, map.origin_y, 0, 0), Vec::new());
     }
     let mut values = Vec::with_capacity((c1 - c0 + 1) * (r1 - r0 + 1));
     for r in r0..=r1 {
         for c in c0..=c1 {
             let i = r * w + c;
-            values.push(if mine(i) { map.values[i] } else { 0.0 });
+            let v = map.values[i];
+            // A +0 pushes the same whoever's cell it is, and the Voronoi test is the cost.
+            values.push(if v.to_bits() != 0 && mine(i) { v } else { 0.0 });
         }
     }
-    Some(PayoffMap {
-        origin_x: map.origin_x + c0 as i32,
-        origin_y: map.origin_y + r0 as i32,
-        width: (c1 - c0 + 1) as u32,
-        height: (r1 - r0 + 1) as u32,
+    let origin = (map.origin_x + c0 as i32, map.origin_y + r0 as i32);
+    let size = ((c1 - c0 + 1) as u32, (r1 - r0 + 1) as u32);
+    window_of(map, (origin.0, origin.1, size.0, size.1), values)
+}
+
+/// `map`'s labels on another window (without copying `map`'s values, which may be many).
+fn window_of(map: &PayoffMap, (x, y, w, h): (i32, i32, u32, u32), values: Vec<f32>) -> PayoffMap {
+    PayoffMap {
+        episode: map.episode,
+        round: map.round,
+        group_id: map.group_id,
+        pursuer_ids: map.pursuer_ids.clone(),
+        origin_x: x,
+        origin_y: y,
+        width: w,
+        height: h,
         values,
-        ..map.clone()
-    })
+    }
 }
 
 /// The group this pursuer belongs to in the assignment.
@@ -585,12 +602,13 @@ fn own_group(a: &CoalitionAssignment, id: u32) -> Option<u32> {
 
 /// Same window and values: the solved table carries over (a new round often re-sends the
 /// very same map when its evaders have not moved).
-fn same_map(a: &PayoffMap, b: &PayoffMap) -> bool {
-    a.origin_x == b.origin_x
-        && a.origin_y == b.origin_y
-        && a.width == b.width
-        && a.height == b.height
-        && a.values == b.values
+fn same_map(a: &Arc<PayoffMap>, b: &Arc<PayoffMap>) -> bool {
+    Arc::ptr_eq(a, b)
+        || a.origin_x == b.origin_x
+            && a.origin_y == b.origin_y
+            && a.width == b.width
+            && a.height == b.height
+            && a.values == b.values
 }
 
 fn stale(what: &str, got: u32, held: u32) -> PursuerRejection {

@@ -5,6 +5,7 @@
 //! is the table a fresh solve would give: results do not depend on whether agents share a
 //! process. Per thread, so parallel episodes never contend for it.
 
+use crate::memo::{self, Memo};
 use crate::qlearning::QTable;
 use pursuit_msgs::PayoffMap;
 use std::cell::RefCell;
@@ -40,29 +41,19 @@ impl Key {
 }
 
 thread_local! {
-    static MEMO: RefCell<VecDeque<(Key, QTable)>> = const { RefCell::new(VecDeque::new()) };
+    static MEMO: Memo<Key, QTable> = const { RefCell::new(VecDeque::new()) };
 }
 
 /// [`QTable::solve`], answered from the memo when the same inputs were solved recently.
 pub fn solve(grid: &Grid, map: &PayoffMap, cfg: &QLearningConfig) -> QTable {
     let key = Key::of(grid, map, cfg);
-    if let Some(hit) = MEMO.with(|m| {
-        m.borrow()
-            .iter()
-            .find(|(k, _)| *k == key)
-            .map(|(_, t)| t.clone())
-    }) {
-        return hit;
-    }
-    let table = QTable::solve(grid, map, cfg);
-    MEMO.with(|m| {
-        let mut m = m.borrow_mut();
-        if m.len() == CAPACITY {
-            m.pop_front();
-        }
-        m.push_back((key, table.clone()));
-    });
-    table
+    memo::get_or(
+        &MEMO,
+        CAPACITY,
+        |k| *k == key,
+        || Key::of(grid, map, cfg),
+        || QTable::solve(grid, map, cfg),
+    )
 }
 
 #[cfg(test)]

@@ -2,8 +2,12 @@
 //! pursuers; the pursuers divide the evaders among themselves, each by the same rule on the
 //! same state, so they agree without a message.
 
+use crate::memo::{self, Memo};
 use pursuit_msgs::Coalition;
+use std::cell::RefCell;
+use std::collections::VecDeque;
 use world::assignment::{bottleneck_assignment, Demand};
+use world::rules::CaptureRule;
 use world::scenario::{MapUse, PursuerConfig, Split};
 use world::{Cell, EvaderView, StateView, Surroundings};
 
@@ -11,6 +15,66 @@ use world::{Cell, EvaderView, StateView, Surroundings};
 /// sets (`pursuer.map_use` and `pursuer.split`): what every member computes for itself, and
 /// what the visualizer draws.
 pub fn of_coalition(view: &StateView, cfg: &PursuerConfig, c: &Coalition) -> Vec<Option<u32>> {
+    let key = SplitKey::of(view, cfg, c);
+    memo::get_or(
+        &SPLITS,
+        SPLIT_MEMO,
+        |k| *k == key,
+        || SplitKey::of(view, cfg, c),
+        || split(view, cfg, c),
+    )
+}
+
+/// Splits kept per thread: one per coalition of a round is plenty.
+const SPLIT_MEMO: usize = 16;
+
+/// Everything a split reads: the rule, the members and their cells, the group's evaders as
+/// seen, and what eq. 2 needs of the grid. Every member of a coalition computes the same split
+/// from the same state, a quadratic sort of (member, evader) pairs; in one process the memo
+/// lets one member compute it for all. The key compares the inputs exactly, so a hit is what
+/// a fresh split gives, whether or not the agents share a process.
+#[derive(PartialEq)]
+struct SplitKey {
+    rule: (MapUse, Split),
+    pursuer_ids: Vec<u32>,
+    evader_ids: Vec<u32>,
+    members: Vec<Option<Cell>>,
+    evaders: Vec<Option<EvaderView>>,
+    grid: (u32, u32, Vec<Cell>),
+    capture: CaptureRule,
+}
+
+impl SplitKey {
+    fn of(view: &StateView, cfg: &PursuerConfig, c: &Coalition) -> SplitKey {
+        SplitKey {
+            rule: (cfg.map_use, cfg.split),
+            pursuer_ids: c.pursuer_ids.clone(),
+            evader_ids: c.evader_ids.clone(),
+            members: c
+                .pursuer_ids
+                .iter()
+                .map(|&p| view.pursuers.get(p as usize).copied())
+                .collect(),
+            evaders: c
+                .evader_ids
+                .iter()
+                .map(|&e| view.evaders.get(e as usize).copied())
+                .collect(),
+            grid: (
+                view.grid.width(),
+                view.grid.height(),
+                view.grid.obstacle_cells(),
+            ),
+            capture: view.capture,
+        }
+    }
+}
+
+thread_local! {
+    static SPLITS: Memo<SplitKey, Vec<Option<u32>>> = const { RefCell::new(VecDeque::new()) };
+}
+
+fn split(view: &StateView, cfg: &PursuerConfig, c: &Coalition) -> Vec<Option<u32>> {
     match (cfg.map_use, cfg.split) {
         (MapUse::Whole, _) => nearest_targets(view, &c.pursuer_ids, &c.evader_ids),
         (MapUse::Split, Split::ClosestPairs) => targets(view, &c.pursuer_ids, &c.evader_ids),
