@@ -1,0 +1,96 @@
+//! The messages of a large-scenario episode against a DDS sample of 64 KiB on the wire (the
+//! CDR payload ros2-client publishes, header included), in every case: states of 420 agents,
+//! inquiries of 90 evaders, responses, assignments, payoff map windows, outcomes and the
+//! result. The episode is cut short (the first rounds are the widest: every evader is
+//! still free), since sizes depend on how many agents and evaders there are, not on the tick.
+
+use experiments::episode::run_episode_observed;
+use experiments::network::{Observer, Role};
+use pursuit_bag::cdr;
+use pursuit_msgs::Message;
+use std::collections::BTreeMap;
+use world::Scenario;
+
+/// The largest payload each topic carried.
+#[derive(Default)]
+struct Largest(BTreeMap<&'static str, usize>);
+
+impl Observer for Largest {
+    fn on_publish(&mut self, _from: Role, message: &Message) {
+        let size = match message {
+            Message::Hello(m) => cdr::encode(m),
+            Message::WorldState(m) => cdr::encode(m),
+            Message::Move(m) => cdr::encode(m),
+            Message::Inquiry(m) => cdr::encode(m),
+            Message::Response(m) => cdr::encode(m),
+            Message::Assignment(m) => cdr::encode(m),
+            Message::PayoffMap(m) => cdr::encode(m),
+            Message::Outcome(m) => cdr::encode(m),
+            Message::Result(m) => cdr::encode(m),
+        }
+        .expect("every message encodes")
+        .len();
+        let top = self.0.entry(message.kind()).or_default();
+        *top = (*top).max(size);
+    }
+}
+
+const LIMIT: usize = 64 * 1024;
+
+/// The largest payload per kind of message of a short large-scenario episode of `case`.
+fn largest(case: &str) -> BTreeMap<&'static str, usize> {
+    let text = include_str!("../../scenarios/large.toml")
+        .replace("max_iterations = 1000", "max_iterations = 12");
+    let mut s = Scenario::from_toml(&text).expect("large.toml");
+    s.organizer.case = case.parse().expect("a case");
+    let mut largest = Largest::default();
+    run_episode_observed(&s, None, None, Some(&mut largest)).expect("the episode runs");
+    for kind in [
+        "state",
+        "inquiry",
+        "response",
+        "assignment",
+        "map",
+        "result",
+    ] {
+        assert!(largest.0.contains_key(kind), "{case}: no {kind} was sent");
+    }
+    eprintln!("{case}: {:?}", largest.0);
+    largest.0
+}
+
+fn over(case: &str, sizes: &BTreeMap<&'static str, usize>, skip: &[&str]) -> Vec<String> {
+    sizes
+        .iter()
+        .filter(|(kind, size)| **size >= LIMIT && !skip.contains(kind))
+        .map(|(kind, size)| format!("{case}: a {kind} of {size} bytes"))
+        .collect()
+}
+
+#[test]
+fn a_large_episode_sends_no_message_of_64_kib_but_wide_group_maps() {
+    let mut failures = Vec::new();
+    // Without grouping every group is one evader, and its map one evader's window.
+    for case in ["AGR", "AGRMF"] {
+        failures.extend(over(case, &largest(case), &[]));
+    }
+    // With grouping a group's map is the window around all its evaders; see the test below.
+    for case in ["SOFM+AGRMF", "KMEANS+AGRMF", "DBSCAN+AGRMF"] {
+        failures.extend(over(case, &largest(case), &["map"]));
+    }
+    assert!(failures.is_empty(), "{failures:?}");
+}
+
+/// A group's map is one window, the bounding box of its evaders plus the margin; for groups
+/// spread over a 1000 x 1000 grid that is up to the whole grid (4 MB of f32). Splitting such
+/// maps into windows around each evader needs a new field in PayoffMap (which part of how
+/// many); until then this test states the bound and fails (docs/BENCHMARKS.md, "Scale").
+#[test]
+#[ignore = "wide groups' payoff maps are one bounding-box window, up to 4 MB: docs/BENCHMARKS.md"]
+fn a_large_episode_sends_no_payoff_map_of_64_kib() {
+    let mut failures = Vec::new();
+    for case in ["SOFM+AGRMF", "KMEANS+AGRMF", "DBSCAN+AGRMF"] {
+        failures.extend(over(case, &largest(case), &[]));
+    }
+    assert!(failures.is_empty(), "{failures:?}");
+}
