@@ -13,6 +13,7 @@ pub mod paper;
 pub mod plots;
 pub mod render;
 pub mod replay;
+pub mod scale;
 pub mod stats;
 pub mod sweep;
 

@@ -148,6 +148,10 @@ enum Command {
         runs: u64,
         #[arg(long)]
         jobs: Option<usize>,
+        /// Instead: one episode per case of this scenario and of --scenario (the baseline),
+        /// each in its own process, with iterations/s and peak RSS (docs/BENCHMARKS.md, "Scale").
+        #[arg(long)]
+        scale: Option<PathBuf>,
     },
 }
 
@@ -510,7 +514,17 @@ fn run(command: Command) -> Result<(), ExitCode> {
             scenario,
             runs,
             jobs,
+            scale,
         } => {
+            if let Some(large) = scale {
+                let baseline = scenario
+                    .scenario
+                    .unwrap_or_else(|| PathBuf::from("scenarios/paper.toml"));
+                return experiments::scale::run(&baseline, &large).map_err(|e| {
+                    eprintln!("experiments: {e}");
+                    ExitCode::FAILURE
+                });
+            }
             let scenario = load(&scenario)?;
             thread_pool(jobs)?;
             bench::run(&scenario, runs).map_err(|e| {
