@@ -264,7 +264,12 @@ impl PursuerMachine {
         if !map.pursuer_ids.contains(&self.id) {
             return Ok(Vec::new());
         }
-        validate::payoff_map(&self.grid, self.counts, map).map_err(PursuerRejection::Malformed)?;
+        let known = crate::mapshare::held(map);
+        match &known {
+            Some(_) => validate::payoff_map_of_known_values(&self.grid, self.counts, map),
+            None => validate::payoff_map(&self.grid, self.counts, map),
+        }
+        .map_err(PursuerRejection::Malformed)?;
         let Some(held) = &self.assignment else {
             self.keep_early(map);
             return Ok(Vec::new());
@@ -287,7 +292,7 @@ impl PursuerMachine {
             // A repeat (the first one counts).
             return Ok(Vec::new());
         }
-        self.map = Some(crate::mapshare::shared(map));
+        self.map = Some(known.unwrap_or_else(|| crate::mapshare::shared(map)));
         Ok(self.release_move())
     }
 

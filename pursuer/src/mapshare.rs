@@ -40,10 +40,22 @@ fn identical(a: &PayoffMap, b: &PayoffMap) -> bool {
         && a.height == b.height
         && a.pursuer_ids == b.pursuer_ids
         && a.values.len() == b.values.len()
-        && a.values
+        // In blocks without an early exit inside, so the comparison vectorises.
+        && a.values.chunks(64).zip(b.values.chunks(64)).all(|(x, y)| {
+            x.iter()
+                .zip(y)
+                .fold(true, |same, (p, q)| same & (p.to_bits() == q.to_bits()))
+        })
+}
+
+/// The map already held when one identical to `map` is (it passed the full checks then).
+pub fn held(map: &PayoffMap) -> Option<Arc<PayoffMap>> {
+    HELD.with(|h| {
+        h.borrow()
             .iter()
-            .zip(&b.values)
-            .all(|(x, y)| x.to_bits() == y.to_bits())
+            .find(|(m, _)| identical(m, map))
+            .map(|(_, v)| v.clone())
+    })
 }
 
 /// The map as a shared value: the one already held when an identical map is.

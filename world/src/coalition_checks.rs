@@ -14,6 +14,26 @@ pub struct Counts {
 }
 
 pub fn payoff_map(grid: &Grid, counts: Counts, m: &PayoffMap) -> Result<(), String> {
+    payoff_window(grid, m)?;
+    if let Some(v) = m.values.iter().find(|v| !v.is_finite()) {
+        return Err(format!("payoff map of group {} holds {v}", m.group_id));
+    }
+    ids(&m.pursuer_ids, counts.pursuers, "pursuer")
+}
+
+/// [`payoff_map`] for a map whose values are bit for bit those of a map that passed it: the
+/// same checks in the same order, without the scan of every value (a wide group's window
+/// holds up to a value per grid cell, and every member receives it).
+pub fn payoff_map_of_known_values(
+    grid: &Grid,
+    counts: Counts,
+    m: &PayoffMap,
+) -> Result<(), String> {
+    payoff_window(grid, m)?;
+    ids(&m.pursuer_ids, counts.pursuers, "pursuer")
+}
+
+fn payoff_window(grid: &Grid, m: &PayoffMap) -> Result<(), String> {
     let cells = u64::from(m.width) * u64::from(m.height);
     if m.values.len() as u64 != cells {
         return Err(format!(
@@ -41,10 +61,7 @@ pub fn payoff_map(grid: &Grid, counts: Counts, m: &PayoffMap) -> Result<(), Stri
             ));
         }
     }
-    if let Some(v) = m.values.iter().find(|v| !v.is_finite()) {
-        return Err(format!("payoff map of group {} holds {v}", m.group_id));
-    }
-    ids(&m.pursuer_ids, counts.pursuers, "pursuer")
+    Ok(())
 }
 
 pub fn assignment(counts: Counts, a: &CoalitionAssignment) -> Result<(), String> {
@@ -161,6 +178,32 @@ mod tests {
             ..good_map()
         };
         assert!(payoff_map(&g, COUNTS, &empty).is_ok());
+    }
+
+    #[test]
+    fn known_values_get_every_check_but_the_value_scan_with_the_same_errors() {
+        let g = Grid::new(5, 5);
+        let mut bad = vec![good_map(); 4];
+        bad[0].values.pop();
+        bad[1].origin_x = 3;
+        bad[2].pursuer_ids = vec![0, 9];
+        bad[3].origin_y = -1;
+        bad[3].pursuer_ids = vec![9];
+        for m in &bad {
+            assert_eq!(
+                payoff_map_of_known_values(&g, COUNTS, m),
+                payoff_map(&g, COUNTS, m)
+            );
+            assert!(payoff_map(&g, COUNTS, m).is_err());
+        }
+        assert!(payoff_map_of_known_values(&g, COUNTS, &good_map()).is_ok());
+        // Smaller grids or counts than the map was checked against still fail.
+        let small = Counts {
+            pursuers: 1,
+            evaders: 2,
+        };
+        assert!(payoff_map_of_known_values(&g, small, &good_map()).is_err());
+        assert!(payoff_map_of_known_values(&Grid::new(4, 4), COUNTS, &good_map()).is_err());
     }
 
     #[test]
