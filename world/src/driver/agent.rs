@@ -1,16 +1,20 @@
 //! What every agent driver (organizer, pursuer, evader) does before and around its machine:
 //! say hello until the world's first state arrives, follow the run from episode to episode,
-//! and give up when the world is gone.
+//! and give up when the world is gone. [`AgentDriver`] is the whole driver of an agent whose
+//! protocol is its machine's answers to what arrives (the pursuers and the evaders): the role
+//! supplies an [`Agent`], the shell the rest.
 //!
 //! The hello is repeated because DDS matched counts are not a reliable start signal (they
 //! lag, and are wrong for nodes that share a participant), and with volatile durability a
 //! late-matched reader misses what was sent before; a repeated hello gets through as soon as
 //! the link exists, whenever that is.
 
-use super::{Admit, Ending, Episodes, Level, Outbox, Timeouts, WorldWatch};
+use super::{
+    Admit, Driver, Ending, Endpoint, Episodes, Level, Outbox, Output, Sender, Timeouts, WorldWatch,
+};
 use crate::plan::RunPlan;
 use crate::Scenario;
-use pursuit_msgs::{Hello, Message};
+use pursuit_msgs::{Hello, Message, WorldState};
 use std::time::{Duration, Instant};
 
 /// How often an agent says hello while waiting for the world.
@@ -104,6 +108,123 @@ impl AgentLink {
     pub fn poll_timeout(&self) -> Instant {
         let give_up = self.watch.gives_up_at();
         self.next_hello.map_or(give_up, |h| h.min(give_up))
+    }
+}
+
+/// One kind of agent behind [`AgentDriver`]: how its machine starts and what it does with the
+/// messages of the current episode.
+pub trait Agent: Sized {
+    /// The hello's role (`Hello::ROLE_*`).
+    const ROLE: u8;
+    /// The node's base name before its id: `pursuer`, `evader`.
+    const KIND: &'static str;
+    /// What it reads and writes; the same for every agent of the kind.
+    const ENDPOINTS: &'static [Endpoint];
+
+    /// A fresh machine for an episode of `scenario`.
+    fn start(scenario: &Scenario, id: u32) -> Self;
+
+    /// A world state of the current episode: the machine validates it and queues its answers.
+    /// Returns whether the state fits the scenario (only such a state may end the episode).
+    fn on_state(&mut self, now: Instant, state: &WorldState, out: &mut Outbox) -> bool;
+
+    /// Any other message of the current episode but the result.
+    fn on_message(&mut self, now: Instant, message: &Message, out: &mut Outbox);
+
+    /// The log line of the run's last episode ending on its final state `state`.
+    fn finished_line(&self, state: &WorldState) -> String {
+        format!("episode finished at tick {}", state.tick)
+    }
+}
+
+/// The driver of an [`Agent`]: the hello, the watch on the world, the run's episodes (a fresh
+/// machine for each), the final state or the result that ends it.
+pub struct AgentDriver<A> {
+    agent: A,
+    id: u32,
+    name: String,
+    link: AgentLink,
+    out: Outbox,
+}
+
+impl<A: Agent> AgentDriver<A> {
+    /// Agent `id` of the run `plan`; `node_name` is the fully qualified name the hello
+    /// carries.
+    pub fn new(plan: RunPlan, id: u32, timeouts: Timeouts, node_name: &str, now: Instant) -> Self {
+        let hello = Hello {
+            role: A::ROLE,
+            id,
+            node_name: node_name.to_string(),
+        };
+        let link = AgentLink::new(hello, plan, timeouts, now);
+        Self {
+            agent: A::start(&link.scenario(), id),
+            id,
+            name: format!("{}_{id}", A::KIND),
+            link,
+            out: Outbox::default(),
+        }
+    }
+
+    pub fn agent(&self) -> &A {
+        &self.agent
+    }
+
+    fn on_state(&mut self, now: Instant, state: &WorldState) {
+        self.out.stamp("state", state.tick, now);
+        self.link.saw_state(now);
+        // The machine validates first: only a state that fits the scenario may end the
+        // episode.
+        let valid = self.agent.on_state(now, state, &mut self.out);
+        if state.finished && valid && self.link.is_last() {
+            self.out.log(Level::Info, self.agent.finished_line(state));
+            self.out.end(Ending::Finished);
+        }
+    }
+}
+
+impl<A: Agent> Driver for AgentDriver<A> {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn endpoints(&self) -> &[Endpoint] {
+        A::ENDPOINTS
+    }
+
+    fn handle(&mut self, now: Instant, message: &Message, _from: Sender) {
+        if self.out.is_done() {
+            return;
+        }
+        match self.link.enter(message, &mut self.out) {
+            Entry::Stale => return,
+            Entry::Next(scenario) => self.agent = A::start(&scenario, self.id),
+            Entry::Current => {}
+        }
+        match message {
+            Message::WorldState(state) => self.on_state(now, state),
+            Message::Result(_) => {
+                if self.link.is_last() {
+                    self.out.log(Level::Info, "episode result received");
+                    self.out.end(Ending::Finished);
+                }
+            }
+            m => self.agent.on_message(now, m, &mut self.out),
+        }
+    }
+
+    fn handle_timeout(&mut self, now: Instant) {
+        if !self.out.is_done() {
+            self.link.on_timeout(now, &mut self.out);
+        }
+    }
+
+    fn poll_output(&mut self) -> Option<Output> {
+        self.out.pop()
+    }
+
+    fn poll_timeout(&self) -> Option<Instant> {
+        (!self.out.is_done()).then(|| self.link.poll_timeout())
     }
 }
 

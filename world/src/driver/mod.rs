@@ -20,7 +20,7 @@ mod episodes;
 mod watch;
 mod world;
 
-pub use agent::{AgentLink, Entry, HELLO_PERIOD};
+pub use agent::{Agent, AgentDriver, AgentLink, Entry, HELLO_PERIOD};
 pub use backoff::Backoff;
 pub use episodes::{Admit, Episodes};
 pub use watch::WorldWatch;
