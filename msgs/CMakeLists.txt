@@ -20,6 +20,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Move.msg"
   "msg/PayoffMap.msg"
   "msg/PursuerOutcome.msg"
+  "msg/RejectionCount.msg"
+  "msg/RejectionCounts.msg"
   "msg/WorldState.msg"
 )
 

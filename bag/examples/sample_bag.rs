@@ -63,6 +63,7 @@ fn write(
                 }),
                 "WorldState" => cdr::encode(&WorldState {
                     episode: 0,
+                    run_id: 0,
                     tick: 0,
                     width: 10,
                     height: 10,
@@ -78,6 +79,7 @@ fn write(
                 }),
                 "Move" => cdr::encode(&Move {
                     episode: 0,
+                    run_id: 0,
                     tick: 0,
                     role: 0,
                     agent_id: 0,

@@ -70,6 +70,7 @@ mod tests {
     fn trailing_padding_is_ignored_and_bad_input_is_an_error() {
         let m = Move {
             episode: 0,
+            run_id: 0,
             tick: 42,
             role: 1,
             agent_id: 7,

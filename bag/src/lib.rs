@@ -59,6 +59,7 @@ mod tests {
     fn state(tick: u64) -> WorldState {
         WorldState {
             episode: 0,
+            run_id: 0,
             tick,
             width: 10,
             height: 8,

@@ -7,7 +7,7 @@
 use crate::EvaderMachine;
 use pursuit_msgs::{topics, Hello, Message, WorldState};
 use std::time::Instant;
-use world::driver::{Agent, AgentDriver, Endpoint, Level, Outbox};
+use world::driver::{reason, Agent, AgentDriver, Endpoint, Outbox, Sender};
 use world::Scenario;
 
 /// An evader's driver: its machine in the agent shell.
@@ -34,7 +34,13 @@ impl Agent for Evader {
         }
     }
 
-    fn on_state(&mut self, now: Instant, state: &WorldState, out: &mut Outbox) -> bool {
+    fn on_state(
+        &mut self,
+        now: Instant,
+        state: &WorldState,
+        from: Sender,
+        out: &mut Outbox,
+    ) -> bool {
         match self.machine.on_world_state(state) {
             // The final state asks for no move.
             Ok(_) if state.finished => true,
@@ -45,11 +51,13 @@ impl Agent for Evader {
             }
             Ok(None) => true,
             Err(e) => {
-                out.log(Level::Warn, format!("tick {}: {e}", state.tick));
+                out.reject(now, reason::INVALID, from, || {
+                    format!("tick {}: {e}", state.tick)
+                });
                 false
             }
         }
     }
 
-    fn on_message(&mut self, _now: Instant, _message: &Message, _out: &mut Outbox) {}
+    fn on_message(&mut self, _: Instant, _: &Message, _: Sender, _: &mut Outbox) {}
 }

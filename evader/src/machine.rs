@@ -66,6 +66,7 @@ impl EvaderMachine {
             );
             Some(Move {
                 episode: 0,
+                run_id: 0,
                 tick: state.tick,
                 role: Move::ROLE_EVADER,
                 agent_id: self.id,

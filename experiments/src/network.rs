@@ -71,6 +71,14 @@ pub trait Observer {
     fn on_publish(&mut self, _from: Role, _message: &Message) {}
 }
 
+/// A stranger on the network (the hostile peers of docs/RELIABILITY.md): it hears what every
+/// node publishes, as any participant of the domain may, and answers with messages of its
+/// own, which the network delivers from [`Network::intrude`]'s sender right after the message
+/// heard.
+pub trait Intruder {
+    fn on_publish(&mut self, from: Role, message: &Message) -> Vec<Message>;
+}
+
 /// A log line a driver wrote, with the virtual time since the start.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LogLine {
@@ -153,7 +161,7 @@ struct Delivery {
     at: Instant,
     seq: u64,
     to: usize,
-    from: usize,
+    from: Sender,
     message: Rc<MessageOrd>,
 }
 
@@ -185,6 +193,7 @@ pub struct Network<'a> {
     rng: ChaCha8Rng,
     conditions: Conditions,
     observer: Option<&'a mut dyn Observer>,
+    intruder: Option<(Sender, &'a mut dyn Intruder)>,
     trace: Option<&'a mut dyn Write>,
     trace_error: Option<std::io::Error>,
     timings: Option<&'a mut Timings>,
@@ -209,6 +218,7 @@ impl<'a> Network<'a> {
             rng: ChaCha8Rng::seed_from_u64(conditions.seed),
             conditions,
             observer: None,
+            intruder: None,
             trace: None,
             trace_error: None,
             timings: None,
@@ -262,6 +272,13 @@ impl<'a> Network<'a> {
 
     pub fn observe(&mut self, observer: &'a mut dyn Observer) -> &mut Self {
         self.observer = Some(observer);
+        self
+    }
+
+    /// Lets `intruder` hear every message and publish its own from `sender`, a participant
+    /// of no node.
+    pub fn intrude(&mut self, sender: Sender, intruder: &'a mut dyn Intruder) -> &mut Self {
+        self.intruder = Some((sender, intruder));
         self
     }
 
@@ -362,7 +379,7 @@ impl<'a> Network<'a> {
             return;
         }
         self.traffic.delivered += 1;
-        self.call(d.to, Some((&d.message.0, Sender::numbered(d.from as u64))));
+        self.call(d.to, Some((&d.message.0, d.from)));
     }
 
     /// Hands node `i` a message (or its timeout), then carries out what it asks for.
@@ -430,6 +447,22 @@ impl<'a> Network<'a> {
         if let Some(o) = self.observer.as_deref_mut() {
             o.on_publish(self.nodes[from].role, &m);
         }
+        let role = self.nodes[from].role;
+        let injected = self
+            .intruder
+            .as_mut()
+            .map(|(sender, i)| (*sender, i.on_publish(role, &m)));
+        self.send(Some(from), Sender::numbered(from as u64), m);
+        if let Some((sender, messages)) = injected {
+            for m in messages {
+                self.traffic.published += 1;
+                self.send(None, sender, m);
+            }
+        }
+    }
+
+    /// Delivers `m` from `sender` to every reader of its topic but its own node `from`.
+    fn send(&mut self, from: Option<usize>, sender: Sender, m: Message) {
         let topic = m.topic();
         let Some(readers) = self.readers.get(topic.name) else {
             return;
@@ -437,11 +470,11 @@ impl<'a> Network<'a> {
         let readers = readers.clone();
         let message = Rc::new(MessageOrd(m));
         for to in readers {
-            if to == from {
+            if Some(to) == from {
                 continue;
             }
             if self.conditions.is_perfect() {
-                self.push(self.now, to, from, &message);
+                self.push(self.now, to, sender, &message);
                 continue;
             }
             let c = self.conditions;
@@ -458,11 +491,11 @@ impl<'a> Network<'a> {
                     }
                 }
             }
-            self.push(at, to, from, &message);
+            self.push(at, to, sender, &message);
             if self.rng.random_bool(c.duplicate.clamp(0.0, 1.0)) {
                 self.traffic.duplicated += 1;
                 let again = self.now + c.latency + self.jitter();
-                self.push(again, to, from, &message);
+                self.push(again, to, sender, &message);
             }
         }
     }
@@ -476,7 +509,7 @@ impl<'a> Network<'a> {
         }
     }
 
-    fn push(&mut self, at: Instant, to: usize, from: usize, message: &Rc<MessageOrd>) {
+    fn push(&mut self, at: Instant, to: usize, from: Sender, message: &Rc<MessageOrd>) {
         self.seq += 1;
         self.deliveries.push(Reverse(Delivery {
             at,

@@ -70,5 +70,10 @@ pub const MESSAGE_FILES: &[(&str, &str)] = &[
     ("Move", include_str!("../msg/Move.msg")),
     ("PayoffMap", include_str!("../msg/PayoffMap.msg")),
     ("PursuerOutcome", include_str!("../msg/PursuerOutcome.msg")),
+    ("RejectionCount", include_str!("../msg/RejectionCount.msg")),
+    (
+        "RejectionCounts",
+        include_str!("../msg/RejectionCounts.msg"),
+    ),
     ("WorldState", include_str!("../msg/WorldState.msg")),
 ];

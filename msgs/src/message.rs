@@ -5,7 +5,7 @@
 use crate::topics::{self, Topic};
 use crate::{
     CoalitionAssignment, CoalitionInquiry, CoalitionOutcome, EpisodeResult, Hello, InquiryResponse,
-    Move, PayoffMap, WorldState,
+    Move, PayoffMap, RejectionCounts, WorldState,
 };
 
 /// Calls `$m!` with every message of the protocol as `Variant(Type)`, so that code needing one
@@ -24,6 +24,7 @@ macro_rules! with_every_message {
             PayoffMap(PayoffMap),
             Outcome(CoalitionOutcome),
             Result(EpisodeResult),
+            Rejections(RejectionCounts),
         );
     };
 }
@@ -41,6 +42,24 @@ macro_rules! message_enum {
 
 with_every_message!(message_enum);
 
+/// `$f` of the message's fields (`$m` bound to them), for every variant but the hello.
+macro_rules! marks {
+    ($self:expr, $m:ident => $f:expr) => {
+        match $self {
+            Message::Hello(_) => None,
+            Message::WorldState($m) => Some($f),
+            Message::Move($m) => Some($f),
+            Message::Inquiry($m) => Some($f),
+            Message::Response($m) => Some($f),
+            Message::Assignment($m) => Some($f),
+            Message::PayoffMap($m) => Some($f),
+            Message::Outcome($m) => Some($f),
+            Message::Result($m) => Some($f),
+            Message::Rejections($m) => Some($f),
+        }
+    };
+}
+
 impl Message {
     /// The topic this message is published on.
     pub fn topic(&self) -> &'static Topic {
@@ -54,6 +73,7 @@ impl Message {
             Message::PayoffMap(_) => &topics::PAYOFF_MAP,
             Message::Outcome(_) => &topics::OUTCOME,
             Message::Result(_) => &topics::RESULT,
+            Message::Rejections(_) => &topics::REJECTIONS,
         }
     }
 
@@ -70,38 +90,43 @@ impl Message {
             Message::PayoffMap(m) => u64::from(m.round),
             Message::Outcome(o) => u64::from(o.round),
             Message::Result(r) => r.iterations,
+            Message::Rejections(r) => r.total,
         }
     }
 
     /// The episode of the run it belongs to; `None` for a hello, which belongs to the run.
     pub fn episode(&self) -> Option<u32> {
-        match self {
-            Message::Hello(_) => None,
-            Message::WorldState(m) => Some(m.episode),
-            Message::Move(m) => Some(m.episode),
-            Message::Inquiry(m) => Some(m.episode),
-            Message::Response(m) => Some(m.episode),
-            Message::Assignment(m) => Some(m.episode),
-            Message::PayoffMap(m) => Some(m.episode),
-            Message::Outcome(m) => Some(m.episode),
-            Message::Result(m) => Some(m.episode),
-        }
+        self.mark().map(|(episode, _)| *episode)
+    }
+
+    /// The run it belongs to; `None` for a hello, which is sent before the run id is known.
+    pub fn run(&self) -> Option<u32> {
+        self.mark().map(|(_, run)| *run)
     }
 
     /// The message, marked as belonging to `episode` (a hello is left as it is).
     pub fn in_episode(mut self, episode: u32) -> Self {
-        match &mut self {
-            Message::Hello(_) => {}
-            Message::WorldState(m) => m.episode = episode,
-            Message::Move(m) => m.episode = episode,
-            Message::Inquiry(m) => m.episode = episode,
-            Message::Response(m) => m.episode = episode,
-            Message::Assignment(m) => m.episode = episode,
-            Message::PayoffMap(m) => m.episode = episode,
-            Message::Outcome(m) => m.episode = episode,
-            Message::Result(m) => m.episode = episode,
+        if let Some((e, _)) = self.mark_mut() {
+            *e = episode;
         }
         self
+    }
+
+    /// The message, marked as belonging to run `run` (a hello is left as it is).
+    pub fn in_run(mut self, run: u32) -> Self {
+        if let Some((_, r)) = self.mark_mut() {
+            *r = run;
+        }
+        self
+    }
+
+    /// The episode and run fields every message but the hello carries.
+    fn mark(&self) -> Option<(&u32, &u32)> {
+        marks!(self, m => (&m.episode, &m.run_id))
+    }
+
+    fn mark_mut(&mut self) -> Option<(&mut u32, &mut u32)> {
+        marks!(self, m => (&mut m.episode, &mut m.run_id))
     }
 
     /// A short name of the kind, for logs and stamps: `state`, `move`, `inquiry`, ...
@@ -122,6 +147,7 @@ pub fn kind_of(topic: &Topic) -> &'static str {
         "PayoffMap" => "map",
         "CoalitionOutcome" => "outcome",
         "EpisodeResult" => "result",
+        "RejectionCounts" => "rejections",
         _ => "other",
     }
 }
@@ -136,6 +162,8 @@ mod tests {
         assert_eq!(m.episode(), Some(7));
         let h = Message::Hello(Hello::default()).in_episode(7);
         assert_eq!(h.episode(), None);
+        assert_eq!(m.in_run(9).run(), Some(9));
+        assert_eq!(h.in_run(9).run(), None);
     }
 
     #[test]

@@ -150,6 +150,20 @@ pub const RESULT: Topic = Topic {
     subscribers: "organizer, pursuers, evaders",
 };
 
+/// The world's rejection counters (docs/RELIABILITY.md, "Hostile peers"); kept for late joiners,
+/// the latest only.
+pub const REJECTIONS: Topic = Topic {
+    name: "pursuit/rejections",
+    package: crate::PACKAGE,
+    type_name: "RejectionCounts",
+    qos: Qos {
+        depth: 1,
+        ..LATCHED_QOS
+    },
+    publishers: "world",
+    subscribers: "nodes of none; for ros2 topic echo",
+};
+
 /// The visualizer's topics keep their last sample for late joiners (RViz's map display asks
 /// for transient local by default, and a reader that asks more than the writer offers never
 /// matches); a transient-local writer serves volatile readers too.
@@ -231,6 +245,7 @@ pub const ALL: &[Topic] = &[
     PAYOFF_MAP,
     OUTCOME,
     RESULT,
+    REJECTIONS,
 ];
 
 /// The topic table as docs/PROTOCOL.md shows it (a test keeps the two equal).

@@ -69,6 +69,7 @@ fn samples() -> Vec<Sample> {
         entry(status(7, cell(3, 4), true)),
         entry(WorldState {
             episode: 0,
+            run_id: 0,
             tick: 1 << 40,
             width: 40,
             height: 40,
@@ -80,6 +81,7 @@ fn samples() -> Vec<Sample> {
         }),
         entry(Move {
             episode: 0,
+            run_id: 0,
             tick: 3,
             role: Move::ROLE_EVADER,
             agent_id: 12,
@@ -93,12 +95,14 @@ fn samples() -> Vec<Sample> {
         entry(sighting(2, cell(5, 6), 4)),
         entry(CoalitionInquiry {
             episode: 0,
+            run_id: 0,
             round: 1,
             tick: 17,
             evaders: vec![sighting(0, cell(1, 1), 2), sighting(1, cell(2, 8), 4)],
         }),
         entry(InquiryResponse {
             episode: 0,
+            run_id: 0,
             round: 1,
             pursuer_id: 4,
             cell: cell(0, 39),
@@ -109,6 +113,7 @@ fn samples() -> Vec<Sample> {
         entry(coalition(2, vec![1, 3], vec![])),
         entry(CoalitionAssignment {
             episode: 0,
+            run_id: 0,
             round: 2,
             tick: 40,
             expires_tick: 100,
@@ -121,6 +126,7 @@ fn samples() -> Vec<Sample> {
         }),
         entry(PayoffMap {
             episode: 0,
+            run_id: 0,
             round: 2,
             group_id: 0,
             pursuer_ids: vec![1, 2, 3, 4],
@@ -133,12 +139,14 @@ fn samples() -> Vec<Sample> {
         entry(outcome(3, false)),
         entry(CoalitionOutcome {
             episode: 0,
+            run_id: 0,
             round: 2,
             tick: 100,
             outcomes: vec![outcome(1, true), outcome(2, false)],
         }),
         entry(EpisodeResult {
             episode: 0,
+            run_id: 0,
             case_name: "case2".into(),
             seed: 7,
             iterations: 512,
@@ -232,6 +240,7 @@ fn hand_checked_encodings() {
     assert_eq!(
         hex_of(&Move {
             episode: 5,
+            run_id: 0,
             tick: 42,
             role: 1,
             agent_id: 7,
@@ -290,6 +299,7 @@ fn hand_checked_encodings() {
     assert_eq!(
         hex_of(&CoalitionAssignment {
             episode: 5,
+            run_id: 0,
             round: 3,
             tick: 40,
             expires_tick: 50,

@@ -11,7 +11,7 @@
 use pursuit_msgs::topics::{self, Qos, Topic};
 use pursuit_msgs::{
     CoalitionAssignment, CoalitionInquiry, CoalitionOutcome, EpisodeResult, Hello, InquiryResponse,
-    Move, PayoffMap, RosMessage, WorldState,
+    Move, PayoffMap, RejectionCounts, RosMessage, WorldState,
 };
 use ros_node::ros2_client::dds::rustdds::{no_key::SerializerAdapter, CDRSerializerAdapter};
 use ros_node::ros2_client::MessageTypeName;

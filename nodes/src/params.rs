@@ -161,6 +161,11 @@ pub const WORLD: &[(&str, &str)] = &[
         "Seconds the world's writers stay after the run, for late readers of the result.",
     ),
     (
+        "run_id",
+        "The run id every message of the run carries (drawn at random when not given); a \
+         sample of another run is ignored by every node.",
+    ),
+    (
         "result",
         "File the episode result (JSON) is written to at the end, or empty.",
     ),

@@ -11,7 +11,8 @@ use crate::{OrganizerMachine, OrganizerOutput, OrganizerRejection};
 use pursuit_msgs::{topics, Hello, InquiryResponse, Message, WorldState};
 use std::time::{Duration, Instant};
 use world::driver::{
-    AgentLink, Backoff, Driver, Ending, Endpoint, Entry, Level, Outbox, Output, Sender, Timeouts,
+    reason, AgentLink, Backoff, Driver, Ending, Endpoint, Entry, Guard, Level, Outbox, Output,
+    Sender, Timeouts,
 };
 use world::plan::RunPlan;
 use world::Scenario;
@@ -52,6 +53,8 @@ pub struct OrganizerDriver {
     machine: OrganizerMachine,
     config: OrganizerConfig,
     link: AgentLink,
+    /// Whom to believe: the world from its first state, each pursuer from its first response.
+    guard: Guard,
     out: Outbox,
     endpoints: Vec<Endpoint>,
     last_tick: Option<u64>,
@@ -75,6 +78,7 @@ impl OrganizerDriver {
         Self {
             machine: OrganizerMachine::new(&scenario),
             link,
+            guard: Guard::for_agent(),
             out: Outbox::default(),
             endpoints: vec![
                 Endpoint::read(&topics::WORLD_STATE, 1),
@@ -119,15 +123,15 @@ impl OrganizerDriver {
         }
     }
 
-    fn on_state(&mut self, now: Instant, state: &WorldState) {
+    fn on_state(&mut self, now: Instant, state: &WorldState, from: Sender) {
         self.link.saw_state(now);
         if state.finished {
             // Only a state that fits the scenario ends the episode; a malformed one claiming
             // the end is rejected like any other.
             match self.machine.on_world_state(state) {
-                Err(e) => self
-                    .out
-                    .log(Level::Warn, format!("tick {}: {e}", state.tick)),
+                Err(e) => self.out.reject(now, reason::INVALID, from, || {
+                    format!("tick {}: {e}", state.tick)
+                }),
                 Ok(_) if self.link.is_last() => {
                     self.out.log(
                         Level::Info,
@@ -176,9 +180,9 @@ impl OrganizerDriver {
                 }
                 self.publish(out);
             }
-            Err(e) => self
-                .out
-                .log(Level::Warn, format!("tick {}: {e}", state.tick)),
+            Err(e) => self.out.reject(now, reason::INVALID, from, || {
+                format!("tick {}: {e}", state.tick)
+            }),
         }
     }
 
@@ -204,13 +208,12 @@ impl OrganizerDriver {
                 // Repeats and late answers are what re-sending produces.
                 OrganizerRejection::Duplicate(_) => {}
                 OrganizerRejection::WrongRound { got, open } if open.is_none_or(|o| got < o) => {}
-                _ => self.out.log(
-                    Level::Warn,
+                _ => self.out.reject(now, reason::INVALID, from, || {
                     format!(
-                        "response of pursuer {} for round {} rejected: {e} (publisher {from})",
+                        "response of pursuer {} for round {} rejected: {e}",
                         r.pursuer_id, r.round
-                    ),
-                ),
+                    )
+                }),
             },
         }
     }
@@ -226,7 +229,7 @@ impl Driver for OrganizerDriver {
     }
 
     fn handle(&mut self, now: Instant, message: &Message, from: Sender) {
-        if self.out.is_done() {
+        if self.out.is_done() || !self.guard.screen(now, message, from, &mut self.out) {
             return;
         }
         match self.link.enter(message, &mut self.out) {
@@ -235,7 +238,7 @@ impl Driver for OrganizerDriver {
             Entry::Current => {}
         }
         match message {
-            Message::WorldState(s) => self.on_state(now, s),
+            Message::WorldState(s) => self.on_state(now, s, from),
             Message::Response(r) => self.on_response(now, r, from),
             Message::Result(r) if self.link.is_last() => {
                 self.out.log(

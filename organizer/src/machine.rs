@@ -279,6 +279,7 @@ impl OrganizerMachine {
         let flexibility_retargets = self.retargets.record(round_targets(&plan), &sets);
         let assignment = CoalitionAssignment {
             episode: 0,
+            run_id: 0,
             round: round.clock.round,
             tick: round.clock.start_tick,
             expires_tick: round.clock.expires_tick,
@@ -382,6 +383,7 @@ impl OrganizerMachine {
         let pursuers: Vec<Cell> = state.pursuers.iter().map(|p| p.cell.into()).collect();
         CoalitionInquiry {
             episode: 0,
+            run_id: 0,
             round,
             tick: state.tick,
             evaders: sightings(&evaders, &pursuers, self.scenario.pursuer.pursuit_range),

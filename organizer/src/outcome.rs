@@ -44,6 +44,7 @@ pub fn round_outcome(
     }
     CoalitionOutcome {
         episode: 0,
+        run_id: 0,
         round,
         tick,
         outcomes,

@@ -112,6 +112,7 @@ pub fn payoff_map(
     }
     PayoffMap {
         episode: 0,
+        run_id: 0,
         round: label.round,
         group_id: label.group_id,
         pursuer_ids: label.pursuer_ids.to_vec(),

@@ -233,6 +233,7 @@ mod tests {
     fn response(id: u32, x: i32, y: i32) -> InquiryResponse {
         InquiryResponse {
             episode: 0,
+            run_id: 0,
             round: 0,
             pursuer_id: id,
             cell: GridCell::new(x, y),

@@ -28,6 +28,7 @@ fn state(tick: u64, captured: &[u32]) -> WorldState {
     let evaders = [((2, 2), 2), ((17, 17), 3), ((4, 2), 2)];
     WorldState {
         episode: 0,
+        run_id: 0,
         tick,
         width: 20,
         height: 20,
@@ -62,6 +63,7 @@ fn response(round: u32, id: u32) -> InquiryResponse {
     let (x, y) = PURSUERS[id as usize];
     InquiryResponse {
         episode: 0,
+        run_id: 0,
         round,
         pursuer_id: id,
         cell: GridCell::new(x, y),
@@ -458,6 +460,7 @@ proptest! {
         s.organizer.case = case;
         let state = WorldState {
             episode: 0,
+            run_id: 0,
             tick: 0,
             width: 20,
             height: 20,
@@ -484,6 +487,7 @@ proptest! {
             let (confidence, credit) = caps[id as usize];
             out = m.on_response(&InquiryResponse {
                 episode: 0,
+                run_id: 0,
                 round: 0, pursuer_id: id, cell: GridCell::new(x, y), confidence, credit,
                 pursuit_range: 20.0 }).unwrap();
         }
@@ -518,6 +522,7 @@ fn an_overdue_round_closes_without_the_silent_pursuer() {
         let cell = state.pursuers[p as usize].cell;
         let r = pursuit_msgs::InquiryResponse {
             episode: 0,
+            run_id: 0,
             round: q.round,
             pursuer_id: p,
             cell,
@@ -542,6 +547,7 @@ fn an_overdue_round_closes_without_the_silent_pursuer() {
     );
     let late = pursuit_msgs::InquiryResponse {
         episode: 0,
+        run_id: 0,
         round: q.round,
         pursuer_id: 0,
         cell: state.pursuers[0].cell,

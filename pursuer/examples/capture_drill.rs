@@ -49,6 +49,7 @@ fn episode(d: u8, k: u32, start_radius: i32, seed: u64, cap: u64, show: bool) ->
         if state.tick.is_multiple_of(life) {
             let a = CoalitionAssignment {
                 episode: 0,
+                run_id: 0,
                 round,
                 tick: state.tick,
                 expires_tick: state.tick + life,

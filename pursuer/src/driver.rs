@@ -9,7 +9,7 @@
 use crate::{PursuerMachine, PursuerOutput, PursuerRejection};
 use pursuit_msgs::{topics, Hello, Message, WorldState};
 use std::time::Instant;
-use world::driver::{Agent, AgentDriver, Endpoint, Level, Outbox};
+use world::driver::{reason, Agent, AgentDriver, Endpoint, Level, Outbox, Sender};
 use world::Scenario;
 
 impl From<PursuerOutput> for Message {
@@ -38,6 +38,7 @@ impl Pursuer {
 fn take(
     out: &mut Outbox,
     now: Instant,
+    from: Sender,
     taken: Result<Vec<PursuerOutput>, PursuerRejection>,
     what: &str,
 ) {
@@ -56,7 +57,9 @@ fn take(
         Err(PursuerRejection::Stale(why)) => {
             out.log(Level::Debug, format!("{what} ignored: {why}"))
         }
-        Err(e) => out.log(Level::Warn, format!("{what} rejected: {e}")),
+        Err(e) => out.reject(now, reason::INVALID, from, || {
+            format!("{what} rejected: {e}")
+        }),
     }
 }
 
@@ -81,14 +84,20 @@ impl Agent for Pursuer {
         }
     }
 
-    fn on_state(&mut self, now: Instant, state: &WorldState, out: &mut Outbox) -> bool {
+    fn on_state(
+        &mut self,
+        now: Instant,
+        state: &WorldState,
+        from: Sender,
+        out: &mut Outbox,
+    ) -> bool {
         let taken = self.machine.on_world_state(state);
         let valid = taken.is_ok();
-        take(out, now, taken, "world state");
+        take(out, now, from, taken, "world state");
         valid
     }
 
-    fn on_message(&mut self, now: Instant, message: &Message, out: &mut Outbox) {
+    fn on_message(&mut self, now: Instant, message: &Message, from: Sender, out: &mut Outbox) {
         let (taken, what) = match message {
             Message::Inquiry(q) => {
                 out.stamp("inquiry", u64::from(q.round), now);
@@ -108,7 +117,7 @@ impl Agent for Pursuer {
             }
             _ => return,
         };
-        take(out, now, taken, what);
+        take(out, now, from, taken, what);
     }
 
     fn finished_line(&self, state: &WorldState) -> String {

@@ -340,6 +340,7 @@ impl PursuerMachine {
         let cell = seen.view.pursuers[self.id as usize];
         let response = InquiryResponse {
             episode: 0,
+            run_id: 0,
             round: inquiry.round,
             pursuer_id: self.id,
             cell: cell.into(),
@@ -389,6 +390,7 @@ impl PursuerMachine {
         let action = self.choose();
         let m = Move {
             episode: 0,
+            run_id: 0,
             tick,
             role: Move::ROLE_PURSUER,
             agent_id: self.id,

@@ -72,6 +72,7 @@ mod tests {
     fn map(values: Vec<f32>) -> PayoffMap {
         PayoffMap {
             episode: 0,
+            run_id: 0,
             round: 0,
             group_id: 0,
             pursuer_ids: vec![0],

@@ -92,6 +92,7 @@ mod tests {
         let grid = Grid::new(10, 10);
         let map = PayoffMap {
             episode: 0,
+            run_id: 0,
             round: 0,
             group_id: 0,
             pursuer_ids: vec![0],
@@ -128,6 +129,7 @@ mod tests {
         }
         let map = PayoffMap {
             episode: 0,
+            run_id: 0,
             round: 0,
             group_id: 0,
             pursuer_ids: vec![0],

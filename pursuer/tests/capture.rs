@@ -38,6 +38,7 @@ fn capture_ticks(d: u8, pursuers: &[[i32; 2]], policy: EvaderPolicy, seed: u64) 
         if state.tick.is_multiple_of(life) {
             let a = CoalitionAssignment {
                 episode: 0,
+                run_id: 0,
                 round,
                 tick: state.tick,
                 expires_tick: state.tick + life,

@@ -15,7 +15,7 @@ use futures::stream::{BoxStream, SelectAll, StreamExt};
 use pursuit_msgs::topics::{self, Topic};
 use pursuit_msgs::{
     CoalitionAssignment, CoalitionInquiry, CoalitionOutcome, EpisodeResult, Hello, InquiryResponse,
-    Message, Move, PayoffMap, RosMessage, WorldState,
+    Message, Move, PayoffMap, RejectionCounts, RosMessage, WorldState,
 };
 use ros2_client::{MessageInfo, Node, Publisher, ReadError, Subscription};
 use ros_std_msgs::builtin_interfaces::Time;

@@ -44,6 +44,7 @@ SAMPLES = {
     },
     "WorldState": {
         "episode": 4294967295,
+        "run_id": 305419896,
         "tick": 18446744073709551615,
         "width": 40,
         "height": 30,
@@ -54,12 +55,13 @@ SAMPLES = {
         ],
         "finished": True,
     },
-    "Move": {"episode": 3, "tick": 42, "role": 1, "agent_id": 7, "action": 4},
+    "Move": {"episode": 3, "run_id": 4294967295, "tick": 42, "role": 1, "agent_id": 7, "action": 4},
     "Hello": {"role": 2, "id": 11, "node_name": "pursuer_11"},
     "EvaderSighting": SIGHTING_A,
-    "CoalitionInquiry": {"episode": 1, "round": 3, "tick": 120, "evaders": [SIGHTING_A, SIGHTING_B]},
+    "CoalitionInquiry": {"episode": 1, "run_id": 1, "round": 3, "tick": 120, "evaders": [SIGHTING_A, SIGHTING_B]},
     "InquiryResponse": {
         "episode": 1,
+        "run_id": 2,
         "round": 3,
         "pursuer_id": 9,
         "cell": CELL_C,
@@ -70,6 +72,7 @@ SAMPLES = {
     "Coalition": {"group_id": 1, "evader_ids": [0, 2], "pursuer_ids": [1, 4, 5, 4294967295]},
     "CoalitionAssignment": {
         "episode": 7,
+        "run_id": 3,
         "round": 4,
         "tick": 200,
         "expires_tick": 260,
@@ -82,6 +85,7 @@ SAMPLES = {
     },
     "PayoffMap": {
         "episode": 7,
+        "run_id": 4,
         "round": 4,
         "group_id": 1,
         "pursuer_ids": [2, 7, 8],
@@ -91,9 +95,20 @@ SAMPLES = {
         "height": 2,
         "values": [0.5, -1.25, 0.0, 3.0, 0.125, 100.0],
     },
+    "RejectionCount": {"reason": "of another run", "publisher": "01" * 16, "count": 18446744073709551615},
+    "RejectionCounts": {
+        "episode": 2,
+        "run_id": 7,
+        "total": 10001,
+        "counts": [
+            {"reason": "of another run", "publisher": "01" * 16, "count": 1},
+            {"reason": "not from the role's bound participant", "publisher": "ff" * 16, "count": 10000},
+        ],
+    },
     "PursuerOutcome": {"pursuer_id": 8, "participated": True, "rewards": 2, "punishments": 1},
     "CoalitionOutcome": {
         "episode": 7,
+        "run_id": 5,
         "round": 4,
         "tick": 260,
         "outcomes": [
@@ -103,6 +118,7 @@ SAMPLES = {
     },
     "EpisodeResult": {
         "episode": 199,
+        "run_id": 6,
         "case_name": "case 1 — grouped évaders",
         "seed": 2024,
         "iterations": 311,

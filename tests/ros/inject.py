@@ -1,11 +1,11 @@
 #!/usr/bin/env python3
 """A hostile peer: publishes bad and repeated messages into a running episode, over real DDS.
 
-It first stands in for one pursuer at the join (--stand-in ID: a Hello with that pursuer's role
-and id until the world's first state, and readers on the topics a pursuer reads), so the world starts tick 0 and then waits for that
-pursuer's move, and the organizer opens round 0 and waits for its response. While tick 0 and
-round 0 are held open that way (the test starts the real pursuer afterwards), it sends every
-fault below once, each of which the nodes must reject without changing anything:
+It joins no role (every node believes a role from the participant bound to it only,
+docs/PROTOCOL.md "Who speaks for a role"), so every fault below is refused whatever its
+content. It waits for the world's state of --after-tick (a paced run, so that it lands in the
+middle), copies the run id and the episode from it into every fault, as a stranger who listens
+can, and sends every fault once:
 
   responses  round 7 while round 0 is open; pursuer id 99; an exact copy of a real response
              (a repeat, dropped silently); NaN confidence in the stand-in pursuer's name
@@ -14,13 +14,13 @@ fault below once, each of which the nodes must reject without changing anything:
   states     a WorldState of tick 1 with a 7x7 grid; one with too few pursuers
   coalition  a PayoffMap whose values do not fill its window; an assignment naming pursuer 42
 
-Then it keeps watching for --settle seconds and checks that the world stayed at tick 0 (no bad
-move was counted) and that the organizer formed no assignment (no bad response was counted).
-With --finished, the 7x7 state also claims finished=true.
+Then it keeps watching for --settle seconds. With --finished, the 7x7 state also claims
+finished=true. The test checks the trajectory and that every node logged its refusals.
 
 Prints a JSON report: {"ok": bool, "sent": [{"fault", "topic", "msg"}], "states_seen": [...],
 "assignments_seen": N, ...}. Exit status: 0 when everything was sent and the hold was intact,
-1 otherwise (the report says why), 2 on bad arguments.
+1 otherwise (the report says why), 2 on bad arguments. "stand_in" names the pursuer whose
+name the faults that need one use.
 """
 
 import argparse
@@ -42,7 +42,8 @@ def parse_args(argv):
     p.add_argument("--width", type=int, required=True, help="the scenario's grid width")
     p.add_argument("--height", type=int, required=True, help="the scenario's grid height")
     p.add_argument("--stand-in", type=int, required=True, metavar="ID",
-                   help="the pursuer whose hello this peer sends (that pursuer must not be running yet)")
+                   help="the pursuer whose name some faults use")
+    p.add_argument("--after-tick", type=int, default=3, help="send once the world's state reaches it (default 3)")
     p.add_argument("--settle", type=float, default=1.5,
                    help="seconds to keep watching after the faults are sent (default 1.5)")
     p.add_argument("--finished", action="store_true", help="the wrong-size state also says finished=true")
@@ -106,16 +107,14 @@ def main(argv):
 
     import rclpy
     from pursuit_msgs.msg import (
-        AgentPose, Coalition, CoalitionAssignment, EvaderStatus, GridCell, Hello, InquiryResponse, Move,
+        AgentPose, Coalition, CoalitionAssignment, EvaderStatus, GridCell, InquiryResponse, Move,
         PayoffMap, WorldState,
     )
 
     domain = args.domain if args.domain is not None else int(os.environ.get("ROS_DOMAIN_ID", "0") or 0)
     rclpy.init(args=None, domain_id=domain)
     node = rclpy.create_node(f"pursuit_inject_{os.getpid()}", start_parameter_services=False)
-    own_name = pursuit_ros.join_node_name(node.get_namespace(), node.get_name())
     peer = Peer(node, args.namespace)
-    hello_w = peer.writer("pursuit/hello")
     move_w = peer.writer("pursuit/moves")
     response_w = peer.writer("coalition/response")
     state_w = peer.writer("pursuit/world_state")
@@ -127,8 +126,7 @@ def main(argv):
     peer.reader("coalition/response")
     peer.reader("coalition/assignment")
     peer.reader("pursuit/moves")
-    # Standing in for the pursuer also means reading where it reads, so that nodes which wait
-    # at start-up until their writers have matched every pursuer find their count.
+    # Listening where a pursuer listens too, as any participant of the domain may.
     peer.reader("coalition/outcome")
     peer.reader("coalition/payoff_map")
     peer.reader("pursuit/result")
@@ -170,19 +168,18 @@ def main(argv):
         rclpy.try_shutdown()
         return code
 
-    hello = Hello(role=Hello.ROLE_PURSUER, id=args.stand_in, node_name=own_name)
-    if not spin_until(lambda: world_states(), "the world's first state", tick=lambda: hello_w.publish(hello)):
+    if not spin_until(lambda: any(s.tick >= args.after_tick for s in world_states()),
+                      f"the world's state of tick {args.after_tick}"):
         return finish(1)
 
     def real_response():
-        return next((r for r in peer.received["coalition/response"]
-                     if r.round == 0 and r.pursuer_id != args.stand_in), None)
+        return next((r for r in reversed(peer.received["coalition/response"])), None)
 
     def real_move():
-        return next((m for m in peer.received["pursuit/moves"] if m.tick == 0 and m.role == Move.ROLE_EVADER), None)
+        return next((m for m in reversed(peer.received["pursuit/moves"]) if m.role == Move.ROLE_EVADER), None)
 
-    if not spin_until(lambda: any(q.round == 0 for q in peer.received["coalition/inquiry"]) and real_response()
-                      and real_move(), "round 0's inquiry, a real response and a real move"):
+    # Responses come at a round's tick only: a run too short to show one gets a made-up copy.
+    if not spin_until(lambda: real_move(), "a real move"):
         return finish(1)
 
     # Volatile topics: a sample sent before a reader matched is never delivered to it. This
@@ -190,16 +187,20 @@ def main(argv):
     readers = {
         "pursuit/moves": 1 + 1,  # the world
         "coalition/response": 1 + 1,  # the organizer
-        "pursuit/world_state": 1 + (args.pursuers - 1) + args.evaders + 1,
-        "coalition/payoff_map": args.pursuers - 1 + 1,
-        "coalition/assignment": 1 + (args.pursuers - 1) + 1,  # the world and the pursuers
+        "pursuit/world_state": 1 + args.pursuers + args.evaders + 1,
+        "coalition/payoff_map": args.pursuers + 1,
+        "coalition/assignment": 1 + args.pursuers + 1,  # the world and the pursuers
     }
     if not spin_until(lambda: all(peer.writers[n].get_subscription_count() >= k for n, k in readers.items()),
                       f"matched readers {readers}"):
         report["matched"] = {n: w.get_subscription_count() for n, w in peer.writers.items()}
         return finish(1)
 
+    current = max(world_states(), key=lambda s: s.tick)
+
     def send(fault, topic, msg):
+        if hasattr(msg, "run_id"):
+            msg.run_id, msg.episode = current.run_id, current.episode
         peer.writers[topic].publish(msg)
         report["sent"].append({"fault": fault, "topic": peer.full(topic), "msg": strict_json(pursuit_ros.to_jsonable(msg))})
 
@@ -209,24 +210,25 @@ def main(argv):
         return InquiryResponse(round=round_, pursuer_id=pursuer_id, cell=cell, confidence=confidence,
                                credit=0.5, pursuit_range=5.0)
 
-    send("response_wrong_round", "coalition/response", response(7, 0))
+    send("response_wrong_round", "coalition/response", response(7000, 0))
     send("response_unknown_pursuer", "coalition/response", response(0, 99))
-    send("response_duplicate", "coalition/response", real_response())
+    send("response_duplicate", "coalition/response", real_response() or response(0, 0))
     send("response_malformed", "coalition/response", response(0, args.stand_in, confidence=math.nan))
+    tick = current.tick
 
     def move(tick, role, agent_id, action=Move.ACTION_UP):
         return Move(tick=tick, role=role, agent_id=agent_id, action=action)
 
-    send("move_wrong_tick", "pursuit/moves", move(5, Move.ROLE_PURSUER, 0))
-    send("move_unknown_pursuer", "pursuit/moves", move(0, Move.ROLE_PURSUER, 99))
-    send("move_unknown_evader", "pursuit/moves", move(0, Move.ROLE_EVADER, 7))
-    send("move_unknown_role", "pursuit/moves", move(0, 7, 0))
-    send("move_bad_action", "pursuit/moves", move(0, Move.ROLE_PURSUER, args.stand_in, action=9))
+    send("move_wrong_tick", "pursuit/moves", move(tick + 5, Move.ROLE_PURSUER, 0))
+    send("move_unknown_pursuer", "pursuit/moves", move(tick, Move.ROLE_PURSUER, 99))
+    send("move_unknown_evader", "pursuit/moves", move(tick, Move.ROLE_EVADER, 7))
+    send("move_unknown_role", "pursuit/moves", move(tick, 7, 0))
+    send("move_bad_action", "pursuit/moves", move(tick, Move.ROLE_PURSUER, args.stand_in, action=9))
     send("move_duplicate", "pursuit/moves", real_move())
 
     def state(width, height, pursuers, finished=False):
         return WorldState(
-            tick=1, width=width, height=height,
+            tick=tick + 1, width=width, height=height,
             pursuers=[AgentPose(id=i, cell=GridCell(x=i % width, y=0)) for i in range(pursuers)],
             evaders=[EvaderStatus(id=i, cell=GridCell(x=i % width, y=1), difficulty=2, captured=False,
                                   captured_tick=0) for i in range(args.evaders)],
@@ -247,16 +249,6 @@ def main(argv):
     settle_until = time.monotonic() + args.settle
     spin_until(lambda: time.monotonic() >= settle_until, "the settle time", timeout=args.settle + 1)
     report.pop("error", None)
-    ticks = {s.tick for s in world_states()}
-    # The injected assignment comes back to this peer's own reader; any other is the organizer's.
-    formed = [a for a in peer.received["coalition/assignment"]
-              if all(42 not in c.pursuer_ids for c in a.coalitions)]
-    if ticks != {0}:
-        report["error"] = f"the world left tick 0 while the stand-in pursuer was silent: ticks {sorted(ticks)}"
-        return finish(1)
-    if formed:
-        report["error"] = "the organizer formed round 0 without the stand-in pursuer's response"
-        return finish(1)
     report["ok"] = True
     return finish(0)
 

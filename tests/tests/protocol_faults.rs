@@ -13,59 +13,65 @@ fn no_ros_args(_: &str) -> Vec<String> {
     Vec::new()
 }
 
-/// The rejections each node must log for the injected faults, as (node, text). Repeats (the
-/// duplicated response and move) and answers to an earlier round or tick are dropped silently
-/// by design (docs/RUNNING.md, "Logs"), so they have no line here.
+/// The rejections each node must log for the injected faults, as (node, text): the peer
+/// joined no role, so every fault is refused for its sender before its content is looked at
+/// (docs/PROTOCOL.md, "Who speaks for a role"), the exact copies of real samples included.
+/// One line per reason and writer a second: the first fault of each of the peer's writers.
 const REJECTIONS: &[(&str, &str)] = &[
-    ("organizer", "response of pursuer 0 for round 7 rejected: response for round 7, open round Some(0)"),
-    ("organizer", "response of pursuer 99 for round 0 rejected: unknown pursuer id 99"),
-    ("organizer", "response of pursuer 5 for round 0 rejected: malformed message: response of pursuer 5: confidence NaN"),
-    ("organizer", "tick 1: ignored world state: grid 7x7, expected 30x30"),
-    ("organizer", "tick 1: ignored world state: 2 pursuers and 2 evaders"),
-    ("world", "tick 0: move from pursuer 0 (publisher"),
-    ("world", "rejected: move for tick 5, expected 0"),
-    ("world", "rejected: unknown Pursuer id 99"),
-    ("world", "rejected: unknown Evader id 7"),
-    ("world", "rejected: unknown role code 7"),
-    ("world", "tick 0: move from pursuer 5 (publisher"),
-    ("world", "rejected: undefined action code 9"),
-    ("world", "assignment of round 0 rejected: unknown pursuer id 42"),
-    ("pursuer_0", "world state rejected: malformed message: world state does not fit the scenario: grid 7x7, expected 30x30"),
-    ("pursuer_0", "world state rejected: malformed message: world state does not fit the scenario: 2 pursuers and 2 evaders"),
-    ("pursuer_0", "payoff map rejected: malformed message: payoff map of group 0 has 4 values for a 3x3 window"),
-    ("pursuer_0", "assignment rejected: malformed message: unknown pursuer id 42"),
-    ("evader_1", "tick 1: world state does not fit the scenario: grid 7x7, expected 30x30"),
+    (
+        "organizer",
+        "response 7000 for pursuer_0 rejected: not from the role's bound participant",
+    ),
+    (
+        "organizer",
+        "for world rejected: not from the role's bound participant",
+    ),
+    (
+        "world",
+        "for pursuer_0 rejected: not from the role's bound participant",
+    ),
+    (
+        "world",
+        "assignment 0 for organizer rejected: not from the role's bound participant",
+    ),
+    (
+        "pursuer_0",
+        "for world rejected: not from the role's bound participant",
+    ),
+    (
+        "pursuer_0",
+        "map 0 for organizer rejected: not from the role's bound participant",
+    ),
+    (
+        "pursuer_0",
+        "assignment 0 for organizer rejected: not from the role's bound participant",
+    ),
+    (
+        "evader_1",
+        "for world rejected: not from the role's bound participant",
+    ),
 ];
 
-/// A run of `episode` into which tests/ros/inject.py sends its faults while pursuer 5 is held
-/// back (the peer says its hello), so tick 0 and round 0 stay open; then the real pursuer 5
-/// starts. `deadline_ms` must outlast the injection, or tick 0 steps without pursuer 5.
+/// A paced run of `episode` (`tick_ms` a tick) into which tests/ros/inject.py sends its faults
+/// once the world's state reaches tick 3, so that they land in the middle of the episode.
 /// Returns the fleet (logs) and the result file's JSON.
 fn run_with_injection(
     tag: &str,
     episode: &Episode,
-    deadline_ms: u64,
+    tick_ms: u64,
     inject_extra: &[&str],
 ) -> (Fleet, serde_json::Value) {
     let mut f = Fleet::new(tag);
     let result_file = f.path("result.json");
     let trace_file = f.path("trace.jsonl");
-    let held = "pursuer_5";
     let world_extra = [
         "--result".to_string(),
         result_file.display().to_string(),
         "--trace".to_string(),
         trace_file.display().to_string(),
+        "--tick-period-ms".to_string(),
+        tick_ms.to_string(),
     ];
-    let deadline = deadline_ms.to_string();
-    start_nodes(
-        &mut f,
-        episode,
-        &["--deadline-ms", &deadline, "--join-timeout-s", "120"],
-        &world_extra,
-        &[held],
-        &no_ros_args,
-    );
     let s = &episode.scenario;
     let mut args = vec![
         "--pursuers".to_string(),
@@ -78,10 +84,13 @@ fn run_with_injection(
         s.world.height.to_string(),
         "--stand-in".to_string(),
         "5".to_string(),
+        "--after-tick".to_string(),
+        "3".to_string(),
         "--timeout".to_string(),
         "90".to_string(),
     ];
     args.extend(inject_extra.iter().map(|a| a.to_string()));
+    start_nodes(&mut f, episode, &[], &world_extra, &[], &no_ros_args);
     f.python("inject", "inject.py", &args);
     let status = f.wait("inject", Duration::from_secs(150));
     let report = f.out_json("inject");
@@ -94,13 +103,6 @@ fn run_with_injection(
         report["sent"].as_array().map(Vec::len),
         Some(14),
         "faults sent: {report:#}"
-    );
-
-    let (bin, id) = agent_bin(held);
-    f.node(
-        held,
-        bin,
-        &episode.args(&["--id", &id, "--deadline-ms", &deadline]),
     );
     let world = f.wait("world", Duration::from_secs(150));
     assert!(world.success(), "world failed: {world}\n{}", f.context());
@@ -121,8 +123,7 @@ fn injected_bad_messages_are_rejected_and_change_nothing() {
     }
     let episode = Episode::shipped("scenarios/small.toml", Case::SofmAgrmf, 3);
     let (expected, expected_trace) = episode.in_process();
-    // A long deadline: tick 0 must not step without pursuer 5.
-    let (f, result) = run_with_injection("faults-inject", &episode, 60_000, &[]);
+    let (f, result) = run_with_injection("faults-inject", &episode, 300, &[]);
     assert_eq!(
         result["trajectory_hash"],
         expected.result.trajectory_hash.as_str(),
@@ -143,20 +144,26 @@ fn injected_bad_messages_are_rejected_and_change_nothing() {
             f.log(node)
         );
     }
-    // Every pursuer and evader that ran during the injection rejected the bad states.
+    // Every pursuer and evader refused the stranger's states, and counted them.
     for agent in ["pursuer_1", "pursuer_4", "evader_0"] {
         assert!(
-            f.log(agent).contains("grid 7x7, expected 30x30"),
-            "{agent} did not reject the 7x7 state:\n{}",
+            f.log(agent)
+                .contains("for world rejected: not from the role's bound participant"),
+            "{agent} did not reject the stranger's states:\n{}",
             f.log(agent)
         );
+        assert!(f.log(agent).contains("rejected samples: "));
     }
-    // The silent drops stay silent, and the world counted exactly the five moves it logged.
-    assert!(!f.log("organizer").contains("duplicate response"));
-    assert!(!f.log("world").contains("duplicate move"));
+    // The world's checks never saw the stranger's moves, and its totals count all seven
+    // samples it refused (six moves and the assignment), of which it logged two lines.
     assert!(
-        f.log("world").contains("5 rejected moves"),
-        "the world's summary does not count 5 rejected moves:\n{}",
+        f.log("world").contains("0 rejected moves"),
+        "the world's machine counted a stranger's move:\n{}",
+        f.log("world")
+    );
+    assert!(
+        f.log("world").contains("rejected samples: 7 in all"),
+        "the world's totals:\n{}",
         f.log("world")
     );
 }
@@ -358,11 +365,11 @@ fn a_malformed_finished_state_is_rejected() {
     if !ros_tests_enabled("protocol_faults::a_malformed_finished_state_is_rejected") {
         return;
     }
-    // Three ticks, so the broken run (every tick at the deadline) still ends soon.
+    // Six slow ticks: the faults land at tick 3, before the end.
     let dir = system_tests::Scratch::new("faults-finished-scenario");
-    let episode = Episode::new(&small_with_cap(&dir, 3), Case::SofmAgrmf, 3);
+    let episode = Episode::new(&small_with_cap(&dir, 6), Case::SofmAgrmf, 3);
     let (expected, _) = episode.in_process();
-    let (f, result) = run_with_injection("faults-finished", &episode, 8_000, &["--finished"]);
+    let (f, result) = run_with_injection("faults-finished", &episode, 1_000, &["--finished"]);
     assert_eq!(
         result["trajectory_hash"],
         expected.result.trajectory_hash.as_str(),

@@ -182,6 +182,7 @@ fn a_map_before_its_assignment_waits_and_bad_maps_are_refused() {
     let mut scene = Scene::new(&scenario);
     let map = PayoffMap {
         episode: 0,
+        run_id: 0,
         round: 0,
         group_id: 1,
         pursuer_ids: vec![0],

@@ -119,6 +119,7 @@ mod tests {
     fn good_map() -> PayoffMap {
         PayoffMap {
             episode: 0,
+            run_id: 0,
             round: 1,
             group_id: 0,
             pursuer_ids: vec![0, 1],
@@ -167,6 +168,7 @@ mod tests {
     fn assignments_outcomes_inquiries() {
         let a = CoalitionAssignment {
             episode: 0,
+            run_id: 0,
             round: 0,
             tick: 0,
             expires_tick: 10,
@@ -201,6 +203,7 @@ mod tests {
 
         let o = |id| CoalitionOutcome {
             episode: 0,
+            run_id: 0,
             round: 0,
             tick: 10,
             outcomes: vec![PursuerOutcome {
@@ -216,6 +219,7 @@ mod tests {
         let g = Grid::new(5, 5);
         let q = |x, reward| CoalitionInquiry {
             episode: 0,
+            run_id: 0,
             round: 0,
             tick: 0,
             evaders: vec![EvaderSighting {

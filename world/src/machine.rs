@@ -167,6 +167,7 @@ impl WorldMachine {
     pub fn state(&self) -> WorldState {
         WorldState {
             episode: 0,
+            run_id: 0,
             tick: self.tick,
             width: self.grid.width(),
             height: self.grid.height(),

@@ -60,6 +60,7 @@ impl From<EpisodeResult> for pursuit_msgs::EpisodeResult {
         Self {
             // The world's driver numbers the episodes of a run.
             episode: 0,
+            run_id: 0,
             case_name: r.case,
             seed: r.seed,
             iterations: r.iterations,

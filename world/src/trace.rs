@@ -71,6 +71,7 @@ mod tests {
     fn state(tick: u64, captured: &[bool]) -> WorldState {
         WorldState {
             episode: 0,
+            run_id: 0,
             tick,
             width: 5,
             height: 4,

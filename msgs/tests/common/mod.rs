@@ -37,6 +37,8 @@ pub const TYPE_NAMES: &[&str] = &[
     "Move",
     "PayoffMap",
     "PursuerOutcome",
+    "RejectionCount",
+    "RejectionCounts",
     "WorldState",
 ];
 
@@ -58,6 +60,8 @@ pub fn visit_by_name<V: Visit>(name: &str, v: &mut V) -> Result<(), String> {
         "Move" => v.visit::<Move>(),
         "PayoffMap" => v.visit::<PayoffMap>(),
         "PursuerOutcome" => v.visit::<PursuerOutcome>(),
+        "RejectionCount" => v.visit::<RejectionCount>(),
+        "RejectionCounts" => v.visit::<RejectionCounts>(),
         "WorldState" => v.visit::<WorldState>(),
         other => Err(format!("no generated type named {other}")),
     }

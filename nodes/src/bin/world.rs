@@ -60,6 +60,11 @@ struct Args {
     /// advances by it each tick (by 100 ms when unpaced). Parameter `tick_period_ms`.
     #[arg(long, value_name = "MS")]
     tick_period_ms: Option<u64>,
+    /// The run id every message of the run carries, so that a stale transient-local sample of
+    /// an earlier run (or one of another run on the domain) is ignored by every node; 0..=
+    /// 4294967295 [default: drawn at random for each run]. Parameter `run_id`.
+    #[arg(long, value_name = "ID")]
+    run_id: Option<u32>,
     /// Stay this long after the run's result, in seconds, so a late `ros2 topic echo
     /// /pursuit/result` still gets it [default: 0.3]. Parameter `linger_s`.
     #[arg(long, value_name = "S")]
@@ -133,6 +138,7 @@ struct Settings {
     layout: Layout,
     tick_period: Option<Duration>,
     linger: Duration,
+    run_id: u32,
 }
 
 /// The world node's result JSON: the result both runners report, then the node's own
@@ -186,6 +192,7 @@ fn run() -> Result<(), Exit> {
         layout: settings.layout.name().to_string(),
         processes: settings.layout.processes(&scenario),
         tick_period: settings.tick_period,
+        run_id: settings.run_id,
     };
     let nodes = nodes(&settings, &scenario);
     let common = &settings.common;
@@ -317,6 +324,17 @@ fn settings(args: &Args, launch: &Launch) -> Result<Settings, Exit> {
             "--linger-s must be in [0, 86400] (got {linger})"
         )));
     }
+    let run_id = match args.run_id {
+        Some(v) => v,
+        None => match o.unsigned("run_id").map_err(usage)? {
+            Some(v) => u32::try_from(v).map_err(|_| {
+                Exit::usage(format!(
+                    "parameter run_id must be in 0..=4294967295 (got {v})"
+                ))
+            })?,
+            None => random_run_id(),
+        },
+    };
     let resend = num(args.resend_ms, "resend_ms", 10)?.max(1);
     let resend_max = num(args.resend_max_ms, "resend_max_ms", 250)?.max(resend);
     Ok(Settings {
@@ -336,7 +354,19 @@ fn settings(args: &Args, launch: &Launch) -> Result<Settings, Exit> {
         })?,
         tick_period: tick_period.map(Duration::from_millis),
         linger: Duration::from_secs_f64(linger),
+        run_id,
     })
+}
+
+/// A run id of its own for each run: the drivers draw nothing, so the node does, from the
+/// standard library's per-process random hash keys, the process id and the time.
+fn random_run_id() -> u32 {
+    use std::hash::BuildHasher;
+    let at = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap_or_default();
+    let h = std::collections::hash_map::RandomState::new().hash_one((std::process::id(), at));
+    (h ^ (h >> 32)) as u32
 }
 
 /// The output files must be creatable before the episode runs, not discovered broken after.
@@ -397,6 +427,7 @@ fn params(s: &Settings, scenario: &Scenario) -> ParamTable {
                 .map_or(scenario.world.tick_period_ms, |p| p.as_millis() as u64),
         )
         .double("linger_s", s.linger.as_secs_f64())
+        .unsigned("run_id", u64::from(s.run_id))
         .string("result", &shown(&s.result))
         .string("trace", &shown(&s.trace))
         .string("hold_until", &shown(&s.hold_until))

@@ -18,6 +18,7 @@ fn scenario() -> Scenario {
 fn state(tick: u64) -> WorldState {
     WorldState {
         episode: 0,
+        run_id: 0,
         tick,
         width: W,
         height: W,
@@ -47,6 +48,7 @@ fn state(tick: u64) -> WorldState {
 fn inquiry(round: u32, tick: u64) -> CoalitionInquiry {
     CoalitionInquiry {
         episode: 0,
+        run_id: 0,
         round,
         tick,
         evaders: vec![EvaderSighting {
@@ -63,6 +65,7 @@ fn inquiry(round: u32, tick: u64) -> CoalitionInquiry {
 fn assignment(round: u32, tick: u64, expires: u64) -> CoalitionAssignment {
     CoalitionAssignment {
         episode: 0,
+        run_id: 0,
         round,
         tick,
         expires_tick: expires,
@@ -86,6 +89,7 @@ fn assignment(round: u32, tick: u64, expires: u64) -> CoalitionAssignment {
 fn map(round: u32, group: u32) -> PayoffMap {
     PayoffMap {
         episode: 0,
+        run_id: 0,
         round,
         group_id: group,
         pursuer_ids: if group == 0 { vec![0, 1] } else { vec![2] },
@@ -100,6 +104,7 @@ fn map(round: u32, group: u32) -> PayoffMap {
 fn outcome(round: u32, rewards: u32, punishments: u32) -> CoalitionOutcome {
     CoalitionOutcome {
         episode: 0,
+        run_id: 0,
         round,
         tick: 5,
         outcomes: vec![PursuerOutcome {
@@ -420,6 +425,7 @@ fn first_move_in_a_two_evader_group(map_use: MapUse) -> Action {
     let evaders = [((3, 6), 1.0), ((9, 6), 3.0)];
     let state = WorldState {
         episode: 0,
+        run_id: 0,
         tick: 0,
         width: W,
         height: W,
@@ -442,6 +448,7 @@ fn first_move_in_a_two_evader_group(map_use: MapUse) -> Action {
     };
     let inquiry = CoalitionInquiry {
         episode: 0,
+        run_id: 0,
         round: 0,
         tick: 0,
         evaders: evaders
@@ -458,6 +465,7 @@ fn first_move_in_a_two_evader_group(map_use: MapUse) -> Action {
     };
     let assignment = CoalitionAssignment {
         episode: 0,
+        run_id: 0,
         round: 0,
         tick: 0,
         expires_tick: 5,
@@ -484,6 +492,7 @@ fn first_move_in_a_two_evader_group(map_use: MapUse) -> Action {
         .collect();
     let map = PayoffMap {
         episode: 0,
+        run_id: 0,
         round: 0,
         group_id: 0,
         pursuer_ids: vec![0],

@@ -7,6 +7,7 @@ fn map(ox: i32, oy: i32, w: u32, h: u32, values: Vec<f32>) -> PayoffMap {
     assert_eq!(values.len(), (w * h) as usize);
     PayoffMap {
         episode: 0,
+        run_id: 0,
         round: 0,
         group_id: 0,
         pursuer_ids: vec![0],

@@ -10,7 +10,8 @@
 //! the link exists, whenever that is.
 
 use super::{
-    Admit, Driver, Ending, Endpoint, Episodes, Level, Outbox, Output, Sender, Timeouts, WorldWatch,
+    Admit, Driver, Ending, Endpoint, Episodes, Guard, Level, Outbox, Output, Sender, Timeouts,
+    WorldWatch,
 };
 use crate::plan::RunPlan;
 use crate::Scenario;
@@ -124,12 +125,19 @@ pub trait Agent: Sized {
     /// A fresh machine for an episode of `scenario`.
     fn start(scenario: &Scenario, id: u32) -> Self;
 
-    /// A world state of the current episode: the machine validates it and queues its answers.
-    /// Returns whether the state fits the scenario (only such a state may end the episode).
-    fn on_state(&mut self, now: Instant, state: &WorldState, out: &mut Outbox) -> bool;
+    /// A world state of the current episode from `from`: the machine validates it and queues
+    /// its answers (a refusal goes to [`Outbox::reject`]). Returns whether the state fits the
+    /// scenario (only such a state may end the episode).
+    fn on_state(
+        &mut self,
+        now: Instant,
+        state: &WorldState,
+        from: Sender,
+        out: &mut Outbox,
+    ) -> bool;
 
     /// Any other message of the current episode but the result.
-    fn on_message(&mut self, now: Instant, message: &Message, out: &mut Outbox);
+    fn on_message(&mut self, now: Instant, message: &Message, from: Sender, out: &mut Outbox);
 
     /// The log line of the run's last episode ending on its final state `state`.
     fn finished_line(&self, state: &WorldState) -> String {
@@ -137,13 +145,15 @@ pub trait Agent: Sized {
     }
 }
 
-/// The driver of an [`Agent`]: the hello, the watch on the world, the run's episodes (a fresh
-/// machine for each), the final state or the result that ends it.
+/// The driver of an [`Agent`]: the hello, the watch on the world, whom to believe (the
+/// [`Guard`]), the run's episodes (a fresh machine for each), the final state or the result
+/// that ends it.
 pub struct AgentDriver<A> {
     agent: A,
     id: u32,
     name: String,
     link: AgentLink,
+    guard: Guard,
     out: Outbox,
 }
 
@@ -162,6 +172,7 @@ impl<A: Agent> AgentDriver<A> {
             id,
             name: format!("{}_{id}", A::KIND),
             link,
+            guard: Guard::for_agent(),
             out: Outbox::default(),
         }
     }
@@ -170,12 +181,12 @@ impl<A: Agent> AgentDriver<A> {
         &self.agent
     }
 
-    fn on_state(&mut self, now: Instant, state: &WorldState) {
+    fn on_state(&mut self, now: Instant, state: &WorldState, from: Sender) {
         self.out.stamp("state", state.tick, now);
         self.link.saw_state(now);
         // The machine validates first: only a state that fits the scenario may end the
         // episode.
-        let valid = self.agent.on_state(now, state, &mut self.out);
+        let valid = self.agent.on_state(now, state, from, &mut self.out);
         if state.finished && valid && self.link.is_last() {
             self.out.log(Level::Info, self.agent.finished_line(state));
             self.out.end(Ending::Finished);
@@ -192,8 +203,8 @@ impl<A: Agent> Driver for AgentDriver<A> {
         A::ENDPOINTS
     }
 
-    fn handle(&mut self, now: Instant, message: &Message, _from: Sender) {
-        if self.out.is_done() {
+    fn handle(&mut self, now: Instant, message: &Message, from: Sender) {
+        if self.out.is_done() || !self.guard.screen(now, message, from, &mut self.out) {
             return;
         }
         match self.link.enter(message, &mut self.out) {
@@ -202,14 +213,14 @@ impl<A: Agent> Driver for AgentDriver<A> {
             Entry::Current => {}
         }
         match message {
-            Message::WorldState(state) => self.on_state(now, state),
+            Message::WorldState(state) => self.on_state(now, state, from),
             Message::Result(_) => {
                 if self.link.is_last() {
                     self.out.log(Level::Info, "episode result received");
                     self.out.end(Ending::Finished);
                 }
             }
-            m => self.agent.on_message(now, m, &mut self.out),
+            m => self.agent.on_message(now, m, from, &mut self.out),
         }
     }
 

@@ -17,12 +17,14 @@
 mod agent;
 mod backoff;
 mod episodes;
+mod trust;
 mod watch;
 mod world;
 
 pub use agent::{Agent, AgentDriver, AgentLink, Entry, HELLO_PERIOD};
 pub use backoff::Backoff;
 pub use episodes::{Admit, Episodes};
+pub use trust::{describe, reason, Guard, Participant, Peer, Rejections, REJECTION_LOG_PERIOD};
 pub use watch::WorldWatch;
 pub use world::{WorldConfig, WorldDriver};
 
@@ -90,10 +92,11 @@ impl Endpoint {
 pub struct Sender(pub [u8; 16]);
 
 impl Sender {
-    /// The sender numbered `n` (the in-memory pump's senders).
+    /// The sender numbered `n` (the in-memory pump's senders): participant `n`, as every
+    /// driver there is a participant of its own.
     pub fn numbered(n: u64) -> Self {
         let mut b = [0u8; 16];
-        b[8..].copy_from_slice(&n.to_be_bytes());
+        b[..8].copy_from_slice(&n.to_be_bytes());
         Self(b)
     }
 }
@@ -200,6 +203,10 @@ pub struct Outbox {
     done: bool,
     /// The episode every published message is marked with.
     episode: u32,
+    /// The run every published message is marked with.
+    run: u32,
+    /// What the driver refused (see `Outbox::reject`).
+    rejections: Rejections,
 }
 
 impl Outbox {
@@ -207,7 +214,12 @@ impl Outbox {
     /// messages without knowing the run they are in).
     pub fn publish(&mut self, m: Message) {
         self.out
-            .push_back(Output::Publish(m.in_episode(self.episode)));
+            .push_back(Output::Publish(m.in_episode(self.episode).in_run(self.run)));
+    }
+
+    /// Marks what is published from now on as belonging to run `run`.
+    pub fn set_run(&mut self, run: u32) {
+        self.run = run;
     }
 
     /// Marks what is published from now on as belonging to `episode`.
@@ -232,8 +244,12 @@ impl Outbox {
         self.out.push_back(o);
     }
 
+    /// The driver's end, after the totals of what it refused.
     pub fn end(&mut self, ending: Ending) {
         if !self.done {
+            if let Some(totals) = self.rejections.summary() {
+                self.log(Level::Info, totals);
+            }
             self.done = true;
             self.out.push_back(Output::Done(ending));
         }

@@ -9,8 +9,8 @@
 //! its first state moves every agent to it.
 
 use super::{
-    Admit, Backoff, Driver, Ending, Endpoint, Episodes, Level, Outbox, Output, Report, Sender,
-    Timeouts,
+    describe, reason, Admit, Backoff, Driver, Ending, Endpoint, Episodes, Guard, Level, Outbox,
+    Output, Peer, Report, Sender, Timeouts, REJECTION_LOG_PERIOD,
 };
 use crate::coalition_checks::{self, Counts};
 use crate::moves::{MoveBook, MoveRejection};
@@ -19,8 +19,9 @@ use crate::result::{EpisodeResult, Timing};
 use crate::rules::Side;
 use crate::schedule::RoundLedger;
 use crate::{Scenario, WorldMachine};
-use pursuit_msgs::{topics, CoalitionAssignment, Hello, Message, Move, WorldState};
-use std::collections::BTreeSet;
+use pursuit_msgs::{
+    topics, CoalitionAssignment, Hello, Message, Move, RejectionCount, RejectionCounts, WorldState,
+};
 use std::time::{Duration, Instant};
 
 /// How the world paces its repairs and reports.
@@ -39,6 +40,9 @@ pub struct WorldConfig {
     pub processes: u32,
     /// Overrides the scenario's `world.tick_period_ms` (the world node's flag and parameter).
     pub tick_period: Option<Duration>,
+    /// The run id every message of the run carries (docs/PROTOCOL.md, "Who speaks for a
+    /// role"): drawn by the node for each run, given here so the driver draws nothing.
+    pub run_id: u32,
 }
 
 impl WorldConfig {
@@ -52,6 +56,7 @@ impl WorldConfig {
             layout: "process".to_string(),
             processes: 0,
             tick_period: None,
+            run_id: 0,
         }
     }
 }
@@ -67,7 +72,6 @@ struct Roster {
     organizer: bool,
     pursuers: Vec<bool>,
     evaders: Vec<bool>,
-    strangers: BTreeSet<(u8, u32)>,
     last: String,
 }
 
@@ -77,7 +81,6 @@ impl Roster {
             organizer: false,
             pursuers: vec![false; scenario.agents.pursuers as usize],
             evaders: vec![false; scenario.agents.evaders as usize],
-            strangers: BTreeSet::new(),
             last: String::new(),
         }
     }
@@ -89,13 +92,16 @@ impl Roster {
     /// Records a hello: `None` for one that names no expected node, else whether it is the
     /// node's first.
     fn mark(&mut self, h: &Hello) -> Option<bool> {
-        let slot = match h.role {
+        self.slot(h).map(|s| !std::mem::replace(s, true))
+    }
+
+    fn slot(&mut self, h: &Hello) -> Option<&mut bool> {
+        match h.role {
             Hello::ROLE_ORGANIZER => Some(&mut self.organizer),
             Hello::ROLE_PURSUER => self.pursuers.get_mut(h.id as usize),
             Hello::ROLE_EVADER => self.evaders.get_mut(h.id as usize),
             _ => None,
-        };
-        slot.map(|s| !std::mem::replace(s, true))
+        }
     }
 
     fn is_complete(&self) -> bool {
@@ -196,6 +202,11 @@ pub struct WorldDriver {
     first_tick: Option<Duration>,
     last_tick_end: Option<Instant>,
     endpoints: Vec<Endpoint>,
+    /// Who speaks for which node: each bound at its hello.
+    guard: Guard,
+    /// When the rejection counters were last published, and whether they changed since.
+    counters_sent: Option<Instant>,
+    counters_changed: bool,
 }
 
 impl WorldDriver {
@@ -212,9 +223,11 @@ impl WorldDriver {
             Endpoint::write(&topics::WORLD_STATE, 1 + agents),
             Endpoint::write(&topics::RESULT, 0),
             Endpoint::write(&topics::CLOCK, 0),
+            Endpoint::write(&topics::REJECTIONS, 0),
         ];
         let roster = Roster::new(scenario);
         let mut out = Outbox::default();
+        out.set_run(config.run_id);
         out.log(
             Level::Info,
             format!(
@@ -229,6 +242,7 @@ impl WorldDriver {
                 roster.expected()
             ),
         );
+        out.log(Level::Info, format!("run id {}", config.run_id));
         Self {
             machine: WorldMachine::new(scenario),
             rounds: RoundLedger::new(scenario.organizer.reorganize_on_capture),
@@ -246,6 +260,9 @@ impl WorldDriver {
             first_tick: None,
             last_tick_end: None,
             endpoints,
+            guard: Guard::for_world(config.run_id),
+            counters_sent: None,
+            counters_changed: false,
             scenario: scenario.clone(),
             episodes: Episodes::new(plan),
             config,
@@ -271,29 +288,82 @@ impl WorldDriver {
         &self.rounds
     }
 
-    fn on_hello(&mut self, now: Instant, h: &Hello, from: Sender) {
+    /// A hello binds its node to the sender's participant: from then on only that
+    /// participant speaks for the node.
+    fn on_hello(&mut self, now: Instant, message: &Message, h: &Hello, from: Sender) {
+        let peer = Peer::of(message).filter(|_| self.roster.slot(h).is_some());
+        let Some(peer) = peer else {
+            self.reject(now, reason::UNKNOWN_NODE, from, || {
+                format!(
+                    "hello of role {} id {} `{}` rejected: {}",
+                    h.role,
+                    h.id,
+                    h.node_name,
+                    reason::UNKNOWN_NODE
+                )
+            });
+            return;
+        };
+        if !self.guard.bind(peer, from) {
+            self.reject(now, reason::IMPOSTOR, from, || {
+                format!(
+                    "hello for {peer} (`{}`) rejected: {}",
+                    h.node_name,
+                    reason::IMPOSTOR
+                )
+            });
+            return;
+        }
         if !matches!(self.phase, Phase::Joining { .. }) {
             return;
         }
-        match self.roster.mark(h) {
-            Some(true) => self.roster.last = h.node_name.clone(),
-            Some(false) => {}
-            None => {
-                if self.roster.strangers.insert((h.role, h.id)) {
-                    self.out.log(
-                        Level::Warn,
-                        format!(
-                            "hello from a node this scenario does not have: role {} id {} `{}` \
-                             (publisher {from})",
-                            h.role, h.id, h.node_name
-                        ),
-                    );
-                }
-            }
+        if self.roster.mark(h) == Some(true) {
+            self.roster.last = h.node_name.clone();
         }
         if self.roster.is_complete() {
             self.join(now);
         }
+    }
+
+    /// Counts and logs a refused sample (rate-limited), and publishes the counters when due.
+    fn reject(
+        &mut self,
+        now: Instant,
+        why: &'static str,
+        from: Sender,
+        what: impl FnOnce() -> String,
+    ) {
+        self.out.reject(now, why, from, what);
+        self.counters_changed = true;
+        self.publish_counters(now, false);
+    }
+
+    /// Publishes the rejection counters if they changed and the last went out at least a
+    /// second ago, or (`force`, at the end of the run) at once.
+    fn publish_counters(&mut self, now: Instant, force: bool) {
+        let due = self.counters_changed
+            && self
+                .counters_sent
+                .is_none_or(|t| now >= t + REJECTION_LOG_PERIOD);
+        if !(due || force) {
+            return;
+        }
+        let r = self.out.rejections();
+        let counters = RejectionCounts {
+            total: r.total(),
+            counts: r
+                .entries()
+                .map(|(why, from, count)| RejectionCount {
+                    reason: why.to_string(),
+                    publisher: from.to_string(),
+                    count,
+                })
+                .collect(),
+            ..RejectionCounts::default()
+        };
+        self.out.publish(Message::Rejections(counters));
+        self.counters_sent = Some(now);
+        self.counters_changed = false;
     }
 
     fn join(&mut self, now: Instant) {
@@ -398,14 +468,10 @@ impl WorldDriver {
             Err(MoveRejection::WrongTick { got, expected }) if got < expected => {}
             Err(e) => {
                 self.stats.rejected_moves += 1;
-                self.out.log(
-                    Level::Warn,
-                    format!(
-                        "tick {}: move from {} rejected: {e}",
-                        tick.book.tick(),
-                        sender(m, from)
-                    ),
-                );
+                let t = tick.book.tick();
+                self.reject(now, reason::INVALID, from, || {
+                    format!("tick {t}: move from {} rejected: {e}", sender(m))
+                });
             }
         }
         self.close_tick_if_complete(now);
@@ -421,26 +487,20 @@ impl WorldDriver {
         };
         if let Err(e) = coalition_checks::assignment(counts, a) {
             self.stats.rejected_assignments += 1;
-            self.out.log(
-                Level::Warn,
-                format!(
-                    "assignment of round {} rejected: {e} (publisher {from})",
-                    a.round
-                ),
-            );
+            self.reject(now, reason::INVALID, from, || {
+                format!("assignment of round {} rejected: {e}", a.round)
+            });
             return;
         }
         if !self.rounds.record(a) {
             self.stats.rejected_assignments += 1;
-            self.out.log(
-                Level::Warn,
+            let next = self.rounds.next_round();
+            self.reject(now, reason::INVALID, from, || {
                 format!(
-                    "assignment of round {} ignored: the next round to open is {} (publisher \
-                     {from})",
-                    a.round,
-                    self.rounds.next_round()
-                ),
-            );
+                    "assignment of round {} ignored: the next round to open is {next}",
+                    a.round
+                )
+            });
             return;
         }
         if let Phase::Ticking(tick) = &mut self.phase {
@@ -583,6 +643,7 @@ impl WorldDriver {
         }
         self.phase = Phase::Done;
         self.end_episode(now);
+        self.publish_counters(now, true);
         self.out.end(Ending::Finished);
     }
 
@@ -698,13 +759,21 @@ impl Driver for WorldDriver {
     }
 
     fn handle(&mut self, now: Instant, message: &Message, from: Sender) {
+        if let Message::Hello(h) = message {
+            self.on_hello(now, message, h, from);
+            return;
+        }
+        // Only the participant that said a node's hello speaks for it, and only of this run.
+        if let Err(why) = self.guard.admit(message, from) {
+            self.reject(now, why, from, || describe(message, why));
+            return;
+        }
         // Only the current episode's moves and assignments count; the world alone moves the
         // run to the next episode.
         if self.episodes.admit(message) != Admit::Current {
             return;
         }
         match message {
-            Message::Hello(h) => self.on_hello(now, h, from),
             Message::Move(m) => self.on_move(now, m, from),
             Message::Assignment(a) => self.on_assignment(now, a, from),
             // Not the world's inputs (a pump delivers only what the endpoints name).
@@ -713,6 +782,7 @@ impl Driver for WorldDriver {
     }
 
     fn handle_timeout(&mut self, now: Instant) {
+        self.publish_counters(now, false);
         match &self.phase {
             Phase::Joining { deadline } if now >= *deadline => {
                 let why = format!(
@@ -745,14 +815,13 @@ impl Driver for WorldDriver {
     }
 }
 
-fn sender(m: &Move, from: Sender) -> String {
-    let who = match m.role {
+fn sender(m: &Move) -> String {
+    match m.role {
         Move::ROLE_PURSUER => format!("pursuer {}", m.agent_id),
         Move::ROLE_EVADER => format!("evader {}", m.agent_id),
         // Neither a pursuer nor an evader: say what the sample claimed, role and id apart.
         role => format!("an agent of unknown role {role} (id {})", m.agent_id),
-    };
-    format!("{who} (publisher {from})")
+    }
 }
 
 fn describe_missing(missing: &[(Side, u32)]) -> String {
