@@ -158,6 +158,21 @@ fn samples() -> Vec<Sample> {
             missed_moves: 2,
             rounds: 11,
         }),
+        entry(RejectionCount {
+            reason: "of another run".into(),
+            publisher: "0f".repeat(16),
+            count: u64::MAX,
+        }),
+        entry(RejectionCounts {
+            episode: 1,
+            run_id: u32::MAX,
+            total: 3,
+            counts: vec![RejectionCount {
+                reason: "invalid".into(),
+                publisher: "01".repeat(16),
+                count: 3,
+            }],
+        }),
     ]
 }
 
@@ -240,7 +255,7 @@ fn hand_checked_encodings() {
     assert_eq!(
         hex_of(&Move {
             episode: 5,
-            run_id: 0,
+            run_id: 9,
             tick: 42,
             role: 1,
             agent_id: 7,
@@ -249,7 +264,7 @@ fn hand_checked_encodings() {
         [
             "00010000",
             "05000000",         // episode u32 at 0
-            "00000000",         // pad to 8
+            "09000000",         // run_id u32 at 4
             "2a00000000000000", // tick u64 at 8
             "01",               // role u8 at 16
             "000000",           // pad to 20
@@ -295,7 +310,7 @@ fn hand_checked_encodings() {
         ["00010000", "05000000", "00000000", "02000000", "01000000", "02000000"].concat()
     );
     // The two flexibility counts sit side by side: the second u32 needs no padding, and the
-    // coalitions' count follows it at 32.
+    // coalitions' count follows it at 40.
     assert_eq!(
         hex_of(&CoalitionAssignment {
             episode: 5,
@@ -310,12 +325,14 @@ fn hand_checked_encodings() {
         [
             "00010000",
             "05000000",         // episode u32 at 0
-            "03000000",         // round u32 at 4, no padding before the tick
-            "2800000000000000", // tick u64 at 8
-            "3200000000000000", // expires_tick u64 at 16
-            "06000000",         // flexibility u32 at 24
-            "02000000",         // flexibility_retargets u32 at 28
-            "00000000",         // coalitions: count 0 at 32
+            "00000000",         // run_id u32 at 4
+            "03000000",         // round u32 at 8
+            "00000000",         // pad to 16
+            "2800000000000000", // tick u64 at 16
+            "3200000000000000", // expires_tick u64 at 24
+            "06000000",         // flexibility u32 at 32
+            "02000000",         // flexibility_retargets u32 at 36
+            "00000000",         // coalitions: count 0 at 40
         ]
         .concat()
     );

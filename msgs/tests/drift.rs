@@ -200,6 +200,7 @@ fn world_state_fields_literally() {
         WorldState::FIELDS,
         &[
             ("episode", "uint32"),
+            ("run_id", "uint32"),
             ("tick", "uint64"),
             ("width", "uint32"),
             ("height", "uint32"),
@@ -219,6 +220,7 @@ fn other_messages_literally() {
         Move::FIELDS,
         &[
             ("episode", "uint32"),
+            ("run_id", "uint32"),
             ("tick", "uint64"),
             ("role", "uint8"),
             ("agent_id", "uint32"),
@@ -239,6 +241,7 @@ fn other_messages_literally() {
         PayoffMap::FIELDS,
         &[
             ("episode", "uint32"),
+            ("run_id", "uint32"),
             ("round", "uint32"),
             ("group_id", "uint32"),
             ("pursuer_ids", "uint32[]"),

@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{agent_bin, assert_no_orphans, small_with_cap, start_nodes, Episode, Fleet};
+use common::{assert_no_orphans, small_with_cap, start_nodes, Episode, Fleet};
 use std::time::Duration;
 use system_tests::{assert_same_result, netns_exists, read_json, ros_tests_enabled};
 use world::Case;

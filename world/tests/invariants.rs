@@ -85,7 +85,7 @@ proptest! {
             for id in 0..pursuers {
                 let a = Action::from_code(next.next().unwrap()).unwrap();
                 let a = if a == Action::Stay { Action::Up } else { a };
-                book.accept(&Move { episode: 0, tick: w.tick(), role: Move::ROLE_PURSUER, agent_id: id, action: a.code() }).unwrap();
+                book.accept(&Move { episode: 0, run_id: 0, tick: w.tick(), role: Move::ROLE_PURSUER, agent_id: id, action: a.code() }).unwrap();
             }
             for (id, e) in w.evaders().iter().enumerate() {
                 if e.captured_at.is_none() {

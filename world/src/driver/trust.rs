@@ -428,6 +428,6 @@ mod tests {
         assert!(line.contains("1000 more"), "{line}");
         assert_eq!(r.total(), 1004);
         let summary = r.summary().unwrap();
-        assert!(summary.contains("1002 not from"), "{summary}");
+        assert!(summary.contains("1003 not from"), "{summary}");
     }
 }
