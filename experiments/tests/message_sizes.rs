@@ -17,19 +17,16 @@ struct Largest(BTreeMap<&'static str, usize>);
 
 impl Observer for Largest {
     fn on_publish(&mut self, _from: Role, message: &Message) {
-        let size = match message {
-            Message::Hello(m) => cdr::encode(m),
-            Message::WorldState(m) => cdr::encode(m),
-            Message::Move(m) => cdr::encode(m),
-            Message::Inquiry(m) => cdr::encode(m),
-            Message::Response(m) => cdr::encode(m),
-            Message::Assignment(m) => cdr::encode(m),
-            Message::PayoffMap(m) => cdr::encode(m),
-            Message::Outcome(m) => cdr::encode(m),
-            Message::Result(m) => cdr::encode(m),
+        macro_rules! encode {
+            ($($variant:ident($ty:ty)),* $(,)?) => {
+                match message {
+                    $(Message::$variant(m) => cdr::encode(m),)*
+                }
+            };
         }
-        .expect("every message encodes")
-        .len();
+        let size = pursuit_msgs::with_every_message!(encode)
+            .expect("every message encodes")
+            .len();
         let top = self.0.entry(message.kind()).or_default();
         *top = (*top).max(size);
     }

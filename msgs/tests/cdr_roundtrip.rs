@@ -69,6 +69,7 @@ fn samples() -> Vec<Sample> {
         entry(status(7, cell(3, 4), true)),
         entry(WorldState {
             episode: 0,
+            run_id: 0,
             tick: 1 << 40,
             width: 40,
             height: 40,
@@ -80,6 +81,7 @@ fn samples() -> Vec<Sample> {
         }),
         entry(Move {
             episode: 0,
+            run_id: 0,
             tick: 3,
             role: Move::ROLE_EVADER,
             agent_id: 12,
@@ -93,12 +95,14 @@ fn samples() -> Vec<Sample> {
         entry(sighting(2, cell(5, 6), 4)),
         entry(CoalitionInquiry {
             episode: 0,
+            run_id: 0,
             round: 1,
             tick: 17,
             evaders: vec![sighting(0, cell(1, 1), 2), sighting(1, cell(2, 8), 4)],
         }),
         entry(InquiryResponse {
             episode: 0,
+            run_id: 0,
             round: 1,
             pursuer_id: 4,
             cell: cell(0, 39),
@@ -109,6 +113,7 @@ fn samples() -> Vec<Sample> {
         entry(coalition(2, vec![1, 3], vec![])),
         entry(CoalitionAssignment {
             episode: 0,
+            run_id: 0,
             round: 2,
             tick: 40,
             expires_tick: 100,
@@ -121,6 +126,7 @@ fn samples() -> Vec<Sample> {
         }),
         entry(PayoffMap {
             episode: 0,
+            run_id: 0,
             round: 2,
             group_id: 0,
             pursuer_ids: vec![1, 2, 3, 4],
@@ -133,12 +139,14 @@ fn samples() -> Vec<Sample> {
         entry(outcome(3, false)),
         entry(CoalitionOutcome {
             episode: 0,
+            run_id: 0,
             round: 2,
             tick: 100,
             outcomes: vec![outcome(1, true), outcome(2, false)],
         }),
         entry(EpisodeResult {
             episode: 0,
+            run_id: 0,
             case_name: "case2".into(),
             seed: 7,
             iterations: 512,
@@ -149,6 +157,21 @@ fn samples() -> Vec<Sample> {
             trajectory_hash: "ab".repeat(32),
             missed_moves: 2,
             rounds: 11,
+        }),
+        entry(RejectionCount {
+            reason: "of another run".into(),
+            publisher: "0f".repeat(16),
+            count: u64::MAX,
+        }),
+        entry(RejectionCounts {
+            episode: 1,
+            run_id: u32::MAX,
+            total: 3,
+            counts: vec![RejectionCount {
+                reason: "invalid".into(),
+                publisher: "01".repeat(16),
+                count: 3,
+            }],
         }),
     ]
 }
@@ -232,6 +255,7 @@ fn hand_checked_encodings() {
     assert_eq!(
         hex_of(&Move {
             episode: 5,
+            run_id: 9,
             tick: 42,
             role: 1,
             agent_id: 7,
@@ -240,7 +264,7 @@ fn hand_checked_encodings() {
         [
             "00010000",
             "05000000",         // episode u32 at 0
-            "00000000",         // pad to 8
+            "09000000",         // run_id u32 at 4
             "2a00000000000000", // tick u64 at 8
             "01",               // role u8 at 16
             "000000",           // pad to 20
@@ -286,10 +310,11 @@ fn hand_checked_encodings() {
         ["00010000", "05000000", "00000000", "02000000", "01000000", "02000000"].concat()
     );
     // The two flexibility counts sit side by side: the second u32 needs no padding, and the
-    // coalitions' count follows it at 32.
+    // coalitions' count follows it at 40.
     assert_eq!(
         hex_of(&CoalitionAssignment {
             episode: 5,
+            run_id: 0,
             round: 3,
             tick: 40,
             expires_tick: 50,
@@ -300,12 +325,14 @@ fn hand_checked_encodings() {
         [
             "00010000",
             "05000000",         // episode u32 at 0
-            "03000000",         // round u32 at 4, no padding before the tick
-            "2800000000000000", // tick u64 at 8
-            "3200000000000000", // expires_tick u64 at 16
-            "06000000",         // flexibility u32 at 24
-            "02000000",         // flexibility_retargets u32 at 28
-            "00000000",         // coalitions: count 0 at 32
+            "00000000",         // run_id u32 at 4
+            "03000000",         // round u32 at 8
+            "00000000",         // pad to 16
+            "2800000000000000", // tick u64 at 16
+            "3200000000000000", // expires_tick u64 at 24
+            "06000000",         // flexibility u32 at 32
+            "02000000",         // flexibility_retargets u32 at 36
+            "00000000",         // coalitions: count 0 at 40
         ]
         .concat()
     );

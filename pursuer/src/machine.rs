@@ -348,6 +348,7 @@ impl PursuerMachine {
         let cell = seen.view.pursuers[self.id as usize];
         let response = InquiryResponse {
             episode: 0,
+            run_id: 0,
             round: inquiry.round,
             pursuer_id: self.id,
             cell: cell.into(),
@@ -397,6 +398,7 @@ impl PursuerMachine {
         let action = self.choose();
         let m = Move {
             episode: 0,
+            run_id: 0,
             tick,
             role: Move::ROLE_PURSUER,
             agent_id: self.id,
@@ -586,6 +588,7 @@ fn cut(map: &PayoffMap, cells: &[(u32, Cell)], own: Cell) -> PayoffMap {
 fn window_of(map: &PayoffMap, (x, y, w, h): (i32, i32, u32, u32), values: Vec<f32>) -> PayoffMap {
     PayoffMap {
         episode: map.episode,
+        run_id: map.run_id,
         round: map.round,
         group_id: map.group_id,
         pursuer_ids: map.pursuer_ids.clone(),

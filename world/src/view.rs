@@ -159,6 +159,7 @@ mod tests {
         };
         let state = WorldState {
             episode: 0,
+            run_id: 0,
             tick: 0,
             width: 100,
             height: 100,
