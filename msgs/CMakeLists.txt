@@ -3,6 +3,8 @@ project(pursuit_msgs)
 
 find_package(ament_cmake REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
+# WorldState's header.
+find_package(std_msgs REQUIRED)
 
 # Keep this list equal to msg/*.msg: the Rust drift test checks it.
 rosidl_generate_interfaces(${PROJECT_NAME}
@@ -21,7 +23,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/PayoffMap.msg"
   "msg/PursuerOutcome.msg"
   "msg/WorldState.msg"
+  DEPENDENCIES std_msgs
 )
 
-ament_export_dependencies(rosidl_default_runtime)
+ament_export_dependencies(rosidl_default_runtime std_msgs)
 ament_package()

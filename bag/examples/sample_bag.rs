@@ -63,6 +63,7 @@ fn write(
                 }),
                 "WorldState" => cdr::encode(&WorldState {
                     episode: 0,
+                    header: Default::default(),
                     tick: 0,
                     width: 10,
                     height: 10,

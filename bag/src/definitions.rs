@@ -201,10 +201,10 @@ mod tests {
         let text = full_text("pursuit_msgs/msg/WorldState").unwrap();
         let sep = format!("\n{SEPARATOR}\n");
         let parts: Vec<&str> = text.split(&sep).collect();
-        assert_eq!(parts.len(), 4, "{text}");
+        assert_eq!(parts.len(), 6, "{text}");
         assert_eq!(parts[0], file("WorldState"));
         // Sorted at each level, depth first: AgentPose, then its GridCell, then EvaderStatus
-        // (whose GridCell is already there).
+        // (whose GridCell is already there), then std_msgs/Header.
         assert_eq!(
             parts[1],
             format!("MSG: pursuit_msgs/AgentPose\n{}", file("AgentPose"))
@@ -216,6 +216,15 @@ mod tests {
         assert_eq!(
             parts[3],
             format!("MSG: pursuit_msgs/EvaderStatus\n{}", file("EvaderStatus"))
+        );
+        // Then the header, a standard type, and its stamp's type.
+        assert_eq!(
+            parts[4],
+            "MSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id\n"
+        );
+        assert_eq!(
+            parts[5],
+            "MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n"
         );
         assert_eq!(SEPARATOR.len(), 80);
         assert!(SEPARATOR.chars().all(|c| c == '='));

@@ -59,6 +59,7 @@ mod tests {
     fn state(tick: u64) -> WorldState {
         WorldState {
             episode: 0,
+            header: Default::default(),
             tick,
             width: 10,
             height: 8,

@@ -34,6 +34,7 @@ fn scenario(
 fn state(tick: u64, w: u32, h: u32, pursuers: &[(i32, i32)], evaders: &[(i32, i32)]) -> WorldState {
     WorldState {
         episode: 0,
+        header: Default::default(),
         tick,
         width: w,
         height: h,

@@ -5,6 +5,12 @@
 # receiver ignores messages of an episode other than its own, so nothing of one episode
 # leaks into the next.
 uint32 episode
+# When the state holds (what `ros2 topic delay` and plotting tools read), frame `map`. With
+# use_sim_time: the sim time of the tick, as /clock carries it (tick x the sim step); without:
+# the world node's clock (wall time) when the state was first published. A repeat of the state
+# carries the same stamp, so a re-send is byte for byte the first. Not part of the trajectory
+# hash.
+std_msgs/Header header
 uint64 tick
 uint32 width
 uint32 height

@@ -1,5 +1,6 @@
 //! A parser for the subset of the ROS 2 `.msg` language this package uses (primitive fields,
-//! unbounded arrays, nested messages of this package, integer constants, `#` comments), and the
+//! unbounded arrays, nested messages of this package and the standard ones it defines
+//! (`std_msgs/Header`), integer constants, `#` comments), and the
 //! Rust code it stands for. Shared by `build.rs` (code generation) and the drift tests.
 
 /// One field of a message, in declaration order (which is also the CDR wire order).
@@ -51,6 +52,25 @@ fn is_identifier(s: &str) -> bool {
     let mut chars = s.chars();
     matches!(chars.next(), Some(c) if c.is_ascii_alphabetic())
         && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
+}
+
+/// A nested type: `Type` of this package, or `pkg/Type` of another one whose Rust type this
+/// crate defines (`std_msgs/Header`: see [`rust_nested`]).
+fn is_type_name(s: &str) -> bool {
+    match s.split_once('/') {
+        Some((pkg, ty)) => is_identifier(pkg) && is_identifier(ty),
+        None => is_identifier(s),
+    }
+}
+
+/// The Rust path of a nested type: a type of this package by its name, `pkg/Type` as
+/// `crate::pkg::Type` (the standard types this package uses live in modules named after their
+/// packages).
+pub fn rust_nested(ros_type: &str) -> String {
+    match ros_type.split_once('/') {
+        Some((pkg, ty)) => format!("crate::{pkg}::{ty}"),
+        None => ros_type.to_string(),
+    }
 }
 
 /// Parses one `.msg` file. Errors name the line.
@@ -111,7 +131,7 @@ pub fn parse(name: &str, text: &str) -> Result<MsgSpec, String> {
                     "line {line_no}: only unbounded arrays are supported"
                 ));
             }
-            if rust_primitive(base).is_none() && !is_identifier(base) {
+            if rust_primitive(base).is_none() && !is_type_name(base) {
                 return Err(format!("line {line_no}: unsupported type `{base}`"));
             }
             spec.fields.push(Field {
@@ -156,7 +176,7 @@ pub fn rust_source(spec: &MsgSpec) -> String {
         s.push_str(&doc_lines(&f.doc, "    "));
         let base = rust_primitive(&f.ros_type)
             .map(str::to_string)
-            .unwrap_or_else(|| f.ros_type.clone());
+            .unwrap_or_else(|| rust_nested(&f.ros_type));
         let ty = if f.is_array {
             format!("Vec<{base}>")
         } else {

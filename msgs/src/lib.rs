@@ -6,6 +6,7 @@
 
 pub mod idl;
 pub mod message;
+mod standard;
 pub mod topics;
 pub mod type_description;
 
@@ -33,6 +34,7 @@ pub trait RosMessage {
 pub const PACKAGE: &str = "pursuit_msgs";
 
 pub use message::Message;
+pub use standard::{builtin_interfaces, std_msgs};
 
 include!(concat!(env!("OUT_DIR"), "/generated.rs"));
 

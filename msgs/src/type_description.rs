@@ -282,7 +282,8 @@ impl Registry {
         Self::default()
     }
 
-    /// Every message of `pursuit_msgs`, from its `.msg` files.
+    /// Every message of `pursuit_msgs`, from its `.msg` files, and the standard types they
+    /// contain.
     pub fn pursuit_msgs() -> Self {
         let mut r = Self::new();
         for (name, text) in MESSAGE_FILES {
@@ -304,6 +305,9 @@ impl Registry {
                     .unwrap_or_else(|e| panic!("msg/{name}.msg: {e}")),
             );
         }
+        // The standard types the messages contain (`WorldState`'s header).
+        r.add_message::<crate::std_msgs::Header>()
+            .add_message::<crate::builtin_interfaces::Time>();
         r
     }
 
@@ -460,7 +464,8 @@ mod tests {
     #[test]
     fn every_message_file_has_a_hash() {
         let r = Registry::pursuit_msgs();
-        assert_eq!(r.names().count(), MESSAGE_FILES.len());
+        // And the header and its time.
+        assert_eq!(r.names().count(), MESSAGE_FILES.len() + 2);
         for (name, hash) in r.hashes().unwrap() {
             assert!(hash.starts_with(RIHS01_PREFIX), "{name}");
         }

@@ -69,6 +69,10 @@ fn samples() -> Vec<Sample> {
         entry(status(7, cell(3, 4), true)),
         entry(WorldState {
             episode: 0,
+            header: pursuit_msgs::std_msgs::Header::map(pursuit_msgs::builtin_interfaces::Time {
+                sec: 1_700_000_000,
+                nanosec: 999_999_999,
+            }),
             tick: 1 << 40,
             width: 40,
             height: 40,

@@ -200,6 +200,7 @@ fn world_state_fields_literally() {
         WorldState::FIELDS,
         &[
             ("episode", "uint32"),
+            ("header", "std_msgs/Header"),
             ("tick", "uint64"),
             ("width", "uint32"),
             ("height", "uint32"),

@@ -25,7 +25,12 @@ fn hashes_and_descriptions_equal_rosidls() {
     assert_eq!(fixture["format"], 1, "{path}: unknown fixture format");
     let types = fixture["types"].as_object().expect("types");
     let registry = Registry::pursuit_msgs();
-    let ours: BTreeSet<&str> = registry.names().collect();
+    // The package's own types; the standard ones they contain (the header) are rosidl's
+    // references, compared as part of each description.
+    let ours: BTreeSet<&str> = registry
+        .names()
+        .filter(|n| n.starts_with("pursuit_msgs/"))
+        .collect();
     let theirs: BTreeSet<&str> = types.keys().map(String::as_str).collect();
     assert_eq!(ours, theirs, "types of msg/ vs rosidl's");
     let mut failures = Vec::new();

@@ -28,6 +28,7 @@ fn state(tick: u64, captured: &[u32]) -> WorldState {
     let evaders = [((2, 2), 2), ((17, 17), 3), ((4, 2), 2)];
     WorldState {
         episode: 0,
+        header: Default::default(),
         tick,
         width: 20,
         height: 20,
@@ -458,6 +459,7 @@ proptest! {
         s.organizer.case = case;
         let state = WorldState {
             episode: 0,
+            header: Default::default(),
             tick: 0,
             width: 20,
             height: 20,

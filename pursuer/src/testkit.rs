@@ -12,6 +12,7 @@ pub fn view(w: u32, h: u32, pursuers: &[(i32, i32)], evaders: &[((i32, i32), u8)
     s.agents.evaders = evaders.len() as u32;
     let state = WorldState {
         episode: 0,
+        header: Default::default(),
         tick: 0,
         width: w,
         height: h,

@@ -20,31 +20,8 @@ use serde::{Deserialize, Serialize};
 pub mod builtin_interfaces {
     use super::*;
 
-    /// `builtin_interfaces/msg/Time`.
-    #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-    pub struct Time {
-        pub sec: i32,
-        pub nanosec: u32,
-    }
-
-    impl RosMessage for Time {
-        const PACKAGE: &'static str = "builtin_interfaces";
-        const TYPE_NAME: &'static str = "Time";
-        const FIELDS: &'static [(&'static str, &'static str)] =
-            &[("sec", "int32"), ("nanosec", "uint32")];
-    }
-
-    impl Time {
-        /// A time from nanoseconds since the epoch (rcl's conversion: whole seconds and the
-        /// remaining nanoseconds; times before 1970 or after 2038 saturate).
-        pub fn from_nanos(ns: u128) -> Self {
-            let sec = (ns / 1_000_000_000).min(i32::MAX as u128) as i32;
-            Self {
-                sec,
-                nanosec: (ns % 1_000_000_000) as u32,
-            }
-        }
-    }
+    /// `builtin_interfaces/msg/Time`, defined in `pursuit_msgs` (its `WorldState` carries one).
+    pub use pursuit_msgs::builtin_interfaces::Time;
 
     /// `builtin_interfaces/msg/Duration`.
     #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -62,22 +39,10 @@ pub mod builtin_interfaces {
 }
 
 pub mod std_msgs {
-    use super::builtin_interfaces::Time;
     use super::*;
 
-    /// `std_msgs/msg/Header`.
-    #[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
-    pub struct Header {
-        pub stamp: Time,
-        pub frame_id: String,
-    }
-
-    impl RosMessage for Header {
-        const PACKAGE: &'static str = "std_msgs";
-        const TYPE_NAME: &'static str = "Header";
-        const FIELDS: &'static [(&'static str, &'static str)] =
-            &[("stamp", "builtin_interfaces/Time"), ("frame_id", "string")];
-    }
+    /// `std_msgs/msg/Header`, defined in `pursuit_msgs` (its `WorldState` carries one).
+    pub use pursuit_msgs::std_msgs::Header;
 
     /// `std_msgs/msg/ColorRGBA`: each channel 0..1.
     #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]

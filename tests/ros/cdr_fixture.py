@@ -44,6 +44,7 @@ SAMPLES = {
     },
     "WorldState": {
         "episode": 4294967295,
+        "header": {"stamp": {"sec": -2147483648, "nanosec": 999999999}, "frame_id": "map"},
         "tick": 18446744073709551615,
         "width": 40,
         "height": 30,

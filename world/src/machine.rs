@@ -167,6 +167,8 @@ impl WorldMachine {
     pub fn state(&self) -> WorldState {
         WorldState {
             episode: 0,
+            // Stamped by the world's driver, which knows the clock.
+            header: Default::default(),
             tick: self.tick,
             width: self.grid.width(),
             height: self.grid.height(),

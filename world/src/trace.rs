@@ -71,6 +71,7 @@ mod tests {
     fn state(tick: u64, captured: &[bool]) -> WorldState {
         WorldState {
             episode: 0,
+            header: Default::default(),
             tick,
             width: 5,
             height: 4,

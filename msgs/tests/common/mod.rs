@@ -114,12 +114,27 @@ pub fn decode<T: Message>(bytes: &[u8]) -> Result<T, String> {
 
 /// The parsed `.msg` specs of the package, by name.
 pub fn specs() -> std::collections::BTreeMap<String, pursuit_msgs::idl::MsgSpec> {
-    pursuit_msgs::MESSAGE_FILES
-        .iter()
-        .map(|(name, text)| {
-            let spec =
-                pursuit_msgs::idl::parse(name, text).unwrap_or_else(|e| panic!("{name}.msg: {e}"));
-            (name.to_string(), spec)
-        })
-        .collect()
+    let mut specs: std::collections::BTreeMap<String, pursuit_msgs::idl::MsgSpec> =
+        pursuit_msgs::MESSAGE_FILES
+            .iter()
+            .map(|(name, text)| {
+                let spec = pursuit_msgs::idl::parse(name, text)
+                    .unwrap_or_else(|e| panic!("{name}.msg: {e}"));
+                (name.to_string(), spec)
+            })
+            .collect();
+    // The standard types the messages contain, by the name the messages give them.
+    fn standard<M: pursuit_msgs::RosMessage>() -> (String, pursuit_msgs::idl::MsgSpec) {
+        let text: String = M::FIELDS
+            .iter()
+            .map(|(n, t)| format!("{t} {n}\n"))
+            .collect();
+        let spec = pursuit_msgs::idl::parse(M::TYPE_NAME, &text).expect("standard type");
+        (format!("{}/{}", M::PACKAGE, M::TYPE_NAME), spec)
+    }
+    specs.extend([
+        standard::<pursuit_msgs::std_msgs::Header>(),
+        standard::<pursuit_msgs::builtin_interfaces::Time>(),
+    ]);
+    specs
 }

@@ -18,6 +18,7 @@ fn scenario() -> Scenario {
 fn state(tick: u64) -> WorldState {
     WorldState {
         episode: 0,
+        header: Default::default(),
         tick,
         width: W,
         height: W,
@@ -420,6 +421,7 @@ fn first_move_in_a_two_evader_group(map_use: MapUse) -> Action {
     let evaders = [((3, 6), 1.0), ((9, 6), 3.0)];
     let state = WorldState {
         episode: 0,
+        header: Default::default(),
         tick: 0,
         width: W,
         height: W,

@@ -24,7 +24,7 @@ pub use agent::{AgentLink, Entry, HELLO_PERIOD};
 pub use backoff::Backoff;
 pub use episodes::{Admit, Episodes};
 pub use watch::WorldWatch;
-pub use world::{WorldConfig, WorldDriver};
+pub use world::{StampClock, WorldConfig, WorldDriver};
 
 use crate::result::{EpisodeResult, Timing};
 use pursuit_msgs::topics::Topic;

@@ -19,6 +19,8 @@ use crate::result::{EpisodeResult, Timing};
 use crate::rules::Side;
 use crate::schedule::RoundLedger;
 use crate::{Scenario, WorldMachine};
+use pursuit_msgs::builtin_interfaces::Time;
+use pursuit_msgs::std_msgs::Header;
 use pursuit_msgs::{topics, CoalitionAssignment, Hello, Message, Move, WorldState};
 use std::collections::BTreeSet;
 use std::time::{Duration, Instant};
@@ -39,6 +41,36 @@ pub struct WorldConfig {
     pub processes: u32,
     /// Overrides the scenario's `world.tick_period_ms` (the world node's flag and parameter).
     pub tick_period: Option<Duration>,
+    /// What the states' header stamps say.
+    pub stamps: StampClock,
+}
+
+/// The clock a state's `header.stamp` is read from (docs/PROTOCOL.md, "Stamps"). Either way a
+/// state is stamped once, when its tick opens, and every repeat carries the same stamp.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StampClock {
+    /// The sim time of the tick, the value /clock carries with it (tick x the sim step): a
+    /// node with `use_sim_time`, and the in-process runner, whose states are then the same
+    /// bytes in every run.
+    Sim,
+    /// The node's clock without `use_sim_time`: wall time. The pump reads the wall clock once,
+    /// `unix` (since the Unix epoch) at `at`, and the driver dates every later instant from
+    /// that pair, so it reads no clock itself.
+    Wall { at: Instant, unix: Duration },
+}
+
+impl StampClock {
+    /// The stamp of a state opened at `now` whose sim time is `sim`.
+    pub fn stamp(&self, now: Instant, sim: Duration) -> Time {
+        let t = match *self {
+            StampClock::Sim => sim,
+            StampClock::Wall { at, unix } => match now.checked_duration_since(at) {
+                Some(d) => unix + d,
+                None => unix.saturating_sub(at - now),
+            },
+        };
+        Time::from_nanos(t.as_nanos())
+    }
 }
 
 impl WorldConfig {
@@ -52,6 +84,7 @@ impl WorldConfig {
             layout: "process".to_string(),
             processes: 0,
             tick_period: None,
+            stamps: StampClock::Sim,
         }
     }
 }
@@ -195,6 +228,8 @@ pub struct WorldDriver {
     ticks_before: u64,
     first_tick: Option<Duration>,
     last_tick_end: Option<Instant>,
+    /// The last state opened, stamped: the final repeats send it again as it was.
+    last_state: WorldState,
     endpoints: Vec<Endpoint>,
 }
 
@@ -245,6 +280,7 @@ impl WorldDriver {
             ticks_before: 0,
             first_tick: None,
             last_tick_end: None,
+            last_state: WorldState::default(),
             endpoints,
             scenario: scenario.clone(),
             episodes: Episodes::new(plan),
@@ -331,9 +367,12 @@ impl WorldDriver {
     /// Publishes the machine's current state and starts waiting for its answers, or, when it
     /// is the final state, starts the final repeats.
     fn open_tick(&mut self, now: Instant) {
-        let state = self.machine.state();
+        let sim = self.sim_time();
+        let mut state = self.machine.state();
+        state.header = Header::map(self.config.stamps.stamp(now, sim));
+        self.last_state = state.clone();
         let episode = self.episodes.current();
-        self.out.push(Output::Clock(self.sim_time()));
+        self.out.push(Output::Clock(sim));
         if state.finished && self.episodes.is_last() {
             self.phase = Phase::Finishing { sent: 0, next: now };
             self.on_finishing(now);
@@ -577,7 +616,7 @@ impl WorldDriver {
         if *sent < FINAL_REPEATS {
             *sent += 1;
             *next = now + FINAL_GAP;
-            let state = Message::WorldState(self.machine.state());
+            let state = Message::WorldState(self.last_state.clone());
             self.out.publish(state);
             return;
         }
