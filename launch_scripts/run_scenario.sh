@@ -17,6 +17,9 @@
 #   --tick-period-ms MS  pace the run: MS of wall time per tick, so a person can watch it; the
 #                        sim time on /clock advances MS per tick (default: the scenario's, 0 =
 #                        as fast as the lockstep allows)
+#   --use-sim-time       every node runs with `--ros-args -p use_sim_time:=true`: its clock
+#                        (its /rosout stamps, the world's state stamps) is the sim time of
+#                        /clock (default: the node's clock, wall time)
 #   --linger-s S         the world stays S seconds after the result, so a late
 #                        `ros2 topic echo /pursuit/result` still gets it (default: 2)
 #   --join-timeout-s S   how long the nodes wait for each other at the start (default: 60)
@@ -55,7 +58,7 @@ die() {
 }
 
 SCENARIO="" CASE="" SEED="" EPISODES="" CASES="" TICK_PERIOD="" LINGER=2 RESULT="" TRACE="" DEADLINE="" JOIN="" LOG_DIR="" NETNS=0 PROFILE=release
-LAYOUT=process VIZ=0 VIZ_LINGER="" RECORD=""
+LAYOUT=process VIZ=0 VIZ_LINGER="" RECORD="" ROS_TAIL=()
 while (($#)); do
   case "$1" in
   --scenario | --case | --seed | --episodes | --cases | --tick-period-ms | --linger-s | --result | --trace | --deadline-ms | --join-timeout-s | --log-dir | --layout | --viz-linger | --record)
@@ -81,6 +84,7 @@ while (($#)); do
     ;;
   --netns) NETNS=1 && shift ;;
   --viz) VIZ=1 && shift ;;
+  --use-sim-time) ROS_TAIL=(--ros-args -p use_sim_time:=true) && shift ;;
   --debug) PROFILE=debug && shift ;;
   -h | --help) usage && exit 0 ;;
   *) die "unknown option $1 (see --help)" ;;
@@ -203,7 +207,7 @@ fi
 start() { # start NAME CMD...: runs CMD in the background, its stderr and stdout in NAME.log
   local name="$1"
   shift
-  "${PREFIX[@]}" "$@" >"$LOG_DIR/$name.log" 2>&1 &
+  "${PREFIX[@]}" "$@" "${ROS_TAIL[@]}" >"$LOG_DIR/$name.log" 2>&1 &
   CHILDREN+=("$!")
 }
 
@@ -232,7 +236,7 @@ if ((VIZ)); then
   VIZ_PID="${CHILDREN[-1]}"
 fi
 # The world's log is also followed on stderr (its progress lines).
-"${PREFIX[@]}" "$BIN_DIR/world" "${COMMON[@]}" "${WORLD_ARGS[@]}" 2> >(tee "$LOG_DIR/world.log" >&2) &
+"${PREFIX[@]}" "$BIN_DIR/world" "${COMMON[@]}" "${WORLD_ARGS[@]}" "${ROS_TAIL[@]}" 2> >(tee "$LOG_DIR/world.log" >&2) &
 WORLD_PID=$!
 CHILDREN+=("$WORLD_PID")
 case "$LAYOUT" in

@@ -8,7 +8,9 @@ use crate::logging::{self, LogConfig, RosoutSink};
 use crate::node::{NodeError, NodeSpec, RosNode};
 use crate::params::{Overrides, ParamTable};
 use crate::ros_args::{NodeArgs, RosArgs};
+use futures::StreamExt;
 use ros2_client::ParameterValue;
+use ros_std_msgs::rosgraph_msgs::Clock as SimClock;
 
 /// The gap between the nodes of one process as they are made, and between their endpoints as
 /// the pump makes them (see [`Launch::start_nodes`]).
@@ -19,6 +21,12 @@ pub struct Launch {
     pub node_args: NodeArgs,
     pub overrides: Overrides,
     pub dds: DdsEnv,
+    /// `use_sim_time:=true`: the nodes' clock (their /rosout stamps, the world's state stamps)
+    /// is the sim time of /clock.
+    pub use_sim_time: bool,
+    /// Whether this process publishes /clock itself (the world): it then sets the sim time as
+    /// it publishes it instead of listening to /clock.
+    clock_source: bool,
     log: LogConfig,
     rosout: RosoutSink,
 }
@@ -46,14 +54,50 @@ impl Launch {
         let fqn = fully_qualified(&node_args.namespace, &node_args.node_name);
         let overrides =
             Overrides::collect(&ros, &fqn, &names).map_err(|e| Exit::usage(e.to_string()))?;
+        let use_sim_time = overrides
+            .use_sim_time()
+            .map_err(|e| Exit::usage(e.to_string()))?;
+        logging::use_sim_time(use_sim_time);
         Ok(Self {
             ros,
             node_args,
             overrides,
             dds,
+            use_sim_time,
+            clock_source: false,
             log,
             rosout,
         })
+    }
+
+    /// Marks the process as the one that publishes /clock (the world's pump sets the sim time
+    /// as it publishes it), so its nodes do not subscribe to /clock.
+    pub fn publishes_clock(&mut self) -> &mut Self {
+        self.clock_source = true;
+        self
+    }
+
+    /// With `use_sim_time`, follows /clock on `node` (a reader of `rosgraph_msgs/msg/Clock`
+    /// with the clock QoS, as rclcpp makes one for such a node) until the process ends; the
+    /// clock source and a node without `use_sim_time` have none.
+    fn follow_clock(&self, node: &mut RosNode) -> Result<(), Exit> {
+        if !self.use_sim_time || self.clock_source {
+            return Ok(());
+        }
+        let reader = node
+            .subscription::<SimClock>(&pursuit_msgs::topics::CLOCK)
+            .map_err(|e| Exit::failure(e.to_string()))?;
+        tokio::spawn(async move {
+            let samples = reader.async_stream();
+            tokio::pin!(samples);
+            while let Some(sample) = samples.next().await {
+                match sample {
+                    Ok((c, _)) => logging::set_sim_time(c.clock.as_nanos() as u64),
+                    Err(e) => tracing::debug!("/clock sample not read: {e}"),
+                }
+            }
+        });
+        Ok(())
     }
 
     /// Creates the node with `params` declared, attaches /rosout and starts the spinner. Must
@@ -61,8 +105,9 @@ impl Launch {
     pub fn start_node(&self, params: &ParamTable) -> Result<RosNode, Exit> {
         self.report_unused(params);
         let context = crate::node::participant(&self.dds).map_err(node_exit)?;
-        let node = self.start_on(&context, &self.node_args, params)?;
+        let mut node = self.start_on(&context, &self.node_args, params)?;
         self.rosout.attach(node.rosout_writer(), node.logger_name());
+        self.follow_clock(&mut node)?;
         Ok(node)
     }
 
@@ -90,9 +135,11 @@ impl Launch {
             let args = self.ros.for_node(name);
             out.push(self.start_on(&context, &args, params)?);
         }
-        if let Some(first) = out.first() {
+        if let Some(first) = out.first_mut() {
             self.rosout
                 .attach(first.rosout_writer(), first.logger_name());
+            // One clock for the process, as its log is one.
+            self.follow_clock(first)?;
         }
         Ok(out)
     }

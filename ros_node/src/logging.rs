@@ -16,6 +16,7 @@ use ros2_client::log::Log;
 use ros2_client::Publisher;
 use std::cell::Cell;
 use std::fmt::{self, Write as _};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, OnceLock};
 use std::time::{SystemTime, UNIX_EPOCH};
 use tracing::field::{Field, Visit};
@@ -109,6 +110,39 @@ impl LogConfig {
             stderr: ros.stdout_logs != Some(false),
             rosout: ros.rosout_logs != Some(false),
         }
+    }
+}
+
+/// Whether the process's nodes run with `use_sim_time`: their clock, and so their /rosout
+/// stamps, then read [`SIM_TIME_NS`] instead of the system clock.
+static USE_SIM_TIME: AtomicBool = AtomicBool::new(false);
+/// The latest sim time heard on /clock (or, in the world, published on it), in nanoseconds;
+/// zero before the first, as an rclcpp clock with `use_sim_time` reads before /clock speaks.
+static SIM_TIME_NS: AtomicU64 = AtomicU64::new(0);
+
+/// Makes the process's node clock the sim time (`use_sim_time:=true`).
+pub fn use_sim_time(on: bool) {
+    USE_SIM_TIME.store(on, Ordering::Relaxed);
+}
+
+/// Whether the node clock is the sim time.
+pub fn uses_sim_time() -> bool {
+    USE_SIM_TIME.load(Ordering::Relaxed)
+}
+
+/// The sim time moved to `ns` (a /clock sample). The clock never goes back: a late sample of
+/// an earlier time is ignored.
+pub fn set_sim_time(ns: u64) {
+    SIM_TIME_NS.fetch_max(ns, Ordering::Relaxed);
+}
+
+/// The node clock's time now, as /rosout stamps it: the sim time with `use_sim_time`, else
+/// the system clock.
+pub fn node_time() -> Time {
+    if uses_sim_time() {
+        Time::from_nanos(SIM_TIME_NS.load(Ordering::Relaxed).min(i64::MAX as u64) as i64)
+    } else {
+        Time::now()
     }
 }
 
@@ -248,7 +282,7 @@ impl<S: Subscriber> Layer<S> for RosoutLayer {
             _ => Log::DEBUG,
         };
         let _ = publisher.publish(Log {
-            stamp: Time::now(),
+            stamp: node_time(),
             level,
             name: target.logger.clone(),
             msg: text.0,
@@ -354,6 +388,16 @@ mod tests {
         let c = LogConfig::new(&r, &["x"], None);
         assert!(!c.stderr && !c.rosout);
         assert_eq!(c.filter, "info");
+    }
+
+    #[test]
+    fn the_sim_clock_follows_clock_forward_only() {
+        use_sim_time(true);
+        set_sim_time(2_500_000_000);
+        set_sim_time(1_000_000_000);
+        assert_eq!(node_time(), Time::new(2, 500_000_000));
+        use_sim_time(false);
+        assert!(node_time().to_nanos() > 1_600_000_000 * 1_000_000_000);
     }
 
     #[test]

@@ -308,6 +308,15 @@ impl Overrides {
         }
     }
 
+    /// `use_sim_time`, every ROS 2 node's parameter: false unless supplied true.
+    pub fn use_sim_time(&self) -> Result<bool, ParamError> {
+        match self.get("use_sim_time") {
+            None => Ok(false),
+            Some(ParameterValue::Boolean(b)) => Ok(*b),
+            Some(other) => Err(type_error("use_sim_time", "a boolean", other)),
+        }
+    }
+
     /// A supplied number parameter, if any (integers are accepted).
     pub fn number(&self, name: &str) -> Result<Option<f64>, ParamError> {
         match self.get(name) {

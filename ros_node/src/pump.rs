@@ -26,7 +26,7 @@ use std::path::Path;
 use std::pin::Pin;
 use std::time::{Duration, Instant};
 use tokio::time::sleep_until;
-use world::driver::{Direction, Driver, Ending, Level, Output, Report, Sender, Stamp};
+use world::driver::{Direction, Driver, Ending, Level, Output, Report, Sender, Stamp, StampClock};
 
 /// One driver on its node.
 pub struct Hosted {
@@ -147,6 +147,20 @@ impl Clock {
                 .unix_ns
                 .saturating_sub((self.instant - at).as_nanos() as u64),
         }
+    }
+}
+
+/// The clock the world's states are stamped by: the sim time with `use_sim_time`, else the
+/// node's clock, wall time, given to the driver as one reading of the wall clock and the
+/// monotonic one taken together (the driver itself reads neither).
+pub fn stamp_clock(use_sim_time: bool) -> StampClock {
+    if use_sim_time {
+        return StampClock::Sim;
+    }
+    let at = Clock::now();
+    StampClock::Wall {
+        at: at.instant,
+        unix: Duration::from_nanos(at.unix_ns),
     }
 }
 
@@ -554,6 +568,8 @@ impl Carry<'_, '_> {
                 }
                 Output::Report(report) => self.reports.push(*report),
                 Output::Clock(sim) => {
+                    // The process's own clock with use_sim_time: the world is the source.
+                    crate::logging::set_sim_time(u64::try_from(sim.as_nanos()).unwrap_or(u64::MAX));
                     if let Some(p) = &slot.clock {
                         let clock = SimClock {
                             clock: Time::from_nanos(sim.as_nanos()),

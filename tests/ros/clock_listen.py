@@ -9,7 +9,13 @@ against that writer) and writes a `result` line with the result's trajectory has
 `"result": null` if nothing came within --late-wait seconds: the world's linger is what makes
 a late reader see it.
 
-Usage: clock_listen.py --output FILE [--namespace NS] [--quiet S] [--late-wait S] [--timeout S]
+With --stamps it also follows what a user of `ros2 topic delay` and of rqt_console sees with
+sim time: a `state` line per WorldState (tick, episode, header stamp and frame, and the node's
+sim clock when it is handled, so `node_ns - stamp_ns` is what `ros2 topic delay` computes), and
+a `rosout` line per /rosout record (logger name, stamp, text).
+
+Usage: clock_listen.py --output FILE [--namespace NS] [--stamps] [--quiet S] [--late-wait S]
+                       [--timeout S]
 """
 
 import argparse
@@ -26,6 +32,7 @@ def main(argv):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--output", required=True)
     p.add_argument("--namespace", default="")
+    p.add_argument("--stamps", action="store_true", help="also the states' and /rosout's stamps")
     p.add_argument("--quiet", type=float, default=0.6)
     p.add_argument("--late-wait", type=float, default=5.0)
     p.add_argument("--timeout", type=float, default=240.0)
@@ -58,6 +65,29 @@ def main(argv):
     # keep more.
     qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.BEST_EFFORT)
     node.create_subscription(Clock, "/clock", on_clock, qos)
+    topics = {t["name"]: t for t in pursuit_ros.load_topics()}
+    if args.stamps:
+        from rcl_interfaces.msg import Log
+
+        def stamp_ns(t):
+            return t.sec * 1_000_000_000 + t.nanosec
+
+        def on_state(msg):
+            out.write(json.dumps({"state": msg.tick, "episode": msg.episode,
+                                  "stamp_ns": stamp_ns(msg.header.stamp), "frame": msg.header.frame_id,
+                                  "node_ns": node.get_clock().now().nanoseconds}) + "\n")
+
+        def on_log(msg):
+            out.write(json.dumps({"rosout": msg.name, "stamp_ns": stamp_ns(msg.stamp), "msg": msg.msg}) + "\n")
+
+        state_topic = topics["pursuit/world_state"]
+        node.create_subscription(pursuit_ros.message_class(state_topic["type"]),
+                                 pursuit_ros.resolve(args.namespace, "pursuit/world_state"),
+                                 on_state, pursuit_ros.qos_profile(state_topic))
+        # Best effort matches any /rosout writer, reliable or not.
+        node.create_subscription(Log, "/rosout", on_log,
+                                 QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                                            reliability=ReliabilityPolicy.BEST_EFFORT))
     start = time.monotonic()
     while True:
         rclpy.spin_once(node, timeout_sec=0.05)
@@ -67,7 +97,6 @@ def main(argv):
         if now - start > args.timeout:
             break
 
-    topics = {t["name"]: t for t in pursuit_ros.load_topics()}
     result_topic = topics["pursuit/result"]
     got = {"hash": None}
 

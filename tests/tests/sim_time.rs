@@ -3,7 +3,9 @@
 //! same namespace. The episode must take at least a period per tick of wall time and be the
 //! in-process episode all the same; every `/clock` value must be a whole number of 0.1 s
 //! steps, one step per tick, and the rclpy node's own clock must show it; after the end, a
-//! late reader of `/pursuit/result` still gets the result while the world lingers.
+//! late reader of `/pursuit/result` still gets the result while the world lingers. With
+//! `use_sim_time:=true` on every node, the states' stamps and every /rosout record follow the
+//! sim time.
 
 mod common;
 
@@ -15,16 +17,41 @@ use world::{Case, Scenario};
 
 const PERIOD_MS: u64 = 100;
 
-#[test]
-fn a_paced_run_drives_sim_time_and_keeps_its_result_readable() {
-    if !ros_tests_enabled("sim_time") {
-        return;
-    }
+/// The episode both tests run (the small scenario, AGRMF, seed 2): its file and the
+/// in-process result.
+fn small_agrmf_seed_2() -> (std::path::PathBuf, world::EpisodeResult) {
     let file = repo_root().join("scenarios/small.toml");
     let mut scenario = Scenario::load(&file).unwrap();
     scenario.organizer.case = Case::Agrmf;
     scenario.seed = 2;
     let want = run_episode(&scenario, None).unwrap().result;
+    (file, want)
+}
+
+/// run_scenario.sh's flags for that episode paced at `period_ms`, then `extra`.
+fn paced_args(file: &std::path::Path, period_ms: u64, extra: &[&str]) -> Vec<String> {
+    let mut args: Vec<String> = [
+        "--scenario",
+        file.to_str().unwrap(),
+        "--case",
+        "AGRMF",
+        "--seed",
+        "2",
+        "--tick-period-ms",
+        &period_ms.to_string(),
+    ]
+    .map(String::from)
+    .to_vec();
+    args.extend(extra.iter().map(|s| s.to_string()));
+    args
+}
+
+#[test]
+fn a_paced_run_drives_sim_time_and_keeps_its_result_readable() {
+    if !ros_tests_enabled("sim_time") {
+        return;
+    }
+    let (file, want) = small_agrmf_seed_2();
 
     let mut fleet = Fleet::new("sim-time");
     let clocks = fleet.path("clock.jsonl");
@@ -34,21 +61,12 @@ fn a_paced_run_drives_sim_time_and_keeps_its_result_readable() {
         &["--output".into(), clocks.display().to_string()],
     );
     let result = fleet.path("result.json");
-    let period = PERIOD_MS.to_string();
-    let args = [
-        "--scenario",
-        file.to_str().unwrap(),
-        "--case",
-        "AGRMF",
-        "--seed",
-        "2",
-        "--tick-period-ms",
-        &period,
-        "--linger-s",
-        "4",
-        "--result",
-        result.to_str().unwrap(),
-    ];
+    let args = paced_args(
+        &file,
+        PERIOD_MS,
+        &["--linger-s", "4", "--result", result.to_str().unwrap()],
+    );
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
     let started = Instant::now();
     let (status, stdout, stderr) = run_scenario_in(&fleet.ns, &args, Duration::from_secs(240));
     let took = started.elapsed();
@@ -106,4 +124,100 @@ fn a_paced_run_drives_sim_time_and_keeps_its_result_readable() {
         late["result"], want.trajectory_hash,
         "a late reader of /pursuit/result while the world lingers"
     );
+}
+
+/// Every node with `use_sim_time:=true` (`run_scenario.sh --use-sim-time`) stamps by the sim
+/// time: an rclpy node with sim time sees every WorldState stamped tick x period in frame
+/// `map` (repeats included), `ros2 topic delay`'s figure (its clock now minus the stamp) a
+/// whole number of periods and around zero, and every node's /rosout records on the sim
+/// timeline — the world's summary at the final tick's time, nothing stamped by the wall clock.
+#[test]
+fn with_use_sim_time_states_and_logs_are_stamped_by_the_sim_time() {
+    if !ros_tests_enabled("sim_time") {
+        return;
+    }
+    const PERIOD: u64 = 50;
+    let (file, want) = small_agrmf_seed_2();
+
+    let mut fleet = Fleet::new("sim-stamps");
+    let out = fleet.path("stamps.jsonl");
+    fleet.python(
+        "stamps",
+        "clock_listen.py",
+        &[
+            "--stamps".into(),
+            "--output".into(),
+            out.display().to_string(),
+        ],
+    );
+    let result = fleet.path("result.json");
+    let args = paced_args(
+        &file,
+        PERIOD,
+        &["--use-sim-time", "--result", result.to_str().unwrap()],
+    );
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let (status, stdout, stderr) = run_scenario_in(&fleet.ns, &args, Duration::from_secs(240));
+    assert!(
+        status.success(),
+        "run_scenario.sh failed ({status}).\nstdout:\n{stdout}\nstderr:\n{stderr}\n{}",
+        fleet.context()
+    );
+    assert_eq!(read_json(&result)["trajectory_hash"], want.trajectory_hash);
+    let s = fleet.wait("stamps", Duration::from_secs(60));
+    assert!(s.success(), "listener failed: {s}\n{}", fleet.context());
+    let records = read_jsonl(&out);
+    let step = PERIOD * 1_000_000;
+    let last = want.iterations * step;
+
+    let states: Vec<&serde_json::Value> = records
+        .iter()
+        .filter(|r| r.get("state").is_some())
+        .collect();
+    assert!(
+        states.len() as u64 > want.iterations,
+        "{} states for {} ticks (the final one is repeated)",
+        states.len(),
+        want.iterations
+    );
+    let mut delays = Vec::new();
+    for r in &states {
+        let tick = r["state"].as_u64().unwrap();
+        let stamp = r["stamp_ns"].as_u64().unwrap();
+        assert_eq!(stamp, tick * step, "state of tick {tick}: {r}");
+        assert_eq!(r["frame"], "map", "{r}");
+        let delay = r["node_ns"].as_i64().unwrap() - stamp as i64;
+        assert_eq!(
+            delay % step as i64,
+            0,
+            "{r}: the clock and the stamp share the timeline"
+        );
+        delays.push(delay / step as i64);
+    }
+    delays.sort();
+    let median = delays[delays.len() / 2];
+    assert!(median.abs() <= 1, "delays in periods: {delays:?}");
+
+    let logs: Vec<&serde_json::Value> = records
+        .iter()
+        .filter(|r| r.get("rosout").is_some())
+        .collect();
+    let names: std::collections::BTreeSet<&str> =
+        logs.iter().map(|r| r["rosout"].as_str().unwrap()).collect();
+    assert!(
+        names.contains("world") && names.contains("organizer") && names.len() > 2,
+        "/rosout heard from {names:?}"
+    );
+    for r in &logs {
+        let stamp = r["stamp_ns"].as_u64().unwrap();
+        assert!(
+            stamp <= last && stamp % step == 0,
+            "a /rosout record off the sim timeline (the last sim time is {last}): {r}"
+        );
+    }
+    let summary = logs
+        .iter()
+        .find(|r| r["rosout"] == "world" && r["msg"].as_str().unwrap().starts_with("episode done"))
+        .unwrap_or_else(|| panic!("no summary from the world among {} records", logs.len()));
+    assert_eq!(summary["stamp_ns"], last, "{summary}");
 }

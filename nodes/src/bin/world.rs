@@ -157,7 +157,8 @@ fn run() -> Result<(), Exit> {
         print!("{}", ros_node::type_service::hash_lines());
         return Ok(());
     }
-    let launch = Launch::new("world", ros)?;
+    let mut launch = Launch::new("world", ros)?;
+    launch.publishes_clock();
     let settings = settings(&args, &launch)?;
     let plan = settings.common.load_plan()?;
     let scenario = plan.scenario(0);
@@ -186,6 +187,7 @@ fn run() -> Result<(), Exit> {
         layout: settings.layout.name().to_string(),
         processes: settings.layout.processes(&scenario),
         tick_period: settings.tick_period,
+        stamps: pump::stamp_clock(launch.use_sim_time),
     };
     let nodes = nodes(&settings, &scenario);
     let common = &settings.common;
