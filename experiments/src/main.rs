@@ -130,10 +130,14 @@ enum Command {
     /// Draw an episode from its trace: an animated GIF (--out) and/or PNG frames (--png).
     Render(RenderArgs),
     /// Rebuild an episode from a recorded bag (docs/BAGS.md): check its states against its
-    /// result's trajectory hash, print the result, optionally write its trace.
+    /// result's trajectory hash, print the result, optionally write its trace. A bag of a run
+    /// of several episodes: every episode is checked, one line each, or the one --episode names.
     Replay {
         /// The bag: its directory or its .mcap file.
         bag: PathBuf,
+        /// The episode of the run to rebuild (0-based, as the messages number them).
+        #[arg(long)]
+        episode: Option<u32>,
         /// Write the JSONL trace here, as `run --trace` writes it (docs/TRACE.md).
         #[arg(long)]
         trace: Option<PathBuf>,
@@ -505,7 +509,11 @@ fn run(command: Command) -> Result<(), ExitCode> {
             Ok(())
         }
         Command::Render(args) => render(args),
-        Command::Replay { bag, trace } => replay_bag(&bag, trace.as_deref()),
+        Command::Replay {
+            bag,
+            episode,
+            trace,
+        } => replay_bag(&bag, episode, trace.as_deref()),
         Command::Bench {
             scenario,
             runs,
@@ -619,48 +627,95 @@ fn render(a: RenderArgs) -> Result<(), ExitCode> {
 }
 
 /// `experiments replay`: a missing bag is bad input (2); a bag that is not a bag, does not
-/// decode or does not reproduce its result's hash is a failure (1), each in one line.
-fn replay_bag(bag: &Path, trace: Option<&Path>) -> Result<(), ExitCode> {
-    use experiments::replay::replay;
+/// decode or does not reproduce its result's hash is a failure (1), each in one line. A bag
+/// of several episodes without `--episode` is checked episode by episode, one line each on
+/// stdout, and fails if any does.
+fn replay_bag(bag: &Path, episode: Option<u32>, trace: Option<&Path>) -> Result<(), ExitCode> {
+    use experiments::replay::{read, ReplayError, Replayed};
     if !bag.exists() {
         return Err(usage_error(format!("no bag at {}", bag.display())));
     }
     if let Some(path) = trace {
         prepare_output(path)?;
     }
-    let fail = |e: &dyn std::fmt::Display| {
-        eprintln!("experiments: replay of {}: {e}", bag.display());
-        ExitCode::FAILURE
+    let fail = |e: &ReplayError| match e {
+        // A bag error names its file already.
+        ReplayError::Bag(b) => {
+            eprintln!("experiments: {b}");
+            ExitCode::FAILURE
+        }
+        other => {
+            eprintln!("experiments: replay of {}: {other}", bag.display());
+            ExitCode::FAILURE
+        }
     };
     let opened = pursuit_bag::Bag::open(bag).map_err(|e| {
         eprintln!("experiments: {e}");
         ExitCode::FAILURE
     })?;
-    let replayed = replay(&opened).map_err(|e| match e {
-        // A bag error names its file already.
-        experiments::replay::ReplayError::Bag(b) => {
-            eprintln!("experiments: {b}");
-            ExitCode::FAILURE
+    let read = read(&opened).map_err(|e| fail(&e))?;
+    let held = read.episodes();
+    let summary = |r: &Replayed| {
+        format!(
+            "{} states (ticks 0..{}, {} state messages) hash to {}, as the recorded result says",
+            r.states.len(),
+            r.states.len() - 1,
+            r.state_messages,
+            r.result.trajectory_hash
+        )
+    };
+    let one = match (episode, held.as_slice()) {
+        (Some(k), _) => k,
+        (None, []) => return Err(fail(&ReplayError::NoStates)),
+        (None, [only]) => *only,
+        (None, many) if trace.is_some() => {
+            return Err(usage_error(
+                ReplayError::SeveralEpisodes(many.len()).to_string(),
+            ))
         }
-        other => fail(&other),
-    })?;
+        (None, many) => {
+            // Every episode, one line each; the run's bag fails if one of them does.
+            let mut failed = 0;
+            for &k in many {
+                match read.replay(k) {
+                    Ok(r) => println!(
+                        "episode {k}: {} seed {}: {}",
+                        r.result.case,
+                        r.result.seed,
+                        summary(&r)
+                    ),
+                    Err(e) => {
+                        failed += 1;
+                        println!("episode {k}: FAILED: {e}");
+                    }
+                }
+            }
+            if failed > 0 {
+                eprintln!(
+                    "experiments: replay of {}: {failed} of {} episodes do not replay",
+                    bag.display(),
+                    many.len()
+                );
+                return Err(ExitCode::FAILURE);
+            }
+            eprintln!("experiments: replay: all {} episodes replay", many.len());
+            return Ok(());
+        }
+    };
+    let replayed = read.replay(one).map_err(|e| fail(&e))?;
     if let Some(path) = trace {
         let mut out = std::io::BufWriter::new(std::fs::File::create(path).map_err(|e| {
             eprintln!("experiments: cannot create {}: {e}", path.display());
             ExitCode::FAILURE
         })?);
         replayed.write_trace(&mut out).map_err(|e| fail(&e))?;
-        out.flush()
-            .map_err(|e| fail(&format!("writing the trace: {e}")))?;
+        out.flush().map_err(|e| fail(&ReplayError::Io(e)))?;
     }
-    eprintln!(
-        "experiments: replay: {} states (ticks 0..{}, {} state messages) hash to {}, as the \
-         recorded result says",
-        replayed.states.len(),
-        replayed.states.len() - 1,
-        replayed.state_messages,
-        replayed.result.trajectory_hash
-    );
+    let which = match held.len() {
+        1 => String::new(),
+        _ => format!("episode {one}: "),
+    };
+    eprintln!("experiments: replay: {which}{}", summary(&replayed));
     println!(
         "{}",
         serde_json::to_string_pretty(&replayed.result).expect("result serialises")

@@ -4,6 +4,10 @@
 //! `world::trajectory`, as the world hashes its own positions, they must give the trajectory
 //! hash of the bag's `EpisodeResult`. The trace is written by `world::trace`, the world's own
 //! trace functions, from the states and the bag's scenario record.
+//!
+//! A run of several episodes (`run_scenario.sh --episodes N --record DIR`) is one bag: every
+//! state and result carries its episode, so each episode is told apart and checked on its own
+//! ([`BagEpisodes`]).
 
 use pursuit_bag::episode::{ScenarioRecord, SCENARIO_RECORD};
 use pursuit_bag::{Bag, BagError};
@@ -27,8 +31,10 @@ pub enum ReplayError {
     },
     #[error("the bag has no WorldState messages")]
     NoStates,
-    #[error("the bag holds a run of {0} episodes; replay rebuilds the bag of one episode")]
+    #[error("the bag holds a run of {0} episodes; name one with --episode K")]
     SeveralEpisodes(usize),
+    #[error("the bag has no episode {episode} (it holds {held})")]
+    NoEpisode { episode: u32, held: String },
     #[error("the bag has no state for tick {missing} (its states run from tick {first} to {last}, {count} distinct)")]
     Gap {
         missing: u64,
@@ -66,6 +72,8 @@ pub enum ReplayError {
 
 /// An episode as the bag holds it.
 pub struct Replayed {
+    /// Its number in the run (0 for the bag of one episode).
+    pub episode: u32,
     /// One state per tick, tick 0 first.
     pub states: Vec<WorldState>,
     /// State messages recorded (repeats included).
@@ -101,28 +109,28 @@ fn check_state(s: &WorldState, first: &WorldState) -> Result<(), ReplayError> {
     Ok(())
 }
 
-/// How many episodes the bag's states belong to.
-fn count_episodes(bag: &Bag) -> Result<usize, ReplayError> {
-    let mut episodes = std::collections::BTreeSet::new();
-    for m in bag.messages() {
-        let m = m?;
-        if m.type_name() == WorldState::ros_type_name() {
-            if let Ok(s) = m.decode::<WorldState>() {
-                episodes.insert(s.episode);
-            }
-        }
-    }
-    Ok(episodes.len())
+/// One episode's messages, as read.
+#[derive(Default)]
+struct Collected {
+    states: BTreeMap<u64, WorldState>,
+    state_messages: u64,
+    result: Option<ResultMsg>,
+    /// The first tick recorded with two different states.
+    conflict: Option<u64>,
+    two_results: bool,
 }
 
-/// Reads the episode out of `bag` and checks its states against its result.
-pub fn replay(bag: &Bag) -> Result<Replayed, ReplayError> {
+/// Every episode of a bag, read in one pass, each checked on demand.
+pub struct BagEpisodes {
+    episodes: BTreeMap<u32, Collected>,
+    scenario: Option<ScenarioRecord>,
+}
+
+/// Reads the states and results of every episode in `bag`.
+pub fn read(bag: &Bag) -> Result<BagEpisodes, ReplayError> {
     let state_type = WorldState::ros_type_name();
     let result_type = ResultMsg::ros_type_name();
-    let mut states: BTreeMap<u64, WorldState> = BTreeMap::new();
-    let mut state_messages = 0u64;
-    let mut result: Option<ResultMsg> = None;
-    let mut episodes = std::collections::BTreeSet::new();
+    let mut episodes: BTreeMap<u32, Collected> = BTreeMap::new();
     for (i, m) in bag.messages().enumerate() {
         let m = m?;
         let index = i as u64 + 1;
@@ -134,81 +142,124 @@ pub fn replay(bag: &Bag) -> Result<Replayed, ReplayError> {
         };
         if m.type_name() == state_type {
             let s: WorldState = m.decode().map_err(|e| decode_err(e.to_string()))?;
-            state_messages += 1;
-            episodes.insert(s.episode);
-            if episodes.len() > 1 {
-                // Every episode starts at tick 0: told apart here, not as a conflict.
-                continue;
-            }
-            match states.get(&s.tick) {
-                Some(seen) if *seen != s => return Err(ReplayError::Conflict(s.tick)),
+            let e = episodes.entry(s.episode).or_default();
+            e.state_messages += 1;
+            match e.states.get(&s.tick) {
+                Some(seen) if *seen != s => {
+                    e.conflict.get_or_insert(s.tick);
+                }
                 Some(_) => {}
                 None => {
-                    states.insert(s.tick, s);
+                    e.states.insert(s.tick, s);
                 }
             }
         } else if m.type_name() == result_type {
             let r: ResultMsg = m.decode().map_err(|e| decode_err(e.to_string()))?;
-            episodes.insert(r.episode);
-            if episodes.len() > 1 {
-                continue;
-            }
-            match &result {
-                Some(seen) if *seen != r => return Err(ReplayError::TwoResults),
+            let e = episodes.entry(r.episode).or_default();
+            match &e.result {
+                Some(seen) if *seen != r => e.two_results = true,
                 Some(_) => {}
-                None => result = Some(r),
+                None => e.result = Some(r),
             }
         }
-    }
-    if episodes.len() > 1 {
-        return Err(ReplayError::SeveralEpisodes(count_episodes(bag)?));
-    }
-    let (first, last) = match (states.keys().next(), states.keys().next_back()) {
-        (Some(&f), Some(&l)) => (f, l),
-        _ => return Err(ReplayError::NoStates),
-    };
-    let count = states.len();
-    if let Some(missing) = (0..=last).find(|t| !states.contains_key(t)) {
-        return Err(ReplayError::Gap {
-            missing,
-            first,
-            last,
-            count,
-        });
-    }
-    let states: Vec<WorldState> = states.into_values().collect();
-    for s in &states {
-        check_state(s, &states[0])?;
-    }
-    if !states[states.len() - 1].finished {
-        return Err(ReplayError::Unfinished(last));
-    }
-    let result: EpisodeResult = result.ok_or(ReplayError::NoResult)?.into();
-    let computed = world::trajectory::hash_of_states(&states);
-    if computed != result.trajectory_hash {
-        return Err(ReplayError::HashMismatch {
-            states: states.len(),
-            computed,
-            recorded: result.trajectory_hash,
-        });
-    }
-    if result.iterations != last {
-        return Err(ReplayError::IterationsMismatch {
-            last,
-            iterations: result.iterations,
-        });
     }
     let scenario = bag
         .metadata_record(SCENARIO_RECORD)?
         .map(|e| ScenarioRecord::from_entries(&e))
         .transpose()
         .map_err(ReplayError::Record)?;
-    Ok(Replayed {
-        states,
-        state_messages,
-        result,
-        scenario,
-    })
+    Ok(BagEpisodes { episodes, scenario })
+}
+
+/// Reads the episode out of a bag of one episode and checks its states against its result.
+pub fn replay(bag: &Bag) -> Result<Replayed, ReplayError> {
+    let read = read(bag)?;
+    match read.episodes().as_slice() {
+        [] => Err(ReplayError::NoStates),
+        [only] => read.replay(*only),
+        many => Err(ReplayError::SeveralEpisodes(many.len())),
+    }
+}
+
+impl BagEpisodes {
+    /// The episodes the bag holds messages of, in order.
+    pub fn episodes(&self) -> Vec<u32> {
+        self.episodes.keys().copied().collect()
+    }
+
+    /// Episode `episode` rebuilt and checked against its result.
+    pub fn replay(&self, episode: u32) -> Result<Replayed, ReplayError> {
+        let e = self
+            .episodes
+            .get(&episode)
+            .ok_or_else(|| ReplayError::NoEpisode {
+                episode,
+                held: held(&self.episodes()),
+            })?;
+        if let Some(tick) = e.conflict {
+            return Err(ReplayError::Conflict(tick));
+        }
+        if e.two_results {
+            return Err(ReplayError::TwoResults);
+        }
+        let (first, last) = match (e.states.keys().next(), e.states.keys().next_back()) {
+            (Some(&f), Some(&l)) => (f, l),
+            _ => return Err(ReplayError::NoStates),
+        };
+        let count = e.states.len();
+        if let Some(missing) = (0..=last).find(|t| !e.states.contains_key(t)) {
+            return Err(ReplayError::Gap {
+                missing,
+                first,
+                last,
+                count,
+            });
+        }
+        let states: Vec<WorldState> = e.states.values().cloned().collect();
+        for s in &states {
+            check_state(s, &states[0])?;
+        }
+        if !states[states.len() - 1].finished {
+            return Err(ReplayError::Unfinished(last));
+        }
+        let result: EpisodeResult = e.result.clone().ok_or(ReplayError::NoResult)?.into();
+        let computed = world::trajectory::hash_of_states(&states);
+        if computed != result.trajectory_hash {
+            return Err(ReplayError::HashMismatch {
+                states: states.len(),
+                computed,
+                recorded: result.trajectory_hash,
+            });
+        }
+        if result.iterations != last {
+            return Err(ReplayError::IterationsMismatch {
+                last,
+                iterations: result.iterations,
+            });
+        }
+        Ok(Replayed {
+            episode,
+            states,
+            state_messages: e.state_messages,
+            result,
+            scenario: self.scenario.clone(),
+        })
+    }
+}
+
+/// `0, 1 and 2`-style list of episode numbers.
+fn held(episodes: &[u32]) -> String {
+    match episodes {
+        [] => "none".to_string(),
+        [one] => format!("episode {one}"),
+        [init @ .., last] => format!(
+            "episodes {} and {last}",
+            init.iter()
+                .map(u32::to_string)
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    }
 }
 
 impl Replayed {
@@ -234,7 +285,9 @@ impl Replayed {
                 s0.evaders.len()
             ));
         }
-        if rec.case != r.case || rec.seed != r.seed {
+        // The record is the run's first episode's; a later one of a run shares its scenario
+        // (grid, agents, obstacles) but has its own case and seed, which its result names.
+        if self.episode == 0 && (rec.case != r.case || rec.seed != r.seed) {
             differences.push(format!(
                 "case {} seed {} against the result's {} seed {}",
                 rec.case, rec.seed, r.case, r.seed

@@ -3,7 +3,7 @@
 //! gives a bag that rosbags (from the bag's own definitions) and the mcap reader open and
 //! agree on, that holds every tick's state and the result, everything an independent rclpy
 //! subscriber received, and that `experiments replay` turns back into the in-process episode
-//! (result, trajectory hash, trace). `bag_play` publishes a bag again and an rclpy subscriber
+//! (result, trajectory hash, trace), episode by episode for a run of several. `bag_play` publishes a bag again and an rclpy subscriber
 //! receives it message for message. The recorder's and the player's bad input ends in one line
 //! before any DDS starts.
 
@@ -364,6 +364,99 @@ fn record_in_layout(episode: &Episode, layout: &str, extra: &[&str], dir: &Scrat
     let (bag, result) = record_run(episode, &flags, dir, Duration::from_secs(300));
     assert_eq!(result["timing"]["layout"], layout, "{result}");
     check_recorded(episode, &bag, &result, dir)
+}
+
+/// A run of three episodes (`--episodes 3`, seeds 3, 4, 5 of the small scenario) records into
+/// one bag; `experiments replay` checks every episode, one line each, against the in-process
+/// episode of its seed, and with `--episode K` rebuilds episode K alone: its result, and its
+/// trace, line for line the in-process one.
+#[test]
+fn a_run_of_several_episodes_replays_episode_by_episode() {
+    if !ros_tests_enabled("a_run_of_several_episodes_replays_episode_by_episode") {
+        return;
+    }
+    const EPISODES: u64 = 3;
+    let first = Episode::shipped("scenarios/small.toml", Case::SofmAgrmf, 3);
+    let dir = Scratch::new("bag-episodes");
+    let (bag, _) = record_run(
+        &first,
+        &["--episodes", &EPISODES.to_string()],
+        &dir,
+        Duration::from_secs(300),
+    );
+    let expected: Vec<world::EpisodeResult> = (0..EPISODES)
+        .map(|k| {
+            let e = Episode::shipped("scenarios/small.toml", Case::SofmAgrmf, 3 + k);
+            e.in_process().0.result
+        })
+        .collect();
+
+    let out = Command::new(release_bin("experiments"))
+        .arg("replay")
+        .arg(&bag)
+        .output()
+        .expect("run experiments replay");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "experiments replay {}: {}\n{stdout}",
+        bag.display(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let lines: Vec<&str> = stdout.lines().collect();
+    assert_eq!(
+        lines.len(),
+        EPISODES as usize,
+        "one line per episode:\n{stdout}"
+    );
+    for (k, (line, want)) in lines.iter().zip(&expected).enumerate() {
+        assert!(
+            line.starts_with(&format!("episode {k}: SOFM+AGRMF seed {} ", 3 + k))
+                && line.contains(&want.trajectory_hash),
+            "episode {k}: {line} (in process: {})",
+            want.trajectory_hash
+        );
+    }
+
+    let k = 1;
+    let trace = dir.path("episode1.jsonl");
+    let out = Command::new(release_bin("experiments"))
+        .arg("replay")
+        .arg(&bag)
+        .args(["--episode", &k.to_string(), "--trace"])
+        .arg(&trace)
+        .output()
+        .expect("run experiments replay --episode");
+    assert!(
+        out.status.success(),
+        "experiments replay --episode {k}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let result: Value = serde_json::from_slice(&out.stdout).expect("replay prints the result");
+    let e = Episode::shipped("scenarios/small.toml", Case::SofmAgrmf, 3 + k as u64);
+    let (run, want_trace) = e.in_process();
+    assert_same_result(&result, &run.result, &e.scenario);
+    assert_eq!(read_jsonl(&trace), want_trace, "episode {k}'s trace");
+
+    // An episode the run did not have, and a trace without naming the episode: one line.
+    for args in [
+        vec!["--episode".to_string(), EPISODES.to_string()],
+        vec![
+            "--trace".to_string(),
+            dir.path("all.jsonl").display().to_string(),
+        ],
+    ] {
+        let out = Command::new(release_bin("experiments"))
+            .arg("replay")
+            .arg(&bag)
+            .args(&args)
+            .output()
+            .expect("run experiments replay");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{args:?} succeeded");
+        assert_eq!(stderr.lines().count(), 1, "{args:?}: {stderr}");
+        assert!(stderr.contains("episode"), "{args:?}: {stderr}");
+    }
 }
 
 /// One process hosts every node, so the world cannot start after the recorder's match: it
