@@ -2,6 +2,7 @@
 //! agent or several of a role in a process, and what the bag recorder and player share.
 
 pub mod bag;
+pub mod cpu;
 pub mod params;
 
 use ros_node::pump;

@@ -26,6 +26,7 @@ use serde::Serialize;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
 use tokio::time::{sleep_until, Instant};
 use world::Scenario;
@@ -189,6 +190,9 @@ fn recorded(node: &RosNode, scenario: &Scenario, viz: bool) -> Result<Vec<Record
     Ok(out)
 }
 
+/// Time spent serializing samples again (ns), for the CPU report: the streams do it.
+static SERIALIZE_NS: AtomicU64 = AtomicU64::new(0);
+
 /// A received sample: its writer and its bytes.
 type Sample = Result<([u8; 16], Vec<u8>), String>;
 
@@ -203,7 +207,10 @@ impl<M: Serialize + DeserializeOwned + 'static> Tap for Subscription<M> {
         self.async_stream()
             .map(|r| {
                 let (m, info) = r.map_err(|e| format!("not read: {e}"))?;
-                Ok((info.publisher_gid().to_bytes16(), payload(&m)?))
+                let started = std::time::Instant::now();
+                let bytes = payload(&m)?;
+                SERIALIZE_NS.fetch_add(started.elapsed().as_nanos() as u64, Ordering::Relaxed);
+                Ok((info.publisher_gid().to_bytes16(), bytes))
             })
             .boxed_local()
     }
@@ -315,6 +322,9 @@ async fn record(
     let mut results_in = 0u32;
     let mut unread = 0u64;
     let mut last_ns = 0u64;
+    let mut write_time = Duration::ZERO;
+    let state_index = index_of(&topics::WORLD_STATE).expect("the states are recorded");
+    let mut states = 0u64;
     let ended_by = loop {
         tokio::select! {
             _ = &mut terminated => break "a signal",
@@ -333,7 +343,10 @@ async fn record(
             }
             Some((index, sample)) = samples.next() => match sample {
                 Ok((writer, bytes)) => {
+                    let started = std::time::Instant::now();
                     bag.write(ids[index], receive_ns(&mut last_ns), &bytes).map_err(fail)?;
+                    write_time += started.elapsed();
+                    states += u64::from(index == state_index);
                     if index == hello_index && matched_pending {
                         heard.insert(writer);
                     }
@@ -353,7 +366,9 @@ async fn record(
         }
     };
     drop(samples);
+    let finishing = std::time::Instant::now();
     let summary = bag.finish().map_err(fail)?;
+    let finish_time = finishing.elapsed();
     let counts: Vec<String> = summary
         .info
         .topics
@@ -372,7 +387,37 @@ async fn record(
             String::new()
         }
     );
+    cpu_report(summary.info.message_count, states, write_time, finish_time);
     Ok(())
+}
+
+/// One `cpu:` line of `key=value` figures (launch_scripts/bench_record.sh reads it): the
+/// process's CPU time, per message and per state message, what its loop spent serializing
+/// and writing, and each kind of thread's share. CPU time, unlike ticks per second, does not
+/// depend on how busy the machine is.
+fn cpu_report(messages: u64, states: u64, write: Duration, finish: Duration) {
+    let threads = pursuit_nodes::cpu::threads();
+    let total: Duration = threads.iter().map(|t| t.cpu).sum();
+    let ms = |d: Duration| d.as_secs_f64() * 1e3;
+    let per = |n: u64| match n {
+        0 => 0.0,
+        n => total.as_secs_f64() * 1e6 / n as f64,
+    };
+    let kinds: Vec<String> = pursuit_nodes::cpu::by_kind(&threads)
+        .iter()
+        .map(|(k, d)| format!("{}:{:.1}", k.replace(' ', "_"), ms(*d)))
+        .collect();
+    tracing::info!(
+        "cpu: total_ms={:.1} messages={messages} states={states} us_per_message={:.1} \
+         us_per_state={:.1} serialize_ms={:.1} write_ms={:.1} finish_ms={:.1} threads={}",
+        ms(total),
+        per(messages),
+        per(states),
+        SERIALIZE_NS.load(Ordering::Relaxed) as f64 / 1e6,
+        ms(write),
+        ms(finish),
+        kinds.join(",")
+    );
 }
 
 /// How often the matches are looked at until they are complete.

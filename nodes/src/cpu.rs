@@ -1,0 +1,98 @@
+//! The CPU time a process has spent, thread by thread, from `/proc/self/task`: a figure that
+//! does not depend on how busy the machine is (unlike wall time or ticks per second), for the
+//! recorder's report of what recording costs (docs/BENCHMARKS.md, "Recording").
+
+use std::time::Duration;
+
+/// One thread's name (its `comm`) and CPU time so far.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ThreadCpu {
+    pub name: String,
+    pub cpu: Duration,
+}
+
+/// Every thread of the process with its CPU time (user and system), or none where `/proc`
+/// cannot be read. `schedstat`'s first field is the time on a CPU in nanoseconds; without it,
+/// `stat`'s utime and stime in clock ticks (USER_HZ, 100 on Linux).
+pub fn threads() -> Vec<ThreadCpu> {
+    let Ok(dir) = std::fs::read_dir("/proc/self/task") else {
+        return Vec::new();
+    };
+    let mut out: Vec<ThreadCpu> = dir
+        .filter_map(|e| e.ok())
+        .filter_map(|e| {
+            let path = e.path();
+            let name = std::fs::read_to_string(path.join("comm")).ok()?;
+            let cpu = std::fs::read_to_string(path.join("schedstat"))
+                .ok()
+                .and_then(|s| s.split_whitespace().next()?.parse::<u64>().ok())
+                .map(Duration::from_nanos)
+                .or_else(|| {
+                    std::fs::read_to_string(path.join("stat"))
+                        .ok()
+                        .and_then(|s| stat_ticks(&s))
+                        .map(|t| Duration::from_millis(t * 10))
+                })?;
+            Some(ThreadCpu {
+                name: name.trim().to_string(),
+                cpu,
+            })
+        })
+        .collect();
+    out.sort_by(|a, b| b.cpu.cmp(&a.cpu));
+    out
+}
+
+/// utime + stime of a `/proc/.../stat` line (fields 14 and 15, counted after the command's
+/// closing parenthesis, which may itself hold spaces).
+fn stat_ticks(stat: &str) -> Option<u64> {
+    let rest = &stat[stat.rfind(')')? + 1..];
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    // `rest` starts at field 3 (state).
+    let utime: u64 = fields.get(11)?.parse().ok()?;
+    let stime: u64 = fields.get(12)?.parse().ok()?;
+    Some(utime + stime)
+}
+
+/// The threads' CPU summed by name with the digits dropped (`RustDDS Participant 3` and
+/// `... 4` together), largest first, as `name 12.3 ms` items.
+pub fn by_kind(threads: &[ThreadCpu]) -> Vec<(String, Duration)> {
+    let mut kinds: Vec<(String, Duration)> = Vec::new();
+    for t in threads {
+        let kind: String = t
+            .name
+            .trim_end_matches(|c: char| c.is_ascii_digit() || c == '-' || c == ' ')
+            .to_string();
+        match kinds.iter_mut().find(|(k, _)| *k == kind) {
+            Some((_, d)) => *d += t.cpu,
+            None => kinds.push((kind, t.cpu)),
+        }
+    }
+    kinds.sort_by(|a, b| b.1.cmp(&a.1));
+    kinds
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stat_fields_after_the_command() {
+        let line = "1234 (a (weird) name) S 1 2 3 4 5 6 7 8 9 10 250 30 0 0 20 0 1 0";
+        assert_eq!(stat_ticks(line), Some(280));
+        assert_eq!(stat_ticks("garbage"), None);
+    }
+
+    #[test]
+    fn this_process_has_a_thread_with_cpu_time() {
+        let mut x = 0u64;
+        for i in 0..200_000u64 {
+            x = x.wrapping_mul(31).wrapping_add(i);
+        }
+        assert_ne!(x, 1);
+        let t = threads();
+        assert!(!t.is_empty());
+        let total: Duration = by_kind(&t).iter().map(|(_, d)| *d).sum();
+        assert_eq!(total, t.iter().map(|t| t.cpu).sum());
+    }
+}
