@@ -39,7 +39,7 @@ pub fn threads() -> Vec<ThreadCpu> {
             })
         })
         .collect();
-    out.sort_by(|a, b| b.cpu.cmp(&a.cpu));
+    out.sort_by_key(|t| std::cmp::Reverse(t.cpu));
     out
 }
 
@@ -68,7 +68,7 @@ pub fn by_kind(threads: &[ThreadCpu]) -> Vec<(String, Duration)> {
             None => kinds.push((kind, t.cpu)),
         }
     }
-    kinds.sort_by(|a, b| b.1.cmp(&a.1));
+    kinds.sort_by_key(|k| std::cmp::Reverse(k.1));
     kinds
 }
 

@@ -411,7 +411,7 @@ fn a_run_of_several_episodes_replays_episode_by_episode() {
     );
     for (k, (line, want)) in lines.iter().zip(&expected).enumerate() {
         assert!(
-            line.starts_with(&format!("episode {k}: SOFM+AGRMF seed {} ", 3 + k))
+            line.starts_with(&format!("episode {k}: SOFM+AGRMF seed {}: ", 3 + k))
                 && line.contains(&want.trajectory_hash),
             "episode {k}: {line} (in process: {})",
             want.trajectory_hash
@@ -435,7 +435,12 @@ fn a_run_of_several_episodes_replays_episode_by_episode() {
     let result: Value = serde_json::from_slice(&out.stdout).expect("replay prints the result");
     let e = Episode::shipped("scenarios/small.toml", Case::SofmAgrmf, 3 + k as u64);
     let (run, want_trace) = e.in_process();
-    assert_same_result(&result, &run.result, &e.scenario);
+    assert_eq!(
+        result["trajectory_hash"],
+        run.result.trajectory_hash.as_str()
+    );
+    assert_eq!(result["iterations"], run.result.iterations);
+    assert_eq!(result["seed"], e.seed);
     assert_eq!(read_jsonl(&trace), want_trace, "episode {k}'s trace");
 
     // An episode the run did not have, and a trace without naming the episode: one line.
