@@ -17,6 +17,9 @@
 #   --tick-period-ms MS  pace the run: MS of wall time per tick, so a person can watch it; the
 #                        sim time on /clock advances MS per tick (default: the scenario's, 0 =
 #                        as fast as the lockstep allows)
+#   --use-sim-time       every node runs with `--ros-args -p use_sim_time:=true`: its clock
+#                        (its /rosout stamps, the world's state stamps) is the sim time of
+#                        /clock (default: the node's clock, wall time)
 #   --linger-s S         the world stays S seconds after the result, so a late
 #                        `ros2 topic echo /pursuit/result` still gets it (default: 2)
 #   --join-timeout-s S   how long the nodes wait for each other at the start (default: 60)
@@ -61,7 +64,7 @@ die() {
 }
 
 SCENARIO="" CASE="" SEED="" EPISODES="" CASES="" TICK_PERIOD="" LINGER=2 RESULT="" TRACE="" DEADLINE="" JOIN="" LOG_DIR="" NETNS=0 PROFILE=release
-LAYOUT=process VIZ=0 VIZ_LINGER="" RECORD="" HOSTS=1 LINK_LOSS=""
+LAYOUT=process VIZ=0 VIZ_LINGER="" RECORD="" HOSTS=1 LINK_LOSS="" ROS_TAIL=()
 while (($#)); do
   case "$1" in
   --scenario | --case | --seed | --episodes | --cases | --tick-period-ms | --linger-s | --result | --trace | --deadline-ms | --join-timeout-s | --log-dir | --layout | --viz-linger | --record | --hosts | --link-loss)
@@ -89,6 +92,7 @@ while (($#)); do
     ;;
   --netns) NETNS=1 && shift ;;
   --viz) VIZ=1 && shift ;;
+  --use-sim-time) ROS_TAIL=(--ros-args -p use_sim_time:=true) && shift ;;
   --debug) PROFILE=debug && shift ;;
   -h | --help) usage && exit 0 ;;
   *) die "unknown option $1 (see --help)" ;;
@@ -247,7 +251,7 @@ supervised() {
 start() { # start H NAME CMD...: runs CMD on host H in the background, its output in NAME.log
   local host="$1" name="$2"
   shift 2
-  supervised "$name" on_host "$host" "$@" >"$LOG_DIR/$name.log" 2>&1 &
+  supervised "$name" on_host "$host" "$@" "${ROS_TAIL[@]}" >"$LOG_DIR/$name.log" 2>&1 &
   CHILDREN+=("$!")
 }
 
@@ -276,7 +280,7 @@ if ((VIZ)); then
   VIZ_PID="${CHILDREN[-1]}"
 fi
 # The world's log is also followed on stderr (its progress lines).
-supervised world on_host 0 "$BIN_DIR/world" "${COMMON[@]}" "${WORLD_ARGS[@]}" 2> >(tee "$LOG_DIR/world.log" >&2) &
+supervised world on_host 0 "$BIN_DIR/world" "${COMMON[@]}" "${WORLD_ARGS[@]}" "${ROS_TAIL[@]}" 2> >(tee "$LOG_DIR/world.log" >&2) &
 WORLD_PID=$!
 CHILDREN+=("$WORLD_PID")
 case "$LAYOUT" in

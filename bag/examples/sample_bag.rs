@@ -64,6 +64,7 @@ fn write(
                 "WorldState" => cdr::encode(&WorldState {
                     episode: 0,
                     run_id: 0,
+                    header: Default::default(),
                     tick: 0,
                     width: 10,
                     height: 10,

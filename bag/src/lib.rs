@@ -60,6 +60,7 @@ mod tests {
         WorldState {
             episode: 0,
             run_id: 0,
+            header: Default::default(),
             tick,
             width: 10,
             height: 8,

@@ -35,6 +35,7 @@ fn state(tick: u64, w: u32, h: u32, pursuers: &[(i32, i32)], evaders: &[(i32, i3
     WorldState {
         episode: 0,
         run_id: 0,
+        header: Default::default(),
         tick,
         width: w,
         height: h,

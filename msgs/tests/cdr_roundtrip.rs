@@ -70,6 +70,10 @@ fn samples() -> Vec<Sample> {
         entry(WorldState {
             episode: 0,
             run_id: 0,
+            header: pursuit_msgs::std_msgs::Header::map(pursuit_msgs::builtin_interfaces::Time {
+                sec: 1_700_000_000,
+                nanosec: 999_999_999,
+            }),
             tick: 1 << 40,
             width: 40,
             height: 40,

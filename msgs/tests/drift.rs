@@ -201,6 +201,7 @@ fn world_state_fields_literally() {
         &[
             ("episode", "uint32"),
             ("run_id", "uint32"),
+            ("header", "std_msgs/Header"),
             ("tick", "uint64"),
             ("width", "uint32"),
             ("height", "uint32"),

@@ -29,6 +29,7 @@ fn state(tick: u64, captured: &[u32]) -> WorldState {
     WorldState {
         episode: 0,
         run_id: 0,
+        header: Default::default(),
         tick,
         width: 20,
         height: 20,
@@ -461,6 +462,7 @@ proptest! {
         let state = WorldState {
             episode: 0,
             run_id: 0,
+            header: Default::default(),
             tick: 0,
             width: 20,
             height: 20,

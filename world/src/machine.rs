@@ -168,6 +168,8 @@ impl WorldMachine {
         WorldState {
             episode: 0,
             run_id: 0,
+            // Stamped by the world's driver, which knows the clock.
+            header: Default::default(),
             tick: self.tick,
             width: self.grid.width(),
             height: self.grid.height(),

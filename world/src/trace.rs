@@ -72,6 +72,7 @@ mod tests {
         WorldState {
             episode: 0,
             run_id: 0,
+            header: Default::default(),
             tick,
             width: 5,
             height: 4,

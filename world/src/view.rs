@@ -160,6 +160,7 @@ mod tests {
         let state = WorldState {
             episode: 0,
             run_id: 0,
+            header: Default::default(),
             tick: 0,
             width: 100,
             height: 100,

@@ -19,6 +19,7 @@ fn state(tick: u64) -> WorldState {
     WorldState {
         episode: 0,
         run_id: 0,
+        header: Default::default(),
         tick,
         width: W,
         height: W,
@@ -426,6 +427,7 @@ fn first_move_in_a_two_evader_group(map_use: MapUse) -> Action {
     let state = WorldState {
         episode: 0,
         run_id: 0,
+        header: Default::default(),
         tick: 0,
         width: W,
         height: W,

@@ -26,7 +26,7 @@ pub use backoff::Backoff;
 pub use episodes::{Admit, Episodes};
 pub use trust::{describe, reason, Guard, Participant, Peer, Rejections, REJECTION_LOG_PERIOD};
 pub use watch::WorldWatch;
-pub use world::{WorldConfig, WorldDriver};
+pub use world::{StampClock, WorldConfig, WorldDriver};
 
 use crate::result::{EpisodeResult, Timing};
 use pursuit_msgs::topics::Topic;

@@ -19,6 +19,8 @@ use crate::result::{EpisodeResult, Timing};
 use crate::rules::Side;
 use crate::schedule::RoundLedger;
 use crate::{Scenario, WorldMachine};
+use pursuit_msgs::builtin_interfaces::Time;
+use pursuit_msgs::std_msgs::Header;
 use pursuit_msgs::{
     topics, CoalitionAssignment, Hello, Message, Move, RejectionCount, RejectionCounts, WorldState,
 };
@@ -43,6 +45,36 @@ pub struct WorldConfig {
     /// The run id every message of the run carries (docs/PROTOCOL.md, "Who speaks for a
     /// role"): drawn by the node for each run, given here so the driver draws nothing.
     pub run_id: u32,
+    /// What the states' header stamps say.
+    pub stamps: StampClock,
+}
+
+/// The clock a state's `header.stamp` is read from (docs/PROTOCOL.md, "Stamps"). Either way a
+/// state is stamped once, when its tick opens, and every repeat carries the same stamp.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StampClock {
+    /// The sim time of the tick, the value /clock carries with it (tick x the sim step): a
+    /// node with `use_sim_time`, and the in-process runner, whose states are then the same
+    /// bytes in every run.
+    Sim,
+    /// The node's clock without `use_sim_time`: wall time. The pump reads the wall clock once,
+    /// `unix` (since the Unix epoch) at `at`, and the driver dates every later instant from
+    /// that pair, so it reads no clock itself.
+    Wall { at: Instant, unix: Duration },
+}
+
+impl StampClock {
+    /// The stamp of a state opened at `now` whose sim time is `sim`.
+    pub fn stamp(&self, now: Instant, sim: Duration) -> Time {
+        let t = match *self {
+            StampClock::Sim => sim,
+            StampClock::Wall { at, unix } => match now.checked_duration_since(at) {
+                Some(d) => unix + d,
+                None => unix.saturating_sub(at - now),
+            },
+        };
+        Time::from_nanos(t.as_nanos())
+    }
 }
 
 impl WorldConfig {
@@ -57,6 +89,7 @@ impl WorldConfig {
             processes: 0,
             tick_period: None,
             run_id: 0,
+            stamps: StampClock::Sim,
         }
     }
 }
@@ -201,6 +234,8 @@ pub struct WorldDriver {
     ticks_before: u64,
     first_tick: Option<Duration>,
     last_tick_end: Option<Instant>,
+    /// The last state opened, stamped: the final repeats send it again as it was.
+    last_state: WorldState,
     endpoints: Vec<Endpoint>,
     /// Who speaks for which node: each bound at its hello.
     guard: Guard,
@@ -259,6 +294,7 @@ impl WorldDriver {
             ticks_before: 0,
             first_tick: None,
             last_tick_end: None,
+            last_state: WorldState::default(),
             endpoints,
             guard: Guard::for_world(config.run_id),
             counters_sent: None,
@@ -401,9 +437,12 @@ impl WorldDriver {
     /// Publishes the machine's current state and starts waiting for its answers, or, when it
     /// is the final state, starts the final repeats.
     fn open_tick(&mut self, now: Instant) {
-        let state = self.machine.state();
+        let sim = self.sim_time();
+        let mut state = self.machine.state();
+        state.header = Header::map(self.config.stamps.stamp(now, sim));
+        self.last_state = state.clone();
         let episode = self.episodes.current();
-        self.out.push(Output::Clock(self.sim_time()));
+        self.out.push(Output::Clock(sim));
         if state.finished && self.episodes.is_last() {
             self.phase = Phase::Finishing { sent: 0, next: now };
             self.on_finishing(now);
@@ -637,7 +676,7 @@ impl WorldDriver {
         if *sent < FINAL_REPEATS {
             *sent += 1;
             *next = now + FINAL_GAP;
-            let state = Message::WorldState(self.machine.state());
+            let state = Message::WorldState(self.last_state.clone());
             self.out.publish(state);
             return;
         }
