@@ -5,9 +5,9 @@
 //! must agree with the world's trace and result and with the in-process run.
 //!
 //! The nodes run under the namespace `/run1`. So that the recorder misses nothing, the start
-//! is held: `evader_1`'s hello is remapped to `/held/hello`, where the world does not listen,
-//! until the recorder has matched every publisher; then an rclpy relay forwards that hello
-//! (the evader's own message) and the episode begins.
+//! is held: the world waits with its first state (`--hold-until FILE`, as `run_scenario.sh
+//! --record` holds it) until the recorder has matched every publisher; then the file is made
+//! and the episode begins.
 
 mod common;
 
@@ -19,9 +19,6 @@ use system_tests::{assert_same_result, read_json, ros_tests_enabled};
 use world::{Action, Case, Cell};
 
 const NS: &str = "/run1";
-const HELD_HELLO: &str = "/held/hello";
-/// The node whose hello waits for the recorder.
-const LAST: &str = "evader_1";
 
 #[test]
 fn rclpy_sees_the_nodes_reads_parameters_and_decodes_every_message() {
@@ -35,12 +32,13 @@ fn rclpy_sees_the_nodes_reads_parameters_and_decodes_every_message() {
     let ready = f.path("echo.ready");
     let result_file = f.path("result.json");
     let trace_file = f.path("trace.jsonl");
+    let release = f.path("release");
     let p = episode.pursuers() as usize;
     let e = episode.evaders() as usize;
 
-    // Publishers every topic has once all nodes are up (the held hello is elsewhere).
+    // Publishers every topic has once all nodes are up.
     let publishers: BTreeMap<&str, usize> = BTreeMap::from([
-        ("pursuit/hello", 1 + p + e - 1),
+        ("pursuit/hello", 1 + p + e),
         ("pursuit/world_state", 1),
         ("pursuit/moves", p + e),
         ("coalition/inquiry", 1),
@@ -49,6 +47,7 @@ fn rclpy_sees_the_nodes_reads_parameters_and_decodes_every_message() {
         ("coalition/payoff_map", 1),
         ("coalition/outcome", 1),
         ("pursuit/result", 1),
+        ("pursuit/rejections", 1),
     ]);
     let mut echo_args: Vec<String> = [
         "--namespace",
@@ -78,14 +77,10 @@ fn rclpy_sees_the_nodes_reads_parameters_and_decodes_every_message() {
         result_file.display().to_string(),
         "--trace".to_string(),
         trace_file.display().to_string(),
+        "--hold-until".to_string(),
+        release.display().to_string(),
     ];
-    let ros_args = |name: &str| {
-        let mut a = vec!["--ros-args".to_string(), "-r".into(), format!("__ns:={NS}")];
-        if name == LAST {
-            a.extend(["-r".to_string(), format!("pursuit/hello:={HELD_HELLO}")]);
-        }
-        a
-    };
+    let ros_args = |_: &str| vec!["--ros-args".to_string(), "-r".into(), format!("__ns:={NS}")];
     start_nodes(
         &mut f,
         &episode,
@@ -102,34 +97,13 @@ fn rclpy_sees_the_nodes_reads_parameters_and_decodes_every_message() {
     // The recorder has matched every writer; the writers' side of the match follows within
     // the same discovery exchange. A moment more, then release the start.
     std::thread::sleep(Duration::from_millis(1500));
-    f.python(
-        "relay",
-        "relay.py",
-        &[
-            "--from",
-            HELD_HELLO,
-            "--to",
-            &format!("{NS}/pursuit/hello"),
-            "--type",
-            "Hello",
-            "--until-state",
-            &format!("{NS}/pursuit/world_state"),
-            "--timeout",
-            "90",
-        ]
-        .map(String::from),
-    );
+    std::fs::write(&release, b"").expect("release the start");
     let world = f.wait("world", Duration::from_secs(120));
     assert!(world.success(), "world failed: {world}\n{}", f.context());
     for (name, status) in f.wait_all(Duration::from_secs(60)) {
         assert!(status.success(), "{name} exited {status}\n{}", f.context());
     }
     assert_no_orphans(&f);
-    let relay = f.out_json("relay");
-    assert!(
-        relay["released"] == true && relay["relayed"].as_u64() >= Some(1),
-        "relay: {relay}"
-    );
 
     let result = read_json(&result_file);
     assert_eq!(
@@ -192,8 +166,8 @@ fn check_graph(f: &mut Fleet, episode: &Episode) {
     let mut nodes = vec!["world".to_string(), "organizer".to_string()];
     nodes.extend(agent_names(episode));
     let rec = 1; // the recorder subscribes to every topic
-    let counts: [(&str, usize, usize); 9] = [
-        ("pursuit/hello", 1 + p + e - 1, 1 + rec),
+    let counts: [(&str, usize, usize); 10] = [
+        ("pursuit/hello", 1 + p + e, 1 + rec),
         ("pursuit/world_state", 1, 1 + p + e + rec),
         ("pursuit/moves", p + e, 1 + rec),
         ("coalition/inquiry", 1, p + rec),
@@ -202,13 +176,12 @@ fn check_graph(f: &mut Fleet, episode: &Episode) {
         ("coalition/payoff_map", 1, p + rec),
         ("coalition/outcome", 1, p + rec),
         ("pursuit/result", 1, 1 + p + e + rec),
+        ("pursuit/rejections", 1, rec),
     ];
     let mut args: Vec<String> = vec![
         "--namespace".into(),
         NS.into(),
         "--all-topics".into(),
-        "--topic".into(),
-        format!("{HELD_HELLO}=pursuit_msgs/msg/Hello"),
         "--topic".into(),
         "/rosout=rcl_interfaces/msg/Log".into(),
         "--timeout".into(),
@@ -220,7 +193,6 @@ fn check_graph(f: &mut Fleet, episode: &Episode) {
     for (topic, pubs, subs) in counts {
         args.extend(["--count".to_string(), format!("{topic}={pubs}:{subs}")]);
     }
-    args.extend(["--count".to_string(), format!("{HELD_HELLO}=1:0")]);
     f.python("graph_probe", "graph_probe.py", &args);
     let status = f.wait("graph_probe", Duration::from_secs(90));
     let report = f.out_json("graph_probe");
@@ -301,7 +273,7 @@ fn check_parameters(
     }
     assert_eq!(world["join_timeout_s"]["type"], "double", "{world:#}");
 
-    for (node, id) in [("pursuer_2", 2), (LAST, 1)] {
+    for (node, id) in [("pursuer_2", 2), ("evader_1", 1)] {
         let params = read(node);
         for (name, want) in [
             ("agent_id", integer(id)),
@@ -509,12 +481,8 @@ fn check_hellos(hellos: &[&Value], episode: &Episode) {
         assert_eq!(name, want, "hello role {role} id {id}");
         names.insert(name);
     }
-    // The held node's hellos reach the run only through the relay, which may forward its one
-    // needed hello before the recorder has matched the relay's writer.
-    names.remove(&format!("{NS}/{LAST}"));
     let mut want: BTreeSet<String> = agent_names(episode)
         .into_iter()
-        .filter(|n| n != LAST)
         .map(|n| format!("{NS}/{n}"))
         .collect();
     want.insert(format!("{NS}/organizer"));
