@@ -70,14 +70,17 @@ echo_rc=$?
 [[ $echo_rc == 0 ]] || echo "echo_all exited $echo_rc: $(cat "$WORK/echo.summary")"
 check "echo_all records the episode to the finished state" "$WORK/echo.jsonl" \
   'any(r["topic"].endswith("/world_state") and r["msg"]["finished"] for r in j) and sum(r["type"].endswith("/WorldState") for r in j) == 25'
+# The counts come from the sources of truth: the topic table and the message definitions.
+TOPICS="$(python -c 'import json, sys; print(len(json.load(open(sys.argv[1]))))' "$HERE/topics.json")"
+MESSAGES="$(find "$REPO/msgs/msg" -name '*.msg' | wc -l)"
 check "echo_all records the latched result and every topic" "$WORK/echo.jsonl" \
-  'len({r["topic"] for r in j}) == 9 and any(r["type"] == "pursuit_msgs/msg/EpisodeResult" and r["msg"]["seed"] == 2024 for r in j)'
+  'len({r["topic"] for r in j}) == '"$TOPICS"' and any(r["type"] == "pursuit_msgs/msg/EpisodeResult" and r["msg"]["seed"] == 2024 for r in j)'
 check "echo_all turns arrays into lists" "$WORK/echo.jsonl" \
   'next(r for r in j if r["type"].endswith("/PayoffMap"))["msg"]["values"] == [0.5, -1.25, 0.0, 3.0, 0.125, 100.0]'
 
 python "$HERE/cdr_fixture.py" --output "$WORK/cdr.json" 2>/dev/null
 check "cdr_fixture covers every message" "$WORK/cdr.json" \
-  'len({s["name"] for s in j["samples"]}) == 15 and all(s["cdr_hex"].startswith("00010000") for s in j["samples"])'
+  'len({s["name"] for s in j["samples"]}) == '"$MESSAGES"' and all(s["cdr_hex"].startswith("00010000") for s in j["samples"])'
 
 echo "selftest: $passed passed, $failed failed"
 ((failed == 0))
