@@ -531,18 +531,17 @@ fn as_json(type_name: &str, data: &[u8]) -> Option<Value> {
     fn j<T: serde::Serialize + serde::de::DeserializeOwned>(d: &[u8]) -> Value {
         serde_json::to_value(decode::<T>(d).expect("recorded message decodes")).unwrap()
     }
-    Some(match type_name.strip_prefix("pursuit_msgs/msg/")? {
-        "Hello" => j::<Hello>(data),
-        "WorldState" => j::<WorldState>(data),
-        "Move" => j::<Move>(data),
-        "CoalitionInquiry" => j::<CoalitionInquiry>(data),
-        "InquiryResponse" => j::<InquiryResponse>(data),
-        "CoalitionAssignment" => j::<CoalitionAssignment>(data),
-        "PayoffMap" => j::<PayoffMap>(data),
-        "CoalitionOutcome" => j::<CoalitionOutcome>(data),
-        "EpisodeResult" => j::<EpisodeResult>(data),
-        _ => return None,
-    })
+    let name = type_name.strip_prefix("pursuit_msgs/msg/")?;
+    // Every message type of the protocol, from the one list of them.
+    macro_rules! decode_json {
+        ($($variant:ident($ty:ident)),* $(,)?) => {
+            match name {
+                $(stringify!($ty) => j::<$ty>(data),)*
+                _ => return None,
+            }
+        };
+    }
+    Some(pursuit_msgs::with_every_message!(decode_json))
 }
 
 /// A message as a string that both decoders give alike: floats to 12 significant digits
