@@ -21,8 +21,7 @@ pub const STARTUP_DEADLINE: Duration = Duration::from_secs(20);
 /// ten times what one takes on a quiet machine, [`crate::launch::NODE_PACING`] included).
 pub const PER_NODE: Duration = Duration::from_millis(250);
 
-/// The exit status of a process whose start stalled: EX_TEMPFAIL, "try again".
-pub const EXIT_STALLED: i32 = 75;
+pub use world::cli::EXIT_STALLED;
 
 /// Where a start is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -1,6 +1,12 @@
 //! What every binary's command line shares, the in-process runner's and the nodes' alike: the
-//! seed flag's parser, and clap's errors in one line. Kept here, beside `Scenario::resolve`,
-//! so that `experiments` and the node binaries word a bad command line the same way.
+//! seed flag's parser, clap's errors in one line, and the exit status of a stalled start.
+//! Kept here, beside `Scenario::resolve`, so that `experiments` and the node binaries word a
+//! bad command line the same way.
+
+/// The exit status of a node process whose start stalled (EX_TEMPFAIL, "try again"):
+/// `ros_node::startup` ends such a process with it, and the launchers (`bench_nodes`, and
+/// `run_scenario.sh`, which spells the number) start a process that ended so again.
+pub const EXIT_STALLED: i32 = 75;
 
 /// A seed as given on a command line: a whole number from 0 to 2⁶⁴ − 1, so that `--seed -1`
 /// is refused as a seed.

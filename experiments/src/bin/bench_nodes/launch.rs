@@ -12,6 +12,7 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use crate::udp::{self, Udp};
+use world::cli::EXIT_STALLED as STALLED;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Role {
@@ -144,13 +145,15 @@ const KILL_AFTER: Duration = Duration::from_secs(2);
 
 pub fn run(plan: &Plan<'_>) -> std::io::Result<Launched> {
     let nodes = processes(plan);
-    // The order of the starts: the world and organizer after the agents, or first.
-    let order: Vec<usize> = if plan.agents_first.is_zero() {
-        (0..nodes.len()).collect()
+    // The order of the starts: the world and organizer after the agents (the pause before
+    // the first of them at `hubs_from`), or first as the processes are listed.
+    let (order, hubs_from): (Vec<usize>, Option<usize>) = if plan.agents_first.is_zero() {
+        ((0..nodes.len()).collect(), None)
     } else {
         let (hubs, agents): (Vec<usize>, Vec<usize>) =
             (0..nodes.len()).partition(|&i| matches!(nodes[i].role, Role::World | Role::Organizer));
-        agents.into_iter().chain(hubs).collect()
+        let from = agents.len();
+        (agents.into_iter().chain(hubs).collect(), Some(from))
     };
     let result = plan.dir.join("result.json");
 
@@ -166,12 +169,7 @@ pub fn run(plan: &Plan<'_>) -> std::io::Result<Launched> {
         if k > 0 && !plan.stagger.is_zero() {
             std::thread::sleep(plan.stagger);
         }
-        let first_hub = !plan.agents_first.is_zero()
-            && matches!(n.role, Role::World | Role::Organizer)
-            && order[..k]
-                .iter()
-                .all(|&j| !matches!(nodes[j].role, Role::World | Role::Organizer));
-        if first_hub && k > 0 {
+        if k > 0 && hubs_from == Some(k) {
             std::thread::sleep(plan.agents_first);
         }
         // The reaper starts once every node runs, so no pid can end before it is known.
@@ -270,8 +268,6 @@ pub fn run(plan: &Plan<'_>) -> std::io::Result<Launched> {
     })
 }
 
-/// The exit status of a node whose start stalled (ros_node::startup::EXIT_STALLED).
-const STALLED: i32 = 75;
 /// Restarts per run at most, so a node that can never start cannot keep the run going.
 const MAX_RESTARTS: usize = 8;
 
