@@ -33,6 +33,11 @@ pub struct Launch {
     startup: StartupWatch,
 }
 
+/// What `ros2 param describe` says of `use_sim_time`, which every node declares.
+pub const USE_SIM_TIME: &str = "Whether the node's clock (its /rosout stamps; the world's state \
+    stamps) is the sim time of /clock instead of the system time; set at the start with \
+    --ros-args -p use_sim_time:=true.";
+
 /// `/ns/name` for a namespace and a base name.
 pub fn fully_qualified(namespace: &str, name: &str) -> String {
     format!("{}/{name}", namespace.trim_end_matches('/'))
@@ -117,9 +122,10 @@ impl Launch {
     /// Creates the node with `params` declared, attaches /rosout and starts the spinner. Must
     /// run inside the tokio runtime.
     pub fn start_node(&self, params: &ParamTable) -> Result<RosNode, Exit> {
-        self.report_unused(params);
+        let params = self.declared(params);
+        self.report_unused(&params);
         let context = self.participant()?;
-        let mut node = self.start_on(&context, &self.node_args, params)?;
+        let mut node = self.start_on(&context, &self.node_args, &params)?;
         self.rosout.attach(node.rosout_writer(), node.logger_name());
         self.follow_clock(&mut node)?;
         self.startup.up();
@@ -139,7 +145,7 @@ impl Launch {
     /// protocol's); 33 made at once overflowed the channel.
     pub async fn start_nodes(&self, nodes: &[(String, ParamTable)]) -> Result<Vec<RosNode>, Exit> {
         if let Some((_, params)) = nodes.first() {
-            self.report_unused(params);
+            self.report_unused(&self.declared(params));
         }
         self.startup
             .allow(PER_NODE * nodes.len().saturating_sub(1) as u32);
@@ -150,7 +156,7 @@ impl Launch {
                 tokio::time::sleep(NODE_PACING).await;
             }
             let args = self.ros.for_node(name);
-            out.push(self.start_on(&context, &args, params)?);
+            out.push(self.start_on(&context, &args, &self.declared(params))?);
         }
         if let Some(first) = out.first_mut() {
             self.rosout
@@ -193,11 +199,21 @@ impl Launch {
         Ok(node)
     }
 
+    /// `params` and what every node declares besides: `use_sim_time`, as every rclcpp node
+    /// does, so `ros2 param get /node use_sim_time` answers. Read-only like the others: the
+    /// node's clock is chosen at its start.
+    fn declared(&self, params: &ParamTable) -> ParamTable {
+        let mut t = params.clone();
+        t.boolean("use_sim_time", self.use_sim_time)
+            .describe("use_sim_time", USE_SIM_TIME);
+        t
+    }
+
     /// Warns about supplied parameters the node does not have, or does not use as given.
     fn report_unused(&self, params: &ParamTable) {
         for (name, supplied) in self.overrides.iter() {
             match params.get(name) {
-                None if supplied.specific && name != "use_sim_time" => tracing::warn!(
+                None if supplied.specific => tracing::warn!(
                     "parameter `{name}` from {} is not a parameter of this node; ignored",
                     supplied.source
                 ),

@@ -268,6 +268,10 @@ fn check_parameters(
         ("agents.evaders", integer(i64::from(s.agents.evaders))),
         ("organizer.life", integer(i64::from(s.organizer.life))),
         ("deadline_ms", integer(2000)),
+        (
+            "use_sim_time",
+            serde_json::json!({"type": "bool", "value": false}),
+        ),
     ] {
         assert_eq!(world[name], want, "world parameter {name}: {world:#}");
     }

@@ -189,6 +189,12 @@ fn check_node(node: &str, r: &Value, hashes: &BTreeMap<String, String>, with_std
         );
         assert_eq!(p["read_only"], true, "{node}: parameter {name}");
     }
+    // Every node declares use_sim_time, a boolean, as an rclcpp node does.
+    assert_eq!(
+        params.get("use_sim_time").map(|p| p["type"].clone()),
+        Some(Value::from(1)),
+        "{node}: use_sim_time not declared as a boolean: {params:#?}"
+    );
     assert_eq!(r["set"]["successful"], false, "{node}: {}", r["set"]);
     assert!(
         r["set"]["reason"].as_str().unwrap().contains("read-only"),
