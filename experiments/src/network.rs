@@ -144,6 +144,19 @@ struct Node {
     ending: Option<Ending>,
     crash: Option<Crash>,
     crashed: bool,
+    /// When it crashed.
+    crashed_at: Option<Instant>,
+}
+
+/// Builds a restarted node's driver from a checkpoint, at an instant.
+type MakeDriver<'a> = Box<dyn FnOnce(&[u8], Instant) -> Box<dyn Driver> + 'a>;
+
+/// A node started again after its crash, from the last checkpoint it wrote (the world's):
+/// a new participant, as a restarted process is.
+struct Restart<'a> {
+    node: usize,
+    delay: Duration,
+    make: MakeDriver<'a>,
 }
 
 /// When a node is to crash.
@@ -195,12 +208,19 @@ pub struct Network<'a> {
     observer: Option<&'a mut dyn Observer>,
     intruder: Option<(Sender, &'a mut dyn Intruder)>,
     trace: Option<&'a mut dyn Write>,
+    /// Trace lines since the world's last checkpoint: written at its next checkpoint or at
+    /// the end, dropped when it crashes and restarts (as the world node cuts its trace file
+    /// to the lines its checkpoint counts).
+    pending_trace: Vec<serde_json::Value>,
     trace_error: Option<std::io::Error>,
     timings: Option<&'a mut Timings>,
     traffic: Traffic,
     logs: Vec<LogLine>,
     world: Option<usize>,
     reports: Vec<Report>,
+    /// Each node's latest checkpoint.
+    checkpoints: HashMap<usize, Vec<u8>>,
+    restarts: Vec<Restart<'a>>,
 }
 
 impl<'a> Network<'a> {
@@ -220,12 +240,15 @@ impl<'a> Network<'a> {
             observer: None,
             intruder: None,
             trace: None,
+            pending_trace: Vec::new(),
             trace_error: None,
             timings: None,
             traffic: Traffic::default(),
             logs: Vec::new(),
             world: None,
             reports: Vec::new(),
+            checkpoints: HashMap::new(),
+            restarts: Vec::new(),
         }
     }
 
@@ -247,8 +270,64 @@ impl<'a> Network<'a> {
             ending: None,
             crash: None,
             crashed: false,
+            crashed_at: None,
         });
         self
+    }
+
+    /// Once the node named `name` has crashed, `delay` later a new node takes its place:
+    /// `make` builds its driver from the last checkpoint the crashed one wrote (the world
+    /// node started with `--resume`), on a participant of its own.
+    pub fn restart(
+        &mut self,
+        name: &str,
+        delay: Duration,
+        make: impl FnOnce(&[u8], Instant) -> Box<dyn Driver> + 'a,
+    ) -> &mut Self {
+        if let Some(node) = self.nodes.iter().position(|n| n.driver.name() == name) {
+            self.restarts.push(Restart {
+                node,
+                delay,
+                make: Box::new(make),
+            });
+        }
+        self
+    }
+
+    /// The earliest restart due, if any.
+    fn next_restart(&self) -> Option<(Instant, usize)> {
+        self.restarts
+            .iter()
+            .enumerate()
+            .filter_map(|(k, r)| Some((self.nodes[r.node].crashed_at? + r.delay, k)))
+            .min()
+    }
+
+    /// Starts the `k`th restart's node from its crashed node's last checkpoint.
+    fn do_restart(&mut self, k: usize) {
+        let r = self.restarts.remove(k);
+        let name = self.nodes[r.node].driver.name().to_string();
+        let Some(bytes) = self.checkpoints.get(&r.node).cloned() else {
+            self.logs.push(LogLine {
+                node: name,
+                at: self.now - self.start,
+                level: Level::Warn,
+                text: "not restarted: it wrote no checkpoint".to_string(),
+            });
+            return;
+        };
+        let role = self.nodes[r.node].role;
+        let driver = (r.make)(&bytes, self.now);
+        if role == Role::World {
+            // The restarted world reports the run's earlier episodes again, from its
+            // checkpoint, and traces from its checkpoint on.
+            self.reports.clear();
+            self.pending_trace.clear();
+        }
+        let i = self.nodes.len();
+        self.add(role, driver);
+        self.drain(i);
+        self.reschedule(i);
     }
 
     /// The node named `name` stops dead `after` the start: it handles nothing more and its
@@ -301,6 +380,17 @@ impl<'a> Network<'a> {
         while !self.world_finished() {
             let next_delivery = self.deliveries.peek().map(|Reverse(d)| d.at);
             let next_timer = self.next_timer();
+            if let Some((at, k)) = self.next_restart() {
+                let first = [next_delivery, next_timer.map(|(t, _)| t)]
+                    .into_iter()
+                    .flatten()
+                    .min();
+                if first.is_none_or(|t| at <= t) && at - self.start <= limit {
+                    self.now = self.now.max(at);
+                    self.do_restart(k);
+                    continue;
+                }
+            }
             // Deliveries first at equal times: a deadline never preempts an answer that is
             // already there.
             let due = match (next_delivery, next_timer) {
@@ -327,6 +417,10 @@ impl<'a> Network<'a> {
             if let Some(e) = self.trace_error.take() {
                 return Err(e);
             }
+        }
+        self.write_trace();
+        if let Some(e) = self.trace_error.take() {
+            return Err(e);
         }
         Ok(NetworkRun {
             reports: self.reports,
@@ -364,6 +458,7 @@ impl<'a> Network<'a> {
         let n = &mut self.nodes[i];
         if !n.crashed && matches!(n.crash, Some(Crash::At(at)) if self.now >= at) {
             n.crashed = true;
+            n.crashed_at = Some(self.now);
             self.logs.push(LogLine {
                 node: n.driver.name().to_string(),
                 at: self.now - self.start,
@@ -415,16 +510,24 @@ impl<'a> Network<'a> {
                     level,
                     text,
                 }),
-                Output::Trace(line) => {
-                    if let (Some(w), None) = (self.trace.as_deref_mut(), &self.trace_error) {
-                        if let Err(e) = writeln!(w, "{line}") {
-                            self.trace_error = Some(e);
-                        }
-                    }
+                Output::Trace(line) => self.pending_trace.push(line),
+                Output::Checkpoint(bytes) => {
+                    self.write_trace();
+                    self.checkpoints.insert(i, bytes);
                 }
                 Output::Stamp(_) | Output::Clock(_) => {}
                 Output::Report(report) => self.reports.push(*report),
                 Output::Done(ending) => self.nodes[i].ending = Some(ending),
+            }
+        }
+    }
+
+    fn write_trace(&mut self) {
+        for line in self.pending_trace.drain(..) {
+            if let (Some(w), None) = (self.trace.as_deref_mut(), &self.trace_error) {
+                if let Err(e) = writeln!(w, "{line}") {
+                    self.trace_error = Some(e);
+                }
             }
         }
     }
@@ -435,6 +538,7 @@ impl<'a> Network<'a> {
             for n in &mut self.nodes {
                 if !n.crashed && matches!(n.crash, Some(Crash::AtTick(t)) if state.tick >= t) {
                     n.crashed = true;
+                    n.crashed_at = Some(self.now);
                     self.logs.push(LogLine {
                         node: n.driver.name().to_string(),
                         at: self.now - self.start,

@@ -59,6 +59,9 @@ impl Driver for Recording {
     fn poll_timeout(&self) -> Option<Instant> {
         self.inner.poll_timeout()
     }
+    fn reject_malformed(&mut self, now: Instant, topic: &str, error: &str) {
+        self.inner.reject_malformed(now, topic, error);
+    }
 }
 
 /// A scenario and what each of its nodes received in one genuine episode.

@@ -37,7 +37,15 @@ pub fn serve_agents(
         })
         .collect();
     let make = |i: usize, node: &RosNode| driver_of(ids[i], node);
-    let pumped = pump::host(launch, common, &nodes, &make, None, None, Duration::ZERO)?;
+    let pumped = pump::host(
+        launch,
+        common,
+        &nodes,
+        &make,
+        pump::Files::default(),
+        None,
+        Duration::ZERO,
+    )?;
     pumped.failure().map_or(Ok(()), Err)
 }
 

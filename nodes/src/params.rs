@@ -178,6 +178,15 @@ pub const WORLD: &[(&str, &str)] = &[
         "File the world's driver waits for before the episode starts (a recorder's matched \
          file), or empty.",
     ),
+    (
+        "checkpoint",
+        "File the world's checkpoint is written to at every tick (temp file, fsync, rename), \
+         or empty.",
+    ),
+    (
+        "resume",
+        "Checkpoint file the world goes on from (a restarted world), or empty.",
+    ),
     ("world.width", "Grid width in cells (world.width)."),
     ("world.height", "Grid height in cells (world.height)."),
     (

@@ -296,6 +296,13 @@ impl Driver for OrganizerDriver {
         self.out.pop()
     }
 
+    fn reject_malformed(&mut self, now: Instant, topic: &str, error: &str) {
+        let why = world::driver::reason::MALFORMED;
+        self.out.reject(now, why, Sender::default(), || {
+            world::driver::describe_malformed(topic, error)
+        });
+    }
+
     fn poll_timeout(&self) -> Option<Instant> {
         if self.out.is_done() {
             return None;

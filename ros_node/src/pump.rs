@@ -95,12 +95,13 @@ macro_rules! endpoints {
             }
 
             /// The samples, tagged with the hosted driver they are for.
-            fn stream(&self, to: usize) -> BoxStream<'_, Received> {
+            fn stream(&self, to: usize, topic: &'static str) -> BoxStream<'_, Received> {
                 match self {
                     $(Reader::$variant(s) => s
                         .async_stream()
                         .map(move |r| Received {
                             to,
+                            topic,
                             sample: r.map(|(m, info)| (Message::$variant(m), info)),
                         })
                         .boxed(),)*
@@ -114,6 +115,7 @@ pursuit_msgs::with_every_message!(endpoints);
 
 struct Received {
     to: usize,
+    topic: &'static str,
     sample: Result<(Message, MessageInfo), ReadError>,
 }
 
@@ -164,11 +166,23 @@ pub fn stamp_clock(use_sim_time: bool) -> StampClock {
     }
 }
 
+/// Writes one checkpoint file's bytes.
+pub type CheckpointWriter<'w> = &'w mut dyn FnMut(&[u8]) -> std::io::Result<()>;
+
+/// Where the world's files go: its JSONL trace, and its checkpoints (each `Output::Checkpoint`
+/// is handed to `checkpoint`, which writes it atomically, after the trace is flushed: the
+/// trace file then holds at least the lines the checkpoint counts).
+#[derive(Default)]
+pub struct Files<'w> {
+    pub trace: Option<&'w mut dyn Write>,
+    pub checkpoint: Option<CheckpointWriter<'w>>,
+}
+
 /// Where the outputs that are not messages go.
 pub struct Sinks<'a, 'w> {
     pub stamps: &'a mut Stamps,
-    /// The world's JSONL trace.
-    pub trace: Option<&'w mut dyn Write>,
+    /// The world's JSONL trace and checkpoints.
+    pub files: Files<'w>,
     /// How long the links may take to match before the drivers start anyway.
     pub join_timeout: Duration,
     /// How long the writers stay after every driver has ended, for reliable delivery of the
@@ -194,15 +208,15 @@ pub struct Hold<'a> {
 
 /// A whole node process: a tokio runtime, the nodes `(built-in name, parameters)` on one DDS
 /// participant (a composed process when there are several), a driver on each (`driver_of`
-/// gets the node's index and the node), and [`serve`]. `trace` receives the drivers' trace
-/// lines, `hold` holds one of them (see [`Hold`]), `linger` is left for reliable delivery at
+/// gets the node's index and the node), and [`serve`]. `files` receives the drivers' trace
+/// lines and checkpoints, `hold` holds one of them (see [`Hold`]), `linger` is left for reliable delivery at
 /// the end.
 pub fn host(
     launch: &crate::Launch,
     common: &crate::Common,
     nodes: &[(String, crate::ParamTable)],
     driver_of: &dyn Fn(usize, &RosNode) -> Box<dyn Driver>,
-    trace: Option<&mut dyn Write>,
+    files: Files<'_>,
     hold: Option<Hold<'_>>,
     linger: Duration,
 ) -> Result<Pumped, Exit> {
@@ -217,7 +231,7 @@ pub fn host(
                 node,
             })
             .collect();
-        serve(hosted, common, trace, hold, linger).await
+        serve(hosted, common, files, hold, linger).await
     })
 }
 
@@ -227,7 +241,7 @@ pub fn host(
 pub async fn serve(
     mut hosted: Vec<Hosted>,
     common: &crate::Common,
-    trace: Option<&mut dyn Write>,
+    files: Files<'_>,
     hold: Option<Hold<'_>>,
     linger: Duration,
 ) -> Result<Pumped, Exit> {
@@ -236,7 +250,7 @@ pub async fn serve(
     tokio::pin!(terminated);
     let sinks = Sinks {
         stamps: &mut stamps,
-        trace,
+        files,
         join_timeout: common.join_timeout,
         linger,
         hold,
@@ -368,7 +382,7 @@ pub async fn run<F: Future<Output = u8>>(
     let clock = Clock::now();
     let Sinks {
         stamps,
-        mut trace,
+        mut files,
         linger,
         ..
     } = sinks;
@@ -376,8 +390,8 @@ pub async fn run<F: Future<Output = u8>>(
     stamps.mark("links", 0);
     let mut incoming: SelectAll<BoxStream<'_, Received>> = SelectAll::new();
     for (i, rs) in readers.iter().enumerate() {
-        for (_, _, r) in rs {
-            incoming.push(r.stream(i));
+        for (topic, _, r) in rs {
+            incoming.push(r.stream(i, topic.name));
         }
     }
     let prefix = hosted.len() > 1;
@@ -386,7 +400,7 @@ pub async fn run<F: Future<Output = u8>>(
         slots: &mut slots,
         reports: &mut reports,
         stamps,
-        trace: &mut trace,
+        files: &mut files,
         clock: &clock,
         prefix,
     };
@@ -446,6 +460,11 @@ pub async fn run<F: Future<Output = u8>>(
                             }
                             _ => hosted[i].driver.handle(Instant::now(), &m, from),
                         }
+                    }
+                    // Malformed CDR (from a raw DDS peer, say): counted and logged by the
+                    // driver like any refused sample, at most a line a second.
+                    Err(e @ (ReadError::Deserialization { .. } | ReadError::Malformed)) => {
+                        hosted[i].driver.reject_malformed(Instant::now(), r.topic, &e.to_string())
                     }
                     Err(e) => tracing::warn!("{}: sample not read: {e}", out.slots[i].name),
                 }
@@ -524,7 +543,7 @@ struct Carry<'s, 'w> {
     slots: &'s mut [Slot],
     reports: &'s mut Vec<Report>,
     stamps: &'s mut Stamps,
-    trace: &'s mut Option<&'w mut dyn Write>,
+    files: &'s mut Files<'w>,
     clock: &'s Clock,
     /// Whether log lines name their node (several nodes share the process's log).
     prefix: bool,
@@ -559,9 +578,19 @@ impl Carry<'_, '_> {
                     }
                 }
                 Output::Trace(line) => {
-                    if let Some(w) = self.trace.as_deref_mut() {
+                    if let Some(w) = self.files.trace.as_deref_mut() {
                         writeln!(w, "{line}")
                             .map_err(|e| Exit::failure(format!("writing the trace: {e}")))?;
+                    }
+                }
+                Output::Checkpoint(bytes) => {
+                    if let Some(write) = self.files.checkpoint.as_deref_mut() {
+                        if let Some(w) = self.files.trace.as_deref_mut() {
+                            w.flush()
+                                .map_err(|e| Exit::failure(format!("writing the trace: {e}")))?;
+                        }
+                        write(&bytes)
+                            .map_err(|e| Exit::failure(format!("writing the checkpoint: {e}")))?;
                     }
                 }
                 Output::Stamp(Stamp { event, n, of, at }) => {

@@ -5,10 +5,11 @@
 //! below the organizer, because the world needs it too.
 
 use pursuit_msgs::{CoalitionAssignment, WorldState};
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
 /// What a running round looks like to the rule.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct RoundClock {
     pub round: u32,
     pub start_tick: u64,
@@ -75,7 +76,7 @@ pub fn captured_count(state: &WorldState) -> usize {
 /// can hold the tick until that round's assignment is in. A lost assignment is then asked for
 /// again (the world re-publishes the state, the organizer repeats the round) instead of being
 /// missed, and the flexibility count read from the assignments is the organizer's.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct RoundLedger {
     /// Round number → what its assignment said.
     seen: BTreeMap<u32, Seen>,
@@ -87,7 +88,7 @@ pub struct RoundLedger {
 
 /// What the ledger keeps of one round's assignment: its clock and the organizer's two
 /// flexibility counts so far.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 struct Seen {
     tick: u64,
     expires_tick: u64,

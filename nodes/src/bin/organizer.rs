@@ -72,7 +72,7 @@ fn run() -> Result<(), Exit> {
         &common,
         &nodes,
         &driver_of,
-        None,
+        pump::Files::default(),
         None,
         Duration::ZERO,
     )?;

@@ -75,6 +75,19 @@ struct Args {
     /// episode from its first message in every layout. Parameter `hold_until`.
     #[arg(long, value_name = "FILE")]
     hold_until: Option<PathBuf>,
+    /// Write the world's checkpoint here at every tick, before its state goes out (atomically:
+    /// a temp file beside it, fsync, rename), so that a world killed mid-run can be started
+    /// again with --resume. Parameter `checkpoint`.
+    #[arg(long, value_name = "FILE")]
+    checkpoint: Option<PathBuf>,
+    /// Go on with the run of this checkpoint (the same scenario and flags otherwise): the
+    /// agents re-bind to this new world after the old one's silence (docs/PROTOCOL.md, "A
+    /// world that restarts"); its run id is the checkpoint's. A corrupt or foreign checkpoint
+    /// is refused (exit 2). The trace file, if any, is cut to the lines the checkpoint counts
+    /// and continued. Later checkpoints go to --checkpoint, or to this file. Parameter
+    /// `resume`.
+    #[arg(long, value_name = "FILE")]
+    resume: Option<PathBuf>,
     /// Print the scenario's agent counts as "PURSUERS EVADERS" and exit (no DDS).
     #[arg(long)]
     print_agents: bool,
@@ -138,6 +151,8 @@ struct Settings {
     tick_period: Option<Duration>,
     linger: Duration,
     run_id: u32,
+    checkpoint: Option<PathBuf>,
+    resume: Option<PathBuf>,
 }
 
 /// The world node's result JSON: the result both runners report, then the node's own
@@ -171,17 +186,38 @@ fn run() -> Result<(), Exit> {
         println!("{} {}", scenario.agents.pursuers, scenario.agents.evaders);
         return Ok(());
     }
-    for path in [&settings.result, &settings.trace, &settings.common.stats]
-        .into_iter()
-        .flatten()
+    let checkpoint_file = settings.checkpoint.clone().or(settings.resume.clone());
+    for path in [
+        &settings.result,
+        &settings.trace,
+        &settings.common.stats,
+        &checkpoint_file,
+    ]
+    .into_iter()
+    .flatten()
     {
         check_writable(path)?;
     }
-    let mut trace = match &settings.trace {
-        Some(p) => Some(BufWriter::new(File::create(p).map_err(|e| {
-            Exit::failure(format!("cannot create {}: {e}", p.display()))
-        })?)),
+    // A resumed run: the checkpoint, checked whole before anything starts.
+    let resume = match &settings.resume {
+        Some(p) => {
+            let bytes = std::fs::read(p)
+                .map_err(|e| Exit::usage(format!("--resume {}: {e}", p.display())))?;
+            let cp = world::driver::checkpoint::Checkpoint::decode(&bytes)
+                .and_then(|cp| cp.replay(&plan).map(|_| cp))
+                .map_err(|e| Exit::usage(format!("--resume {}: {e}", p.display())))?;
+            Some((bytes, cp.trace_lines))
+        }
         None => None,
+    };
+    let mut trace = match (&settings.trace, &resume) {
+        (Some(p), Some((_, lines))) => Some(BufWriter::new(continue_trace(p, *lines)?)),
+        (Some(p), None) => {
+            Some(BufWriter::new(File::create(p).map_err(|e| {
+                Exit::failure(format!("cannot create {}: {e}", p.display()))
+            })?))
+        }
+        (None, _) => None,
     };
     let timeouts = settings.common.timeouts();
     let config = WorldConfig {
@@ -194,6 +230,7 @@ fn run() -> Result<(), Exit> {
         tick_period: settings.tick_period,
         run_id: settings.run_id,
         stamps: pump::stamp_clock(launch.use_sim_time),
+        checkpoints: checkpoint_file.is_some(),
     };
     let nodes = nodes(&settings, &scenario);
     let common = &settings.common;
@@ -204,12 +241,21 @@ fn run() -> Result<(), Exit> {
         let now = Instant::now();
         let fqn = node.fully_qualified_name();
         match i {
-            0 => Box::new(WorldDriver::new(
-                plan.clone(),
-                config.clone(),
-                launched,
-                now,
-            )),
+            0 => match &resume {
+                // Checked above: the same bytes on the same plan resume.
+                Some((bytes, _)) => {
+                    match WorldDriver::resume(plan.clone(), config.clone(), bytes, launched, now) {
+                        Ok(w) => Box::new(w),
+                        Err(e) => unreachable!("a checked checkpoint resumes: {e}"),
+                    }
+                }
+                None => Box::new(WorldDriver::new(
+                    plan.clone(),
+                    config.clone(),
+                    launched,
+                    now,
+                )),
+            },
             1 => Box::new(OrganizerDriver::new(
                 plan.clone(),
                 OrganizerConfig::new(timeouts),
@@ -232,12 +278,20 @@ fn run() -> Result<(), Exit> {
             )),
         }
     };
+    let mut write_checkpoint = |bytes: &[u8]| match &checkpoint_file {
+        Some(path) => write_atomically(path, bytes),
+        None => Ok(()),
+    };
+    let files = pump::Files {
+        trace: trace.as_mut().map(|t| t as &mut dyn Write),
+        checkpoint: Some(&mut write_checkpoint),
+    };
     let pumped = pump::host(
         &launch,
         common,
         &nodes,
         &driver_of,
-        trace.as_mut().map(|t| t as &mut dyn Write),
+        files,
         // The world's driver (node 0) starts the episode; hosted agents say their hellos.
         settings
             .hold_until
@@ -356,6 +410,8 @@ fn settings(args: &Args, launch: &Launch) -> Result<Settings, Exit> {
         tick_period: tick_period.map(Duration::from_millis),
         linger: Duration::from_secs_f64(linger),
         run_id,
+        checkpoint: path(&args.checkpoint, "checkpoint")?,
+        resume: path(&args.resume, "resume")?,
     })
 }
 
@@ -368,6 +424,45 @@ fn random_run_id() -> u32 {
         .unwrap_or_default();
     let h = std::collections::hash_map::RandomState::new().hash_one((std::process::id(), at));
     (h ^ (h >> 32)) as u32
+}
+
+/// Writes `bytes` to `path` so that a crash at any point leaves either the old file or the
+/// new one whole: a temp file beside it, fsync, rename over it, fsync of the directory.
+fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    let tmp = PathBuf::from(tmp);
+    let mut f = File::create(&tmp)?;
+    f.write_all(bytes)?;
+    f.sync_all()?;
+    drop(f);
+    std::fs::rename(&tmp, path)?;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    File::open(dir)?.sync_all()
+}
+
+/// The trace of a resumed run: the file cut to the `lines` the checkpoint counts (the world
+/// that died may have written a few more), opened to go on.
+fn continue_trace(path: &Path, lines: u64) -> Result<File, Exit> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Exit::usage(format!("--resume with --trace {}: {e}", path.display())))?;
+    let kept: Vec<&str> = text.split_inclusive('\n').take(lines as usize).collect();
+    if (kept.len() as u64) < lines || kept.last().is_some_and(|l| !l.ends_with('\n')) {
+        return Err(Exit::usage(format!(
+            "--resume: the trace {} has {} whole lines, fewer than the checkpoint's {lines}",
+            path.display(),
+            text.lines().count()
+        )));
+    }
+    std::fs::write(path, kept.concat())
+        .map_err(|e| Exit::failure(format!("cannot write {}: {e}", path.display())))?;
+    std::fs::OpenOptions::new()
+        .append(true)
+        .open(path)
+        .map_err(|e| Exit::failure(format!("cannot open {}: {e}", path.display())))
 }
 
 /// The output files must be creatable before the episode runs, not discovered broken after.
@@ -432,6 +527,8 @@ fn params(s: &Settings, scenario: &Scenario) -> ParamTable {
         .string("result", &shown(&s.result))
         .string("trace", &shown(&s.trace))
         .string("hold_until", &shown(&s.hold_until))
+        .string("checkpoint", &shown(&s.checkpoint))
+        .string("resume", &shown(&s.resume))
         .int("world.width", i64::from(scenario.world.width))
         .int("world.height", i64::from(scenario.world.height))
         .unsigned("world.max_iterations", scenario.world.max_iterations)

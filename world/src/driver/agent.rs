@@ -234,6 +234,13 @@ impl<A: Agent> Driver for AgentDriver<A> {
         self.out.pop()
     }
 
+    fn reject_malformed(&mut self, now: Instant, topic: &str, error: &str) {
+        let why = super::reason::MALFORMED;
+        self.out.reject(now, why, Sender::default(), || {
+            super::describe_malformed(topic, error)
+        });
+    }
+
     fn poll_timeout(&self) -> Option<Instant> {
         (!self.out.is_done()).then(|| self.link.poll_timeout())
     }

@@ -16,6 +16,7 @@
 
 mod agent;
 mod backoff;
+pub mod checkpoint;
 mod episodes;
 mod trust;
 mod watch;
@@ -24,7 +25,10 @@ mod world;
 pub use agent::{Agent, AgentDriver, AgentLink, Entry, HELLO_PERIOD};
 pub use backoff::Backoff;
 pub use episodes::{Admit, Episodes};
-pub use trust::{describe, reason, Guard, Participant, Peer, Rejections, REJECTION_LOG_PERIOD};
+pub use trust::{
+    describe, describe_malformed, reason, Guard, Participant, Peer, Rejections,
+    REJECTION_LOG_PERIOD, WORLD_SILENCE_BEFORE_RESUME,
+};
 pub use watch::WorldWatch;
 pub use world::{StampClock, WorldConfig, WorldDriver};
 
@@ -50,6 +54,10 @@ pub trait Driver {
     fn poll_output(&mut self) -> Option<Output>;
     /// When the driver next needs [`Driver::handle_timeout`]; `None` once it is done.
     fn poll_timeout(&self) -> Option<Instant>;
+    /// A sample on `topic` received at `now` that did not decode (`error`): counted and
+    /// logged, rate-limited, as a rejection for [`reason::MALFORMED`] (the pump knows no
+    /// publisher for it).
+    fn reject_malformed(&mut self, now: Instant, topic: &str, error: &str);
 }
 
 /// Which way an endpoint faces.
@@ -137,6 +145,10 @@ pub enum Output {
     Stamp(Stamp),
     /// The world's report of an episode of the run that ended (one per episode).
     Report(Box<Report>),
+    /// The world's checkpoint (the bytes of a `checkpoint::Checkpoint` file), before the
+    /// state of the tick it holds goes out: the node writes it atomically (temp file, fsync,
+    /// rename) before it carries out anything after it.
+    Checkpoint(Vec<u8>),
     /// The sim time reached, for `/clock` (the world, with each new state: its tick × the
     /// sim step, counted over the whole run).
     Clock(Duration),

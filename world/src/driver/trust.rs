@@ -10,7 +10,7 @@
 //! prefix (the first 12 bytes), which is what [`Sender::participant`] returns.
 
 use super::{Level, Outbox, Sender};
-use pursuit_msgs::{Hello, Message, Move};
+use pursuit_msgs::{Hello, Message, Move, WorldState};
 use std::collections::BTreeMap;
 use std::fmt;
 use std::time::{Duration, Instant};
@@ -66,6 +66,20 @@ impl Peer {
     }
 }
 
+impl Peer {
+    /// The role a name shown by [`fmt::Display`] stands for.
+    pub fn parse(name: &str) -> Option<Peer> {
+        let id = |prefix: &str| name.strip_prefix(prefix).and_then(|n| n.parse().ok());
+        match name {
+            "world" => Some(Peer::World),
+            "organizer" => Some(Peer::Organizer),
+            _ => id("pursuer_")
+                .map(Peer::Pursuer)
+                .or_else(|| id("evader_").map(Peer::Evader)),
+        }
+    }
+}
+
 impl fmt::Display for Peer {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
@@ -92,6 +106,25 @@ pub mod reason {
     pub const UNKNOWN_NODE: &str = "hello from a node the scenario does not have";
     /// Refused by the receiving machine or its checks.
     pub const INVALID: &str = "invalid";
+    /// A sample that did not decode (malformed CDR): its publisher is not known, so these
+    /// are counted under the unknown publisher, `Sender::default()`.
+    pub const MALFORMED: &str = "malformed (not decodable)";
+}
+
+/// The least silence of the bound world before an agent believes another participant that
+/// claims to be it, resumed from a checkpoint (docs/PROTOCOL.md, "A world that restarts");
+/// twice the longest gap seen between the bound world's messages when that is longer (a
+/// paced run is quiet between its ticks).
+pub const WORLD_SILENCE_BEFORE_RESUME: Duration = Duration::from_secs(1);
+
+/// What an agent's guard remembers of the bound world, to judge a world that resumes.
+#[derive(Debug, Clone)]
+struct WorldSeen {
+    /// When the bound world was last heard, and the longest gap between two of its messages.
+    heard: Instant,
+    gap: Duration,
+    /// The latest state it published (by episode and tick).
+    state: WorldState,
 }
 
 /// Which participant speaks for which role, and the run believed.
@@ -102,6 +135,10 @@ pub struct Guard {
     /// Whether roles are bound at their first message (the agents, trust on first use) or
     /// only through [`Guard::bind`] (the world, at the hellos).
     learns: bool,
+    /// An agent's record of the bound world.
+    world: Option<WorldSeen>,
+    /// Set when the world's role has just moved to a resumed world: (tick, participant).
+    resumed: Option<(u64, Participant)>,
 }
 
 impl Guard {
@@ -111,6 +148,8 @@ impl Guard {
             bound: BTreeMap::new(),
             run: Some(run),
             learns: false,
+            world: None,
+            resumed: None,
         }
     }
 
@@ -121,6 +160,8 @@ impl Guard {
             bound: BTreeMap::new(),
             run: None,
             learns: true,
+            world: None,
+            resumed: None,
         }
     }
 
@@ -146,9 +187,31 @@ impl Guard {
         self.bound.insert(peer, from.participant());
     }
 
-    /// Whether `message` from `from` is to be believed; on the way, binds what a first use
-    /// binds. A hello passes (the world binds roles at their hellos itself).
-    pub fn admit(&mut self, message: &Message, from: Sender) -> Result<(), &'static str> {
+    /// Every role bound, and to whom.
+    pub fn bindings(&self) -> impl Iterator<Item = (Peer, Participant)> + '_ {
+        self.bound.iter().map(|(p, q)| (*p, *q))
+    }
+
+    /// Binds `peer` to participant `p` (a world resumed from a checkpoint restores who spoke
+    /// for whom).
+    pub fn restore(&mut self, peer: Peer, p: Participant) {
+        self.bound.insert(peer, p);
+    }
+
+    /// Once, after the world's role moved to a resumed world: its first state's tick and its
+    /// participant.
+    pub fn take_resumed(&mut self) -> Option<(u64, Participant)> {
+        self.resumed.take()
+    }
+
+    /// Whether `message` from `from`, received at `now`, is to be believed; on the way, binds
+    /// what a first use binds. A hello passes (the world binds roles at their hellos itself).
+    pub fn admit(
+        &mut self,
+        now: Instant,
+        message: &Message,
+        from: Sender,
+    ) -> Result<(), &'static str> {
         if matches!(message, Message::Hello(_)) {
             return Ok(());
         }
@@ -158,6 +221,10 @@ impl Guard {
         };
         match self.bound(peer) {
             Some(p) if p == from.participant() => {}
+            Some(_) if peer == Peer::World && self.resumes(now, message) => {
+                self.rebind(Peer::World, from);
+                self.resumed = Some((message.number(), from.participant()));
+            }
             Some(_) => return Err(reason::NOT_BOUND),
             None if !self.learns => return Err(reason::NOT_BOUND),
             None => match message {
@@ -175,8 +242,95 @@ impl Guard {
         if message.run() != self.run {
             return Err(reason::OTHER_RUN);
         }
+        if peer == Peer::World && self.learns {
+            self.heard_world(now, message);
+        }
         Ok(())
     }
+
+    /// Notes a message of the bound world: when, and its latest state.
+    fn heard_world(&mut self, now: Instant, message: &Message) {
+        let state = match message {
+            Message::WorldState(s) => Some(s),
+            _ => None,
+        };
+        match &mut self.world {
+            None => {
+                if let Some(s) = state {
+                    self.world = Some(WorldSeen {
+                        heard: now,
+                        gap: Duration::ZERO,
+                        state: s.clone(),
+                    });
+                }
+            }
+            Some(w) => {
+                w.gap = w.gap.max(now.saturating_duration_since(w.heard));
+                w.heard = now;
+                if let Some(s) =
+                    state.filter(|s| (s.episode, s.tick) > (w.state.episode, w.state.tick))
+                {
+                    w.state = s.clone();
+                }
+            }
+        }
+    }
+
+    /// Whether a state from a participant other than the bound world's is the bound world
+    /// resumed from its checkpoint: the bound world has been silent past the deadline
+    /// ([`WORLD_SILENCE_BEFORE_RESUME`], or twice its longest gap), the state is of the run
+    /// believed and continues the trajectory this agent saw — the same state again, or the
+    /// next tick of the same episode with every agent at most one cell on and every capture
+    /// kept, or the first state of the next episode after a final one.
+    fn resumes(&self, now: Instant, message: &Message) -> bool {
+        let (Message::WorldState(s), Some(w)) = (message, &self.world) else {
+            return false;
+        };
+        let silence = WORLD_SILENCE_BEFORE_RESUME.max(w.gap * 2);
+        if now < w.heard + silence || Some(s.run_id) != self.run {
+            return false;
+        }
+        continues(&w.state, s)
+    }
+}
+
+/// Whether `next` can follow `last` in one world's trajectory (see `Guard::resumes`).
+fn continues(last: &WorldState, next: &WorldState) -> bool {
+    let same_grid = last.width == next.width
+        && last.height == next.height
+        && last.pursuers.len() == next.pursuers.len()
+        && last.evaders.len() == next.evaders.len();
+    if next.episode == last.episode + 1 {
+        return last.finished && next.tick == 0 && !next.finished;
+    }
+    if next.episode != last.episode || !same_grid {
+        return false;
+    }
+    let step = |a: pursuit_msgs::GridCell, b: pursuit_msgs::GridCell| {
+        (i64::from(a.x) - i64::from(b.x)).abs() + (i64::from(a.y) - i64::from(b.y)).abs()
+    };
+    if next.tick == last.tick {
+        return next.pursuers == last.pursuers
+            && next.evaders == last.evaders
+            && next.finished == last.finished;
+    }
+    if next.tick != last.tick + 1 || last.finished {
+        return false;
+    }
+    let pursuers = last
+        .pursuers
+        .iter()
+        .zip(&next.pursuers)
+        .all(|(a, b)| a.id == b.id && step(a.cell, b.cell) <= 1);
+    let evaders = last.evaders.iter().zip(&next.evaders).all(|(a, b)| {
+        let kept = if a.captured {
+            b.captured && b.captured_tick == a.captured_tick && b.cell == a.cell
+        } else {
+            !b.captured || b.captured_tick == next.tick
+        };
+        a.id == b.id && a.difficulty == b.difficulty && kept && step(a.cell, b.cell) <= 1
+    });
+    pursuers && evaders
 }
 
 impl Guard {
@@ -190,9 +344,19 @@ impl Guard {
         from: Sender,
         out: &mut Outbox,
     ) -> bool {
-        if let Err(why) = self.admit(message, from) {
+        if let Err(why) = self.admit(now, message, from) {
             out.reject(now, why, from, || describe(message, why));
             return false;
+        }
+        if let Some((tick, p)) = self.take_resumed() {
+            out.log(
+                Level::Warn,
+                format!(
+                    "the world resumed at tick {tick} on participant {}: re-bound after its \
+                     silence",
+                    hex::encode(p)
+                ),
+            );
         }
         if let Some(run) = self.run {
             out.set_run(run);
@@ -322,6 +486,14 @@ impl Outbox {
     }
 }
 
+/// The log line of a sample on `topic` that did not decode.
+pub fn describe_malformed(topic: &str, error: &str) -> String {
+    format!(
+        "a sample on {topic} rejected: {} ({error})",
+        reason::MALFORMED
+    )
+}
+
 /// The log line of a message refused for `why`: its kind, number and the role it claims to
 /// speak for.
 pub fn describe(message: &Message, why: &str) -> String {
@@ -346,12 +518,13 @@ mod tests {
 
     #[test]
     fn an_agent_binds_the_world_at_the_first_state_then_the_organizer_at_its_first_message() {
+        let t0 = Instant::now();
         let mut g = Guard::for_agent();
         let world = at(1, 1);
         let organizer = at(2, 1);
         let stranger = at(9, 1);
         let result = Message::Result(EpisodeResult::default());
-        assert_eq!(g.admit(&result, world), Err(reason::BEFORE_WORLD));
+        assert_eq!(g.admit(t0, &result, world), Err(reason::BEFORE_WORLD));
         let mut late = WorldState {
             tick: 5,
             run_id: 7,
@@ -359,7 +532,7 @@ mod tests {
             ..WorldState::default()
         };
         assert_eq!(
-            g.admit(&Message::WorldState(late.clone()), stranger),
+            g.admit(t0, &Message::WorldState(late.clone()), stranger),
             Err(reason::BEFORE_WORLD),
             "a final state binds nothing"
         );
@@ -368,43 +541,92 @@ mod tests {
             run_id: 7,
             ..WorldState::default()
         });
-        assert_eq!(g.admit(&first, world), Ok(()));
+        assert_eq!(g.admit(t0, &first, world), Ok(()));
         assert_eq!(g.run(), Some(7));
         late.run_id = 7;
         // Another writer of the world's participant.
         assert_eq!(
-            g.admit(&Message::WorldState(late.clone()), at(1, 2)),
+            g.admit(t0, &Message::WorldState(late.clone()), at(1, 2)),
             Ok(())
         );
         assert_eq!(
-            g.admit(&Message::WorldState(late), stranger),
+            g.admit(t0, &Message::WorldState(late), stranger),
             Err(reason::NOT_BOUND)
         );
-        assert_eq!(g.admit(&result, world), Err(reason::OTHER_RUN));
+        assert_eq!(g.admit(t0, &result, world), Err(reason::OTHER_RUN));
         let q = |run| {
             Message::Inquiry(CoalitionInquiry {
                 run_id: run,
                 ..CoalitionInquiry::default()
             })
         };
-        assert_eq!(g.admit(&q(8), organizer), Err(reason::OTHER_RUN));
-        assert_eq!(g.admit(&q(7), organizer), Ok(()));
-        assert_eq!(g.admit(&q(7), stranger), Err(reason::NOT_BOUND));
+        assert_eq!(g.admit(t0, &q(8), organizer), Err(reason::OTHER_RUN));
+        assert_eq!(g.admit(t0, &q(7), organizer), Ok(()));
+        assert_eq!(g.admit(t0, &q(7), stranger), Err(reason::NOT_BOUND));
+    }
+
+    #[test]
+    fn a_resumed_world_is_believed_after_the_silence_of_the_same_run_and_trajectory() {
+        use pursuit_msgs::{AgentPose, GridCell};
+        let t0 = Instant::now();
+        let mut g = Guard::for_agent();
+        let (world, resumed) = (at(1, 1), at(3, 1));
+        let state = |run, tick, x| {
+            Message::WorldState(WorldState {
+                run_id: run,
+                tick,
+                width: 5,
+                height: 5,
+                pursuers: vec![AgentPose {
+                    id: 0,
+                    cell: GridCell { x, y: 0 },
+                }],
+                ..WorldState::default()
+            })
+        };
+        assert_eq!(g.admit(t0, &state(7, 4, 1), world), Ok(()));
+        let soon = t0 + WORLD_SILENCE_BEFORE_RESUME / 2;
+        assert_eq!(
+            g.admit(soon, &state(7, 4, 1), resumed),
+            Err(reason::NOT_BOUND)
+        );
+        let later = t0 + WORLD_SILENCE_BEFORE_RESUME;
+        for (run, tick, x, what) in [
+            (8, 4, 1, "another run"),
+            (7, 4, 3, "the same tick elsewhere"),
+            (7, 3, 1, "an earlier tick"),
+            (7, 6, 1, "a tick skipped"),
+            (7, 5, 3, "two cells in a tick"),
+        ] {
+            assert_eq!(
+                g.admit(later, &state(run, tick, x), resumed),
+                Err(reason::NOT_BOUND),
+                "{what}"
+            );
+        }
+        assert_eq!(g.admit(later, &state(7, 5, 2), resumed), Ok(()));
+        assert_eq!(g.take_resumed(), Some((5, resumed.participant())));
+        assert_eq!(
+            g.admit(later, &state(7, 5, 2), world),
+            Err(reason::NOT_BOUND),
+            "the world that went silent speaks for it no more"
+        );
     }
 
     #[test]
     fn the_world_binds_nothing_by_itself() {
+        let t0 = Instant::now();
         let mut g = Guard::for_world(3);
         let m = Message::Move(Move {
             run_id: 3,
             ..Move::default()
         });
-        assert_eq!(g.admit(&m, at(4, 0)), Err(reason::NOT_BOUND));
+        assert_eq!(g.admit(t0, &m, at(4, 0)), Err(reason::NOT_BOUND));
         assert!(g.bind(Peer::Pursuer(0), at(4, 0)));
         assert!(!g.bind(Peer::Pursuer(0), at(5, 0)), "bound already");
-        assert_eq!(g.admit(&m, at(4, 3)), Ok(()));
+        assert_eq!(g.admit(t0, &m, at(4, 3)), Ok(()));
         assert_eq!(
-            g.admit(&m.clone().in_run(4), at(4, 3)),
+            g.admit(t0, &m.clone().in_run(4), at(4, 3)),
             Err(reason::OTHER_RUN)
         );
     }

@@ -8,6 +8,7 @@
 //! `RunPlan`) goes straight on to the next episode after each result, on the same nodes:
 //! its first state moves every agent to it.
 
+use super::checkpoint::{encode_book, plan_digest, Checkpoint, SavedReport};
 use super::{
     describe, reason, Admit, Backoff, Driver, Ending, Endpoint, Episodes, Guard, Level, Outbox,
     Output, Peer, Report, Sender, Timeouts, REJECTION_LOG_PERIOD,
@@ -47,6 +48,9 @@ pub struct WorldConfig {
     pub run_id: u32,
     /// What the states' header stamps say.
     pub stamps: StampClock,
+    /// Whether each tick's checkpoint is produced (`Output::Checkpoint`): the world node's
+    /// `--checkpoint`; off in the in-process runner, which has nothing to resume.
+    pub checkpoints: bool,
 }
 
 /// The clock a state's `header.stamp` is read from (docs/PROTOCOL.md, "Stamps"). Either way a
@@ -90,6 +94,7 @@ impl WorldConfig {
             tick_period: None,
             run_id: 0,
             stamps: StampClock::Sim,
+            checkpoints: false,
         }
     }
 }
@@ -242,6 +247,18 @@ pub struct WorldDriver {
     /// When the rejection counters were last published, and whether they changed since.
     counters_sent: Option<Instant>,
     counters_changed: bool,
+    /// The current episode's moves so far, as its checkpoints keep them.
+    moves: Vec<String>,
+    /// The run's earlier episodes' reports, for the checkpoints.
+    reports: Vec<SavedReport>,
+    /// Trace lines emitted over the run (the checkpoint tells the node where to cut).
+    trace_lines: u64,
+    /// Resumed from a checkpoint: the stamp the first state keeps, and whether its tick has
+    /// yet to close (it waits as long as a join for the moves: the agents discover the new
+    /// participant first).
+    resumed_stamp: Option<Time>,
+    resumed_tick: bool,
+    plan_digest: String,
 }
 
 impl WorldDriver {
@@ -249,6 +266,80 @@ impl WorldDriver {
     /// started, from which the result's `timing` counts the join. The run is `plan`'s
     /// episodes in turn.
     pub fn new(plan: RunPlan, config: WorldConfig, launched: Instant, now: Instant) -> Self {
+        let mut world = Self::build(plan, config, launched, now);
+        let scenario = &world.scenario;
+        let text = format!(
+            "episode `{}` ({}, seed {}{}): waiting for {} nodes",
+            scenario.name,
+            scenario.organizer.case,
+            scenario.seed,
+            match world.episodes.plan().len() {
+                1 => String::new(),
+                n => format!(", the first of {n}"),
+            },
+            world.roster.expected()
+        );
+        world.out.log(Level::Info, text);
+        let run = format!("run id {}", world.config.run_id);
+        world.out.log(Level::Info, run);
+        world
+    }
+
+    /// A world that goes on with the run of `checkpoint` (the bytes of a
+    /// [`Checkpoint`] file) at `now`: the machine rebuilt by replaying the episode's moves,
+    /// the rounds, the bound participants and the earlier results as they were, and the
+    /// checkpoint's tick opened again at once (the agents answer its state as a repeat).
+    /// `config.run_id` is replaced by the checkpoint's. Refused, with the one-line reason,
+    /// when the checkpoint is corrupt, foreign or of another run plan.
+    pub fn resume(
+        plan: RunPlan,
+        mut config: WorldConfig,
+        checkpoint: &[u8],
+        launched: Instant,
+        now: Instant,
+    ) -> Result<Self, String> {
+        let cp = Checkpoint::decode(checkpoint)?;
+        let machine = cp.replay(&plan)?;
+        let bindings = cp.bindings()?;
+        config.run_id = cp.run_id;
+        let mut world = Self::build(plan, config, launched, now);
+        world.scenario = world.episodes.start(cp.episode);
+        world.machine = machine;
+        world.rounds = cp.rounds;
+        world.ticks_before = cp.ticks_before;
+        world.moves = cp.moves;
+        world.trace_lines = cp.trace_lines;
+        for (peer, p) in bindings {
+            world.guard.restore(peer, p);
+        }
+        world.joined = Some(now);
+        world.resumed_stamp = Some(cp.stamp);
+        world.resumed_tick = true;
+        world.out.log(
+            Level::Info,
+            format!(
+                "resumed from a checkpoint: run id {}, episode {} of {}, tick {}",
+                cp.run_id,
+                cp.episode + 1,
+                world.episodes.plan().len(),
+                cp.tick
+            ),
+        );
+        for r in &cp.reports {
+            world.out.push(Output::Report(Box::new(Report {
+                episode: r.episode,
+                result: r.result.clone(),
+                timing: r.timing.clone(),
+            })));
+        }
+        world.reports = cp.reports;
+        world.out.set_episode(cp.episode);
+        world.episode_started = now;
+        world.open_tick(now);
+        Ok(world)
+    }
+
+    fn build(plan: RunPlan, config: WorldConfig, launched: Instant, now: Instant) -> Self {
         let scenario = &plan.scenario(0);
         let agents = (scenario.agents.pursuers + scenario.agents.evaders) as usize;
         let endpoints = vec![
@@ -263,21 +354,6 @@ impl WorldDriver {
         let roster = Roster::new(scenario);
         let mut out = Outbox::default();
         out.set_run(config.run_id);
-        out.log(
-            Level::Info,
-            format!(
-                "episode `{}` ({}, seed {}{}): waiting for {} nodes",
-                scenario.name,
-                scenario.organizer.case,
-                scenario.seed,
-                match plan.len() {
-                    1 => String::new(),
-                    n => format!(", the first of {n}"),
-                },
-                roster.expected()
-            ),
-        );
-        out.log(Level::Info, format!("run id {}", config.run_id));
         Self {
             machine: WorldMachine::new(scenario),
             rounds: RoundLedger::new(scenario.organizer.reorganize_on_capture),
@@ -299,6 +375,12 @@ impl WorldDriver {
             guard: Guard::for_world(config.run_id),
             counters_sent: None,
             counters_changed: false,
+            moves: Vec::new(),
+            reports: Vec::new(),
+            trace_lines: 0,
+            resumed_stamp: None,
+            resumed_tick: false,
+            plan_digest: plan_digest(&plan),
             scenario: scenario.clone(),
             episodes: Episodes::new(plan),
             config,
@@ -429,9 +511,40 @@ impl WorldDriver {
             self.scenario.seed,
             &self.scenario.name,
         );
-        self.out.push(Output::Trace(header));
-        self.out.push(Output::Trace(self.machine.trace_line(&[])));
+        self.trace(header);
+        self.trace(self.machine.trace_line(&[]));
         self.open_tick(now);
+    }
+
+    fn trace(&mut self, line: serde_json::Value) {
+        self.trace_lines += 1;
+        self.out.push(Output::Trace(line));
+    }
+
+    /// The checkpoint of the tick that opens with `state`, before `state` goes out.
+    fn checkpoint(&mut self, state: &WorldState) {
+        if !self.config.checkpoints {
+            return;
+        }
+        let cp = Checkpoint {
+            plan: self.plan_digest.clone(),
+            run_id: self.config.run_id,
+            episode: self.episodes.current(),
+            ticks_before: self.ticks_before,
+            tick: state.tick,
+            moves: self.moves.clone(),
+            rounds: self.rounds.clone(),
+            trajectory_hash: self.machine.outcome().trajectory_hash,
+            stamp: state.header.stamp,
+            bound: self
+                .guard
+                .bindings()
+                .map(|(peer, p)| (peer.to_string(), hex::encode(p)))
+                .collect(),
+            reports: self.reports.clone(),
+            trace_lines: self.trace_lines,
+        };
+        self.out.push(Output::Checkpoint(cp.encode()));
     }
 
     /// Publishes the machine's current state and starts waiting for its answers, or, when it
@@ -439,10 +552,15 @@ impl WorldDriver {
     fn open_tick(&mut self, now: Instant) {
         let sim = self.sim_time();
         let mut state = self.machine.state();
-        state.header = Header::map(self.config.stamps.stamp(now, sim));
+        let stamp = match self.resumed_stamp.take() {
+            Some(stamp) => stamp,
+            None => self.config.stamps.stamp(now, sim),
+        };
+        state.header = Header::map(stamp);
         self.last_state = state.clone();
         let episode = self.episodes.current();
         self.out.push(Output::Clock(sim));
+        self.checkpoint(&state);
         if state.finished && self.episodes.is_last() {
             self.phase = Phase::Finishing { sent: 0, next: now };
             self.on_finishing(now);
@@ -465,6 +583,7 @@ impl WorldDriver {
                 ),
             );
             self.ticks_before += self.machine.tick() + 1;
+            self.moves.clear();
             self.machine = WorldMachine::new(&next);
             self.rounds = RoundLedger::new(next.organizer.reorganize_on_capture);
             self.scenario = next;
@@ -478,7 +597,12 @@ impl WorldDriver {
             book: self.machine.move_book(),
             started: now,
             backoff: Backoff::new(self.first_resend(), self.config.resend_max, now),
-            deadline: now + self.config.timeouts.deadline,
+            deadline: now
+                + if std::mem::take(&mut self.resumed_tick) {
+                    self.config.timeouts.join_timeout
+                } else {
+                    self.config.timeouts.deadline
+                },
             awaited,
             late: false,
             state,
@@ -576,6 +700,8 @@ impl WorldDriver {
                 Some(t) => t.mul_f64(1.0 - TYPICAL_WEIGHT) + took.mul_f64(TYPICAL_WEIGHT),
             });
         }
+        let (pursuers, evaders) = (self.scenario.agents.pursuers, self.scenario.agents.evaders);
+        self.moves.push(encode_book(&tick.book, pursuers, evaders));
         let report = self.machine.step(&tick.book);
         let started = self.episode_started;
         if self.first_tick.is_none() {
@@ -598,8 +724,7 @@ impl WorldDriver {
                 format!("tick {}: evader {id} captured", self.machine.tick()),
             );
         }
-        self.out
-            .push(Output::Trace(self.machine.trace_line(&report.captured)));
+        self.trace(self.machine.trace_line(&report.captured));
         self.progress(now - started);
         // Paced: the next state a period after this one went out.
         let next = tick.started + self.tick_period();
@@ -694,6 +819,11 @@ impl WorldDriver {
         self.out.publish(Message::Result(result.clone().into()));
         let timing = self.timing(&result);
         self.summary(&result, &timing, now);
+        self.reports.push(SavedReport {
+            episode,
+            result: result.clone(),
+            timing: timing.clone(),
+        });
         self.out.push(Output::Report(Box::new(Report {
             episode,
             result,
@@ -803,7 +933,7 @@ impl Driver for WorldDriver {
             return;
         }
         // Only the participant that said a node's hello speaks for it, and only of this run.
-        if let Err(why) = self.guard.admit(message, from) {
+        if let Err(why) = self.guard.admit(now, message, from) {
             self.reject(now, why, from, || describe(message, why));
             return;
         }
@@ -841,6 +971,12 @@ impl Driver for WorldDriver {
 
     fn poll_output(&mut self) -> Option<Output> {
         self.out.pop()
+    }
+
+    fn reject_malformed(&mut self, now: Instant, topic: &str, error: &str) {
+        self.reject(now, reason::MALFORMED, Sender::default(), || {
+            super::describe_malformed(topic, error)
+        });
     }
 
     fn poll_timeout(&self) -> Option<Instant> {
