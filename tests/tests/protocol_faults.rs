@@ -378,3 +378,72 @@ fn a_malformed_finished_state_is_rejected() {
     );
     assert_same_result(&result, &expected.result, &episode.scenario);
 }
+
+/// A raw DDS peer's samples that do not decode (truncated CDR on the world's moves topic):
+/// the world counts every one under "malformed", logs them at most a line a second (not one
+/// per sample) with the totals at the end, and the episode is the in-process one.
+#[test]
+fn undecodable_samples_are_counted_and_logged_at_a_limited_rate() {
+    if !ros_tests_enabled("protocol_faults::undecodable_samples") {
+        return;
+    }
+    let episode = Episode::shipped("scenarios/small.toml", Case::SofmAgrmf, 3);
+    let (expected, _) = episode.in_process();
+    let mut f = Fleet::new("faults-malformed");
+    let result_file = f.path("result.json");
+    let world_extra = [
+        "--result".to_string(),
+        result_file.display().to_string(),
+        "--tick-period-ms".to_string(),
+        "200".to_string(),
+    ];
+    start_nodes(&mut f, &episode, &[], &world_extra, &[], &no_ros_args);
+    f.python(
+        "malformed",
+        "malformed.py",
+        &["--count", "1000"].map(String::from),
+    );
+    let status = f.wait("malformed", Duration::from_secs(120));
+    let report = f.out_json("malformed");
+    assert!(
+        status.success() && report["ok"] == true,
+        "malformed.py: {report:#}\n{}",
+        f.context()
+    );
+    for (name, status) in f.wait_all(Duration::from_secs(150)) {
+        assert!(status.success(), "{name} exited {status}\n{}", f.context());
+    }
+    assert_no_orphans(&f);
+    let result = read_json(&result_file);
+    assert_eq!(
+        result["trajectory_hash"],
+        expected.result.trajectory_hash.as_str(),
+        "undecodable samples changed the episode: {result}\n{}",
+        f.context()
+    );
+    let log = f.log("world");
+    let lines = log
+        .lines()
+        .filter(|l| l.contains("a sample on pursuit/moves rejected: malformed (not decodable)"))
+        .count();
+    // The samples arrive within a second or two: a line for the first, at most one a second
+    // after it.
+    assert!(
+        (1..=5).contains(&lines),
+        "{lines} lines for the malformed samples:\n{log}"
+    );
+    let totals = log
+        .lines()
+        .find(|l| l.contains("rejected samples: "))
+        .unwrap_or_else(|| panic!("no totals line:\n{log}"));
+    assert!(totals.contains("malformed (not decodable)"), "{totals}");
+    let counted: u64 = totals
+        .split("rejected samples: ")
+        .nth(1)
+        .and_then(|t| t.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or(0);
+    // Reliable moves: each sample reaches the world's reader (a keep-last history may drop
+    // a few under the burst; most must be counted).
+    assert!(counted >= 500, "only {counted} counted: {totals}");
+}
