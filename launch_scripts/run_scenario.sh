@@ -13,6 +13,8 @@
 #   --cases LIST         the cases to run in turn, comma-separated (e.g. AGRMF,SOFM+AGRMF)
 #   --result OUT.json    where the world writes the result (default: in the log directory)
 #   --trace TRACE.jsonl  where the world writes the trace (default: none)
+#   --checkpoint FILE    the world writes its checkpoint there at every tick (world --checkpoint;
+#                        docs/PROTOCOL.md "A world that restarts")
 #   --deadline-ms MS     per-tick deadline of the world (default: the binaries' 2000)
 #   --tick-period-ms MS  pace the run: MS of wall time per tick, so a person can watch it; the
 #                        sim time on /clock advances MS per tick (default: the scenario's, 0 =
@@ -63,11 +65,11 @@ die() {
   exit 2
 }
 
-SCENARIO="" CASE="" SEED="" EPISODES="" CASES="" TICK_PERIOD="" LINGER=2 RESULT="" TRACE="" DEADLINE="" JOIN="" LOG_DIR="" NETNS=0 PROFILE=release
+SCENARIO="" CASE="" SEED="" EPISODES="" CASES="" TICK_PERIOD="" LINGER=2 RESULT="" TRACE="" CHECKPOINT="" DEADLINE="" JOIN="" LOG_DIR="" NETNS=0 PROFILE=release
 LAYOUT=process VIZ=0 VIZ_LINGER="" RECORD="" HOSTS=1 LINK_LOSS="" ROS_TAIL=()
 while (($#)); do
   case "$1" in
-  --scenario | --case | --seed | --episodes | --cases | --tick-period-ms | --linger-s | --result | --trace | --deadline-ms | --join-timeout-s | --log-dir | --layout | --viz-linger | --record | --hosts | --link-loss)
+  --scenario | --case | --seed | --episodes | --cases | --tick-period-ms | --linger-s | --result | --trace | --checkpoint | --deadline-ms | --join-timeout-s | --log-dir | --layout | --viz-linger | --record | --hosts | --link-loss)
     (($# >= 2)) || die "$1 needs a value"
     case "$1" in
     --scenario) SCENARIO="$2" ;;
@@ -79,6 +81,7 @@ while (($#)); do
     --linger-s) LINGER="$2" ;;
     --result) RESULT="$2" ;;
     --trace) TRACE="$2" ;;
+    --checkpoint) CHECKPOINT="$2" ;;
     --deadline-ms) DEADLINE="$2" ;;
     --join-timeout-s) JOIN="$2" ;;
     --log-dir) LOG_DIR="$2" ;;
@@ -167,6 +170,7 @@ fi
 WORLD_ARGS=(--result "$RESULT" --layout "$LAYOUT" --linger-s "$LINGER")
 [[ -n "$TICK_PERIOD" ]] && WORLD_ARGS+=(--tick-period-ms "$TICK_PERIOD")
 [[ -n "$TRACE" ]] && WORLD_ARGS+=(--trace "$TRACE")
+[[ -n "$CHECKPOINT" ]] && WORLD_ARGS+=(--checkpoint "$CHECKPOINT")
 if [[ -n "$RECORD" ]]; then
   # The world holds the episode (its nodes and endpoints up, nothing sent) until the recorder
   # has matched the writers of every node, whichever process hosts them: with all-in-one the
