@@ -116,6 +116,9 @@ fn attack(name: &str, episode: &Episode, expected: &world::EpisodeResult, lines:
     }
     if stale {
         f.kill9("hostile");
+        // Reaped before the namespace is checked for orphans (SIGKILL is not instant on a
+        // loaded machine).
+        f.wait("hostile", Duration::from_secs(10));
     } else {
         let status = f.wait("hostile", Duration::from_secs(120));
         let report = f.out_json("hostile");
