@@ -24,6 +24,8 @@ pub struct DdsEnv {
     pub localhost_only: bool,
     /// Things worth a warning once logging is up (unsupported variables that are set).
     pub notes: Vec<String>,
+    /// The enclave of a secured participant (`crate::security`), `None` for an unsecured one.
+    pub security: Option<crate::security::Enclave>,
 }
 
 impl DdsEnv {
@@ -80,6 +82,7 @@ impl DdsEnv {
             domain_id,
             localhost_only,
             notes,
+            security: None,
         })
     }
 

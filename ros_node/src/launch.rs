@@ -8,6 +8,7 @@ use crate::logging::{self, LogConfig, RosoutSink};
 use crate::node::{NodeError, NodeSpec, RosNode};
 use crate::params::{Overrides, ParamTable};
 use crate::ros_args::{NodeArgs, RosArgs};
+use crate::security::{self, SecurityEnv};
 use crate::startup::{self, Stage, StartupWatch, PER_NODE, STARTUP_DEADLINE};
 use futures::StreamExt;
 use ros2_client::ParameterValue;
@@ -47,12 +48,23 @@ impl Launch {
         let names = [default_name, node_args.node_name.as_str()];
         let log = LogConfig::new(&ros, &names, std::env::var("RUST_LOG").ok().as_deref());
         let rosout = logging::init(&log, &node_args.node_name);
-        let dds = DdsEnv::from_env().map_err(|e| Exit::usage(e.to_string()))?;
-        for note in &dds.notes {
+        let mut dds = DdsEnv::from_env().map_err(|e| Exit::usage(e.to_string()))?;
+        let security = SecurityEnv::from_lookup(
+            |name| std::env::var(name).ok(),
+            ros.enclave.as_deref(),
+            security::COMPILED,
+        )
+        .map_err(|e| Exit::usage(e.to_string()))?;
+        dds.security = security.enclave;
+        for note in dds.notes.iter().chain(&security.notes) {
             tracing::warn!("{note}");
         }
-        if let Some(enclave) = &ros.enclave {
-            tracing::warn!("--enclave {enclave} is ignored: these nodes run without DDS security");
+        if let Some(enclave) = &dds.security {
+            tracing::info!(
+                "DDS Security: enclave {} ({})",
+                enclave.name,
+                enclave.dir.display()
+            );
         }
         let fqn = fully_qualified(&node_args.namespace, &node_args.node_name);
         let overrides =
@@ -181,13 +193,17 @@ impl Launch {
         node.spawn_spinner()
             .map_err(|e| Exit::failure(e.to_string()))?;
         tracing::info!(
-            "node {} up: ROS domain {}, {}",
+            "node {} up: ROS domain {}, {}, {}",
             node.fully_qualified_name(),
             node.domain_id(),
             if self.dds.localhost_only {
                 "loopback only"
             } else {
                 "all interfaces"
+            },
+            match &self.dds.security {
+                Some(e) => format!("secured (enclave {})", e.name),
+                None => "unsecured".to_string(),
             }
         );
         Ok(node)

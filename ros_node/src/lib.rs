@@ -1,7 +1,7 @@
 //! The ROS 2 plumbing the four node binaries (world, organizer, pursuer, evader) share, on top
 //! of ros2-client: what rcl would do for a C++ or Python node and ros2-client leaves to its
 //! user. `--ros-args` (namespace, node name, remaps, parameters, log level), `ROS_DOMAIN_ID`
-//! and the localhost-only switches, QoS and typed endpoints from the topic table, declared
+//! and the localhost-only switches, DDS Security from ROS 2's variables (`security`), QoS and typed endpoints from the topic table, declared
 //! parameters behind the parameter services, logging to stderr and /rosout, the hello
 //! handshake's links, and the pump that runs the role drivers over DDS. The binaries are thin
 //! shells around the drivers; everything about being a ROS node lives here.
@@ -18,6 +18,7 @@ pub mod params;
 pub mod pump;
 pub mod qos;
 pub mod ros_args;
+pub mod security;
 pub mod startup;
 pub mod stats;
 pub mod type_service;

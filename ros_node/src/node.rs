@@ -86,11 +86,39 @@ pub fn participant(dds: &DdsEnv) -> Result<Context, NodeError> {
     if let Some(nets) = dds.only_networks() {
         builder = builder.with_only_networks(nets);
     }
+    if let Some(enclave) = &dds.security {
+        builder = secure(builder, enclave)?;
+    }
     let participant = builder
         .build()
         .map_err(|e| NodeError::Dds(format!("cannot create the participant: {e}")))?;
     Context::from_domain_participant(participant)
         .map_err(|e| NodeError::Dds(format!("cannot create the ROS context: {e}")))
+}
+
+/// RustDDS's built-in plugins (PKI-DH authentication, access control by the signed governance
+/// and permissions, AES-GCM-GMAC) with the enclave's files; the private key is unencrypted
+/// PKCS#8, as SROS2 writes it, so no password.
+#[cfg(feature = "security")]
+fn secure(
+    builder: DomainParticipantBuilder,
+    enclave: &crate::security::Enclave,
+) -> Result<DomainParticipantBuilder, NodeError> {
+    use ros2_client::dds::rustdds::DomainParticipantSecurityConfigFiles;
+    Ok(builder.builtin_security(
+        DomainParticipantSecurityConfigFiles::with_ros_default_names(&enclave.dir, String::new()),
+    ))
+}
+
+#[cfg(not(feature = "security"))]
+fn secure(
+    _builder: DomainParticipantBuilder,
+    enclave: &crate::security::Enclave,
+) -> Result<DomainParticipantBuilder, NodeError> {
+    Err(NodeError::Dds(format!(
+        "enclave {}: this binary was built without the `security` feature",
+        enclave.name
+    )))
 }
 
 impl RosNode {

@@ -8,8 +8,8 @@
 //! `-r`/`--remap [node:]from:=to` (with the special names `__ns` and `__node`/`__name`),
 //! `-p`/`--param [node:]name:=value`, `--params-file FILE`, `--log-level [logger:=]LEVEL`,
 //! `--enable-`/`--disable-rosout-logs`, `--enable-`/`--disable-stdout-logs`,
-//! `--enable-`/`--disable-external-lib-logs`, and `-e`/`--enclave NAME` (accepted for
-//! compatibility: these nodes run without DDS security).
+//! `--enable-`/`--disable-external-lib-logs`, and `-e`/`--enclave NAME` (the DDS Security
+//! enclave, used with `ROS_SECURITY_ENABLE=true`: `crate::security`).
 
 use std::ffi::OsString;
 use std::fmt;
