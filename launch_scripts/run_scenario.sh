@@ -45,6 +45,13 @@
 #                        the pursuers | the evaders (recorder and visualizer beside the world)
 #   --link-loss P        with --hosts: each host drops every datagram arriving on its link with
 #                        probability P (iptables); the episode is the same, only slower
+#   --secure             DDS Security: every process authenticated by its own identity,
+#                        allowed exactly its nodes' topics, its traffic encrypted
+#                        (ROS_SECURITY_ENABLE=true, ROS_SECURITY_STRATEGY=Enforce, the enclave
+#                        /pursuit/<process> of a keystore made by launch_scripts/keystore.sh in
+#                        the log directory; docs/RUNNING.md "Secured runs")
+#   --keystore DIR       with --secure: the keystore to use, made there first if DIR is
+#                        missing or empty
 #   --debug              use the debug build instead of the release build
 #   -h, --help           this text
 #
@@ -64,10 +71,10 @@ die() {
 }
 
 SCENARIO="" CASE="" SEED="" EPISODES="" CASES="" TICK_PERIOD="" LINGER=2 RESULT="" TRACE="" DEADLINE="" JOIN="" LOG_DIR="" NETNS=0 PROFILE=release
-LAYOUT=process VIZ=0 VIZ_LINGER="" RECORD="" HOSTS=1 LINK_LOSS="" ROS_TAIL=()
+LAYOUT=process VIZ=0 VIZ_LINGER="" RECORD="" HOSTS=1 LINK_LOSS="" ROS_TAIL=() SECURE=0 KEYSTORE=""
 while (($#)); do
   case "$1" in
-  --scenario | --case | --seed | --episodes | --cases | --tick-period-ms | --linger-s | --result | --trace | --deadline-ms | --join-timeout-s | --log-dir | --layout | --viz-linger | --record | --hosts | --link-loss)
+  --scenario | --case | --seed | --episodes | --cases | --tick-period-ms | --linger-s | --result | --trace | --deadline-ms | --join-timeout-s | --log-dir | --layout | --viz-linger | --record | --hosts | --link-loss | --keystore)
     (($# >= 2)) || die "$1 needs a value"
     case "$1" in
     --scenario) SCENARIO="$2" ;;
@@ -83,6 +90,7 @@ while (($#)); do
     --join-timeout-s) JOIN="$2" ;;
     --log-dir) LOG_DIR="$2" ;;
     --layout) LAYOUT="$2" ;;
+    --keystore) KEYSTORE="$2" ;;
     --viz-linger) VIZ=1 && VIZ_LINGER="$2" ;;
     --record) RECORD="$2" ;;
     --hosts) HOSTS="$2" && NETNS=1 ;;
@@ -91,6 +99,7 @@ while (($#)); do
     shift 2
     ;;
   --netns) NETNS=1 && shift ;;
+  --secure) SECURE=1 && shift ;;
   --viz) VIZ=1 && shift ;;
   --use-sim-time) ROS_TAIL=(--ros-args -p use_sim_time:=true) && shift ;;
   --debug) PROFILE=debug && shift ;;
@@ -117,6 +126,7 @@ if [[ -n "$RECORD" ]]; then
     die "--record $RECORD exists and is not empty; a bag is written into a new directory"
   BINS+=(recorder)
 fi
+[[ -z "$KEYSTORE" ]] || ((SECURE)) || die "--keystore needs --secure"
 if ((NETNS)) && [[ "$(id -u)" != 0 ]]; then
   die "--netns needs root (ip netns); run as root or without --netns"
 fi
@@ -164,6 +174,31 @@ else
   mkdir -p "$LOG_DIR" || die "cannot create $LOG_DIR"
 fi
 [[ -n "$RESULT" ]] || RESULT="$LOG_DIR/result.json"
+if ((SECURE)); then
+  [[ -n "$KEYSTORE" ]] || KEYSTORE="$LOG_DIR/keystore"
+  if [[ ! -d "$KEYSTORE/enclaves" ]]; then
+    bash "$REPO/launch_scripts/keystore.sh" "$KEYSTORE" --pursuers "$PURSUERS" --evaders "$EVADERS" ||
+      die "cannot make the keystore $KEYSTORE"
+  fi
+  KEYSTORE="$(cd "$KEYSTORE" && pwd)"
+  # ROS 2's variables; each process gets its enclave by ROS_SECURITY_ENCLAVE_OVERRIDE (start).
+  export ROS_SECURITY_ENABLE=true ROS_SECURITY_STRATEGY=Enforce ROS_SECURITY_KEYSTORE="$KEYSTORE"
+  printf 'run_scenario.sh: secured with the keystore %s\n' "$KEYSTORE" >&2
+fi
+# enclave NAME CMD...: CMD (a command or a function) with NAME's enclave (/pursuit/NAME) when
+# the run is secured.
+enclave() {
+  local name="$1"
+  shift
+  if ((SECURE)); then
+    (
+      export ROS_SECURITY_ENCLAVE_OVERRIDE="/pursuit/$name"
+      "$@"
+    )
+  else
+    "$@"
+  fi
+}
 WORLD_ARGS=(--result "$RESULT" --layout "$LAYOUT" --linger-s "$LINGER")
 [[ -n "$TICK_PERIOD" ]] && WORLD_ARGS+=(--tick-period-ms "$TICK_PERIOD")
 [[ -n "$TRACE" ]] && WORLD_ARGS+=(--trace "$TRACE")
@@ -251,7 +286,7 @@ supervised() {
 start() { # start H NAME CMD...: runs CMD on host H in the background, its output in NAME.log
   local host="$1" name="$2"
   shift 2
-  supervised "$name" on_host "$host" "$@" "${ROS_TAIL[@]}" >"$LOG_DIR/$name.log" 2>&1 &
+  supervised "$name" enclave "$name" on_host "$host" "$@" "${ROS_TAIL[@]}" >"$LOG_DIR/$name.log" 2>&1 &
   CHILDREN+=("$!")
 }
 
@@ -280,7 +315,9 @@ if ((VIZ)); then
   VIZ_PID="${CHILDREN[-1]}"
 fi
 # The world's log is also followed on stderr (its progress lines).
-supervised world on_host 0 "$BIN_DIR/world" "${COMMON[@]}" "${WORLD_ARGS[@]}" "${ROS_TAIL[@]}" 2> >(tee "$LOG_DIR/world.log" >&2) &
+WORLD_ENCLAVE=world
+[[ "$LAYOUT" == all-in-one ]] && WORLD_ENCLAVE=all_in_one
+supervised world enclave "$WORLD_ENCLAVE" on_host 0 "$BIN_DIR/world" "${COMMON[@]}" "${WORLD_ARGS[@]}" "${ROS_TAIL[@]}" 2> >(tee "$LOG_DIR/world.log" >&2) &
 WORLD_PID=$!
 CHILDREN+=("$WORLD_PID")
 case "$LAYOUT" in

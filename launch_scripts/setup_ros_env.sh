@@ -79,6 +79,11 @@ command -v cmake >/dev/null 2>&1 || APT_MISSING+=(cmake)
 command -v make >/dev/null 2>&1 || APT_MISSING+=(make)
 command -v g++ >/dev/null 2>&1 || APT_MISSING+=(g++)
 command -v ip >/dev/null 2>&1 || APT_MISSING+=(iproute2)
+# DDS Security (the node binaries' default `security` feature): RustDDS builds against the
+# system OpenSSL, found by pkg-config; keystore.sh runs the openssl tool.
+command -v pkg-config >/dev/null 2>&1 || APT_MISSING+=(pkg-config)
+pkg-config --exists openssl 2>/dev/null || APT_MISSING+=(libssl-dev)
+command -v openssl >/dev/null 2>&1 || APT_MISSING+=(openssl)
 
 pick_python() {
   if [[ -n "${PURSUIT_PYTHON:-}" ]]; then
@@ -119,7 +124,7 @@ if ((${#APT_MISSING[@]})); then
   apt-get update -qq
   apt-get install -y -qq --no-install-recommends "${APT_MISSING[@]}" >/dev/null
 else
-  log "Debian packages present (cmake $(cmake --version | head -1 | awk '{print $3}'), g++, make, iproute2)"
+  log "Debian packages present (cmake $(cmake --version | head -1 | awk '{print $3}'), g++, make, iproute2, pkg-config, libssl-dev, openssl)"
 fi
 
 # ---------------------------------------------------------------------------------------------

@@ -91,7 +91,7 @@ pub const WORLD_STATE: Topic = Topic {
     type_name: "WorldState",
     qos: TICK_QOS,
     publishers: "world",
-    subscribers: "organizer, pursuers, evaders",
+    subscribers: "organizer, pursuers, evaders, visualizer",
 };
 pub const MOVES: Topic = Topic {
     name: "pursuit/moves",
@@ -123,7 +123,7 @@ pub const ASSIGNMENT: Topic = Topic {
     type_name: "CoalitionAssignment",
     qos: STATE_QOS,
     publishers: "organizer",
-    subscribers: "pursuers, world",
+    subscribers: "pursuers, world, visualizer",
 };
 pub const PAYOFF_MAP: Topic = Topic {
     name: "coalition/payoff_map",
@@ -131,7 +131,7 @@ pub const PAYOFF_MAP: Topic = Topic {
     type_name: "PayoffMap",
     qos: MANY_QOS,
     publishers: "organizer",
-    subscribers: "pursuers",
+    subscribers: "pursuers, visualizer",
 };
 pub const OUTCOME: Topic = Topic {
     name: "coalition/outcome",
@@ -147,7 +147,7 @@ pub const RESULT: Topic = Topic {
     type_name: "EpisodeResult",
     qos: LATCHED_QOS,
     publishers: "world",
-    subscribers: "organizer, pursuers, evaders",
+    subscribers: "organizer, pursuers, evaders, visualizer",
 };
 
 /// The world's rejection counters (docs/RELIABILITY.md, "Hostile peers"); kept for late joiners,
