@@ -111,6 +111,9 @@ pub struct Fleet {
     procs: Vec<Proc>,
     pub ns: Netns,
     pub dir: Scratch,
+    /// Environment variables set for every process started from now on (a secured run's
+    /// `ROS_SECURITY_*`).
+    pub env: Vec<(String, String)>,
 }
 
 impl Fleet {
@@ -119,6 +122,7 @@ impl Fleet {
             procs: Vec::new(),
             ns: Netns::create(),
             dir: Scratch::new(tag),
+            env: Vec::new(),
         }
     }
 
@@ -143,7 +147,16 @@ impl Fleet {
         self.spawn(name, cmd);
     }
 
+    /// Starts `program` with `args` as `name`, like [`Self::node`], for a binary that is not
+    /// a release binary of the workspace (a test's own, `env!("CARGO_BIN_EXE_..")`).
+    pub fn program(&mut self, name: &str, program: &Path, args: &[String]) {
+        let mut cmd = self.ns.command(program);
+        cmd.args(args);
+        self.spawn(name, cmd);
+    }
+
     fn spawn(&mut self, name: &str, mut cmd: Command) {
+        cmd.envs(self.env.iter().map(|(k, v)| (k, v)));
         assert!(
             self.procs.iter().all(|p| p.name != name),
             "two processes named {name}"
