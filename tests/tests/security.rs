@@ -135,16 +135,14 @@ fn of_the_run(topic: &str) -> bool {
         .any(|p| topic.starts_with(p))
 }
 
-/// The small scenario's ten processes, each with its own identity and permissions, every RTPS
-/// message signed, discovery and submessages encrypted: the in-process episode. (The paper's
-/// 44 processes, and its composed layout, do not join secured: docs/RELIABILITY.md.)
-#[test]
-fn a_secured_run_is_the_in_process_episode() {
-    let episode = Episode::shipped("scenarios/small.toml", Case::SofmAgrmf, 1);
+/// Runs `episode` secured (run_scenario.sh --secure) in `layout` and compares it with the
+/// in-process run; every node process's log must say it ran secured with its own enclave.
+fn secured_equals_in_process(episode: &Episode, layout: &str, processes: &[String]) {
     let (expected, _) = episode.in_process();
     let dir = Scratch::new("secured-run");
     let result = dir.path("result.json");
     let logs = dir.path("logs");
+    let seed = episode.seed.to_string();
     let (status, stdout, stderr) = run_scenario(
         &[
             "--secure",
@@ -153,7 +151,9 @@ fn a_secured_run_is_the_in_process_episode() {
             "--case",
             episode.case.name(),
             "--seed",
-            "1",
+            &seed,
+            "--layout",
+            layout,
             "--result",
             result.to_str().unwrap(),
             "--log-dir",
@@ -168,15 +168,34 @@ fn a_secured_run_is_the_in_process_episode() {
     assert!(stderr.contains("secured with the keystore"), "{stderr}");
     let got = read_json(&result);
     assert_same_result(&got, &expected.result, &episode.scenario);
-    let mut names = vec!["world".to_string(), "organizer".to_string()];
-    names.extend(agent_names(&episode));
-    for n in names {
+    for n in processes {
         let log = std::fs::read_to_string(logs.join(format!("{n}.log"))).unwrap();
         assert!(
             log.contains(&format!("secured (enclave /pursuit/{n})")),
             "{n} did not run secured:\n{log}"
         );
     }
+}
+
+/// The small scenario's ten processes, each with its own identity and permissions, discovery,
+/// liveliness and every RTPS message encrypted: the in-process episode.
+#[test]
+fn a_secured_run_is_the_in_process_episode() {
+    let episode = Episode::shipped("scenarios/small.toml", Case::SofmAgrmf, 1);
+    let mut processes = vec!["world".to_string(), "organizer".to_string()];
+    processes.extend(agent_names(&episode));
+    secured_equals_in_process(&episode, "process", &processes);
+}
+
+/// The paper's episode (trajectory hash 68e8fa76…) secured in the composed layout: the
+/// pursuers' 33 nodes on one participant with the identity /pursuit/pursuers, whose
+/// permissions are the union of their topics, and the evaders' 9 on /pursuit/evaders. (The
+/// paper's 44 processes do not join secured: docs/RELIABILITY.md.)
+#[test]
+fn the_paper_episode_composed_secured_is_the_in_process_episode() {
+    let episode = Episode::shipped("scenarios/paper.toml", Case::SofmAgrmf, 1);
+    let processes = ["world", "organizer", "pursuers", "evaders"].map(String::from);
+    secured_equals_in_process(&episode, "composed", &processes);
 }
 
 /// A paced secured run of the small scenario with three strangers beside it, each a bare
