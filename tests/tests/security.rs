@@ -7,6 +7,8 @@
 mod common;
 
 use common::{agent_names, assert_no_orphans, start_nodes, Episode, Fleet};
+use pursuit_msgs::topics::{self, Topic};
+use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Duration;
@@ -353,4 +355,83 @@ fn a_node_without_its_enclave_exits_with_one_line() {
         line.contains("ROS_SECURITY_KEYSTORE") && line.contains("lacks"),
         "{stderr}"
     );
+}
+
+/// keystore.sh reads the permissions from the topic table (msgs/src/topics.rs) with awk: they
+/// must be what `pursuit_msgs::topics` says, role by role, for every topic.
+#[test]
+fn the_keystores_permissions_are_the_topic_tables() {
+    let out = Command::new("bash")
+        .arg(repo_root().join("launch_scripts/keystore.sh"))
+        .args(["--rules", "--pursuers", "2", "--evaders", "1"])
+        .output()
+        .expect("run keystore.sh");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let rules: BTreeSet<(String, String, String)> = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| {
+            let mut w = l.split(' ').map(String::from);
+            (w.next().unwrap(), w.next().unwrap(), w.next().unwrap())
+        })
+        .collect();
+    let dds = |t: &Topic| format!("rt/{}", t.name.trim_start_matches('/').replace("<k>", "*"));
+    let table: Vec<&Topic> = topics::ALL
+        .iter()
+        .chain(topics::VIZ)
+        .chain([&topics::CLOCK])
+        .collect();
+    let named = |list: &str, role: &str| list.split(", ").any(|r| r == role);
+    for (enclave, role) in [
+        ("/pursuit/world", "world"),
+        ("/pursuit/organizer", "organizer"),
+        ("/pursuit/pursuer_1", "pursuers"),
+        ("/pursuit/pursuers", "pursuers"),
+        ("/pursuit/evader_0", "evaders"),
+        ("/pursuit/visualizer", "visualizer"),
+    ] {
+        for t in &table {
+            let has = |kind: &str| rules.contains(&(enclave.into(), kind.into(), dds(t)));
+            let subscribes = named(t.subscribers, role) || t.subscribers.contains("use_sim_time");
+            assert_eq!(
+                has("publish"),
+                named(t.publishers, role),
+                "{enclave} publish {}",
+                t.name
+            );
+            assert_eq!(
+                has("subscribe"),
+                subscribes,
+                "{enclave} subscribe {}",
+                t.name
+            );
+        }
+    }
+    for t in &table {
+        let r = |kind: &str| rules.contains(&("/pursuit/recorder".into(), kind.into(), dds(t)));
+        assert!(r("subscribe") && !r("publish"), "recorder and {}", t.name);
+        // The all-in-one process publishes what any of its roles does.
+        let any = ["world", "organizer", "pursuers", "evaders"]
+            .iter()
+            .any(|role| named(t.publishers, role));
+        assert_eq!(
+            rules.contains(&("/pursuit/all_in_one".into(), "publish".into(), dds(t))),
+            any,
+            "all_in_one publish {}",
+            t.name
+        );
+    }
+    // Each node's own services, and no other's.
+    assert!(rules.contains(&(
+        "/pursuit/pursuer_1".into(),
+        "subscribe".into(),
+        "rq/pursuer_1/*".into()
+    )));
+    assert!(!rules
+        .iter()
+        .any(|(e, _, t)| e == "/pursuit/pursuer_1" && t.starts_with("rq/pursuer_0")));
 }
