@@ -157,6 +157,11 @@ impl RoundLedger {
         self.given_up = Some(round);
     }
 
+    /// Waits again for a round given up on: a new organizer (a failover's epoch) forms it.
+    pub fn resume(&mut self) {
+        self.given_up = None;
+    }
+
     /// Rounds whose assignment was seen.
     pub fn rounds(&self) -> usize {
         self.seen.len()

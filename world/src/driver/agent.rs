@@ -10,8 +10,8 @@
 //! the link exists, whenever that is.
 
 use super::{
-    Admit, Driver, Ending, Endpoint, Episodes, Guard, Level, Outbox, Output, Sender, Timeouts,
-    WorldWatch,
+    reason, Admit, Announcement, Driver, Ending, Endpoint, Episodes, EpochFollower, Guard, Level,
+    Outbox, Output, Peer, Sender, Timeouts, WorldWatch,
 };
 use crate::plan::RunPlan;
 use crate::Scenario;
@@ -55,6 +55,12 @@ impl AgentLink {
     /// The first episode's scenario, which the machine starts on.
     pub fn scenario(&self) -> Scenario {
         self.episodes.scenario()
+    }
+
+    /// Says no hello: for a driver that stands by (an organizer for failover), which is no
+    /// node the world waits for.
+    pub fn stay_quiet(&mut self) {
+        self.next_hello = None;
     }
 
     /// Whether the current episode is the run's last: only its end ends the driver.
@@ -139,6 +145,16 @@ pub trait Agent: Sized {
     /// Any other message of the current episode but the result.
     fn on_message(&mut self, now: Instant, message: &Message, from: Sender, out: &mut Outbox);
 
+    /// Whether the agent reads the organizer's messages; with failover on it then follows the
+    /// world's epoch announcements (docs/PROTOCOL.md, "Organizer failover").
+    const FOLLOWS_ORGANIZER: bool = false;
+
+    /// Whether the agent waits for the organizer now: a round is due and what it needs of
+    /// the organizer is missing.
+    fn awaits_organizer(&self) -> bool {
+        false
+    }
+
     /// The log line of the run's last episode ending on its final state `state`.
     fn finished_line(&self, state: &WorldState) -> String {
         format!("episode finished at tick {}", state.tick)
@@ -155,6 +171,9 @@ pub struct AgentDriver<A> {
     link: AgentLink,
     guard: Guard,
     out: Outbox,
+    endpoints: Vec<Endpoint>,
+    /// Organizer failover, for an agent that follows the organizer in a scenario with it.
+    epochs: Option<EpochFollower>,
 }
 
 impl<A: Agent> AgentDriver<A> {
@@ -167,13 +186,77 @@ impl<A: Agent> AgentDriver<A> {
             node_name: node_name.to_string(),
         };
         let link = AgentLink::new(hello, plan, timeouts, now);
+        let scenario = link.scenario();
+        let epochs = A::FOLLOWS_ORGANIZER
+            .then(|| scenario.organizer.failover_after())
+            .flatten()
+            .map(EpochFollower::new);
+        let mut endpoints = A::ENDPOINTS.to_vec();
+        if epochs.is_some() {
+            // The world's epoch announcements.
+            endpoints.push(Endpoint::read(&pursuit_msgs::topics::HELLO, 0));
+        }
         Self {
-            agent: A::start(&link.scenario(), id),
+            agent: A::start(&scenario, id),
             id,
             name: format!("{}_{id}", A::KIND),
             link,
             guard: Guard::for_agent(),
             out: Outbox::default(),
+            endpoints,
+            epochs,
+        }
+    }
+
+    /// The organizer epoch the agent follows (0 without a failover).
+    pub fn epoch(&self) -> u32 {
+        self.epochs.as_ref().map_or(0, EpochFollower::epoch)
+    }
+
+    /// A hello: the join's hellos of other nodes mean nothing to an agent; an epoch
+    /// announcement is believed from the world's participant only.
+    fn on_hello(&mut self, now: Instant, h: &Hello, from: Sender) {
+        let Some(epochs) = &mut self.epochs else {
+            return;
+        };
+        if !Announcement::claims_epoch(h) {
+            return;
+        }
+        if self.guard.bound(Peer::World) != Some(from.participant()) {
+            self.out.reject(now, reason::EPOCH_NOT_WORLDS, from, || {
+                format!(
+                    "hello of the organizer for epoch {} (`{}`) rejected: {}",
+                    h.id,
+                    h.node_name,
+                    reason::EPOCH_NOT_WORLDS
+                )
+            });
+            return;
+        }
+        match Announcement::of(h) {
+            Some(a) => epochs.hear(a),
+            None => self.out.reject(now, reason::INVALID, from, || {
+                format!("malformed epoch announcement `{}` rejected", h.node_name)
+            }),
+        }
+    }
+
+    /// Acts on a kept announcement once the agent has itself waited for the organizer long
+    /// enough: the organizer's role moves to the announced participant.
+    fn follow_epochs(&mut self, now: Instant) {
+        let Some(epochs) = &mut self.epochs else {
+            return;
+        };
+        epochs.waiting(now, self.agent.awaits_organizer());
+        if let Some(a) = epochs.due(now) {
+            self.guard.rebind(Peer::Organizer, a.sender());
+            self.out.log(
+                Level::Info,
+                format!(
+                    "epoch {}: the organizer's role is pursuer_{}'s now",
+                    a.epoch, a.pursuer
+                ),
+            );
         }
     }
 
@@ -200,11 +283,48 @@ impl<A: Agent> Driver for AgentDriver<A> {
     }
 
     fn endpoints(&self) -> &[Endpoint] {
-        A::ENDPOINTS
+        &self.endpoints
     }
 
     fn handle(&mut self, now: Instant, message: &Message, from: Sender) {
-        if self.out.is_done() || !self.guard.screen(now, message, from, &mut self.out) {
+        if self.out.is_done() {
+            return;
+        }
+        if let Message::Hello(h) = message {
+            self.on_hello(now, h, from);
+            self.follow_epochs(now);
+            return;
+        }
+        self.handle_screened(now, message, from);
+        if !self.out.is_done() {
+            self.follow_epochs(now);
+        }
+    }
+
+    fn handle_timeout(&mut self, now: Instant) {
+        if !self.out.is_done() {
+            self.link.on_timeout(now, &mut self.out);
+            self.follow_epochs(now);
+        }
+    }
+
+    fn poll_output(&mut self) -> Option<Output> {
+        self.out.pop()
+    }
+
+    fn poll_timeout(&self) -> Option<Instant> {
+        if self.out.is_done() {
+            return None;
+        }
+        let t = self.link.poll_timeout();
+        let epoch = self.epochs.as_ref().and_then(EpochFollower::poll_timeout);
+        Some(epoch.map_or(t, |e| e.min(t)))
+    }
+}
+
+impl<A: Agent> AgentDriver<A> {
+    fn handle_screened(&mut self, now: Instant, message: &Message, from: Sender) {
+        if !self.guard.screen(now, message, from, &mut self.out) {
             return;
         }
         match self.link.enter(message, &mut self.out) {
@@ -222,20 +342,6 @@ impl<A: Agent> Driver for AgentDriver<A> {
             }
             m => self.agent.on_message(now, m, from, &mut self.out),
         }
-    }
-
-    fn handle_timeout(&mut self, now: Instant) {
-        if !self.out.is_done() {
-            self.link.on_timeout(now, &mut self.out);
-        }
-    }
-
-    fn poll_output(&mut self) -> Option<Output> {
-        self.out.pop()
-    }
-
-    fn poll_timeout(&self) -> Option<Instant> {
-        (!self.out.is_done()).then(|| self.link.poll_timeout())
     }
 }
 

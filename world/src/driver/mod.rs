@@ -17,6 +17,7 @@
 mod agent;
 mod backoff;
 mod episodes;
+mod failover;
 mod trust;
 mod watch;
 mod world;
@@ -24,6 +25,7 @@ mod world;
 pub use agent::{Agent, AgentDriver, AgentLink, Entry, HELLO_PERIOD};
 pub use backoff::Backoff;
 pub use episodes::{Admit, Episodes};
+pub use failover::{Announcement, EpochFollower};
 pub use trust::{describe, reason, Guard, Participant, Peer, Rejections, REJECTION_LOG_PERIOD};
 pub use watch::WorldWatch;
 pub use world::{StampClock, WorldConfig, WorldDriver};

@@ -90,6 +90,9 @@ pub mod reason {
     pub const IMPOSTOR: &str = "hello for a node bound to another participant";
     /// A hello for a node the scenario does not have.
     pub const UNKNOWN_NODE: &str = "hello from a node the scenario does not have";
+    /// An organizer epoch announced by anyone but the world (only the world names a new
+    /// organizer; docs/PROTOCOL.md, "Organizer failover").
+    pub const EPOCH_NOT_WORLDS: &str = "epoch announcement not from the world";
     /// Refused by the receiving machine or its checks.
     pub const INVALID: &str = "invalid";
 }

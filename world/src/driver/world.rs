@@ -9,8 +9,8 @@
 //! its first state moves every agent to it.
 
 use super::{
-    describe, reason, Admit, Backoff, Driver, Ending, Endpoint, Episodes, Guard, Level, Outbox,
-    Output, Peer, Report, Sender, Timeouts, REJECTION_LOG_PERIOD,
+    describe, reason, Admit, Announcement, Backoff, Driver, Ending, Endpoint, Episodes, Guard,
+    Level, Outbox, Output, Peer, Report, Sender, Timeouts, REJECTION_LOG_PERIOD,
 };
 use crate::coalition_checks::{self, Counts};
 use crate::moves::{MoveBook, MoveRejection};
@@ -242,6 +242,27 @@ pub struct WorldDriver {
     /// When the rejection counters were last published, and whether they changed since.
     counters_sent: Option<Instant>,
     counters_changed: bool,
+    /// Organizer failover, when the scenario has it.
+    failover: Option<Failover>,
+}
+
+/// What the world keeps for organizer failover (docs/PROTOCOL.md, "Organizer failover").
+struct Failover {
+    /// How long a round may wait for the organizer before its role moves on.
+    after: Duration,
+    /// The organizer's epoch: 0 for the organizer of the join.
+    epoch: u32,
+    /// Since when a coalition round has waited for the organizer in vain (across ticks: the
+    /// tick's deadline may pass first).
+    silent_since: Option<Instant>,
+    /// The last tick each pursuer's move came in for: the live pursuers are those of the
+    /// latest tick any moved in.
+    last_moved: Vec<Option<u64>>,
+    /// The world's own latest announcement (a DDS reader may hear its own participant's
+    /// writer).
+    announced: Option<pursuit_msgs::Hello>,
+    /// The epochs announced, for the result's log: (epoch, pursuer, tick).
+    history: Vec<(u32, u32, u64)>,
 }
 
 impl WorldDriver {
@@ -260,6 +281,19 @@ impl WorldDriver {
             Endpoint::write(&topics::CLOCK, 0),
             Endpoint::write(&topics::REJECTIONS, 0),
         ];
+        let failover = scenario.organizer.failover_after().map(|after| Failover {
+            after,
+            epoch: 0,
+            silent_since: None,
+            last_moved: vec![None; scenario.agents.pursuers as usize],
+            announced: None,
+            history: Vec::new(),
+        });
+        let mut endpoints = endpoints;
+        if failover.is_some() {
+            // The epoch announcements.
+            endpoints.push(Endpoint::write(&topics::HELLO, 0));
+        }
         let roster = Roster::new(scenario);
         let mut out = Outbox::default();
         out.set_run(config.run_id);
@@ -299,6 +333,7 @@ impl WorldDriver {
             guard: Guard::for_world(config.run_id),
             counters_sent: None,
             counters_changed: false,
+            failover,
             scenario: scenario.clone(),
             episodes: Episodes::new(plan),
             config,
@@ -327,6 +362,25 @@ impl WorldDriver {
     /// A hello binds its node to the sender's participant: from then on only that
     /// participant speaks for the node.
     fn on_hello(&mut self, now: Instant, message: &Message, h: &Hello, from: Sender) {
+        let failover_on = self.failover.is_some();
+        if failover_on && Announcement::claims_epoch(h) {
+            // Only the world announces an epoch; its own announcement may come back to it.
+            let own = self
+                .failover
+                .as_ref()
+                .is_some_and(|f| f.announced.as_ref() == Some(h));
+            if !own {
+                self.reject(now, reason::EPOCH_NOT_WORLDS, from, || {
+                    format!(
+                        "hello of the organizer for epoch {} (`{}`) rejected: {}",
+                        h.id,
+                        h.node_name,
+                        reason::EPOCH_NOT_WORLDS
+                    )
+                });
+            }
+            return;
+        }
         let peer = Peer::of(message).filter(|_| self.roster.slot(h).is_some());
         let Some(peer) = peer else {
             self.reject(now, reason::UNKNOWN_NODE, from, || {
@@ -467,6 +521,11 @@ impl WorldDriver {
             self.ticks_before += self.machine.tick() + 1;
             self.machine = WorldMachine::new(&next);
             self.rounds = RoundLedger::new(next.organizer.reorganize_on_capture);
+            if let Some(f) = &mut self.failover {
+                // The epoch (and whom it binds) stays for the run; the ticks start again.
+                f.silent_since = None;
+                f.last_moved.iter_mut().for_each(|t| *t = None);
+            }
             self.scenario = next;
             self.start_episode(now);
             return;
@@ -483,6 +542,7 @@ impl WorldDriver {
             late: false,
             state,
         }));
+        self.watch_organizer(now);
         self.close_tick_if_complete(now);
     }
 
@@ -500,7 +560,15 @@ impl WorldDriver {
             return;
         };
         match tick.book.accept(m) {
-            Ok(()) => {}
+            Ok(()) => {
+                if let Some(f) = &mut self.failover {
+                    if m.role == Move::ROLE_PURSUER {
+                        if let Some(t) = f.last_moved.get_mut(m.agent_id as usize) {
+                            *t = Some(m.tick);
+                        }
+                    }
+                }
+            }
             // The expected echoes of re-sending: repeats, and answers to an earlier tick's
             // state that arrive after the world moved on.
             Err(MoveRejection::Duplicate) => {}
@@ -542,10 +610,96 @@ impl WorldDriver {
             });
             return;
         }
+        if let Some(f) = &mut self.failover {
+            f.silent_since = None;
+        }
         if let Phase::Ticking(tick) = &mut self.phase {
             tick.awaited = self.rounds.awaited(&tick.state);
         }
         self.close_tick_if_complete(now);
+    }
+
+    /// A tick waits for a round's assignment: the organizer's silence starts (if it has not
+    /// already, on an earlier tick).
+    fn watch_organizer(&mut self, now: Instant) {
+        let waiting = matches!(&self.phase, Phase::Ticking(t) if t.awaited.is_some());
+        if let Some(f) = &mut self.failover {
+            if waiting && f.silent_since.is_none() {
+                f.silent_since = Some(now);
+            }
+        }
+    }
+
+    /// When the organizer has been silent past the failover deadline: the epoch moves on to
+    /// the live pursuer of lowest id, announced on the hello topic, and the round is waited
+    /// for again, now from that pursuer's participant.
+    fn fail_over_if_due(&mut self, now: Instant) {
+        let Some(f) = &mut self.failover else {
+            return;
+        };
+        let Some(since) = f.silent_since else {
+            return;
+        };
+        if now < since + f.after {
+            return;
+        }
+        let latest = f.last_moved.iter().flatten().max().copied();
+        let current = self.guard.bound(Peer::Organizer);
+        let successor = (0..f.last_moved.len() as u32).find(|&id| {
+            latest.is_some()
+                && f.last_moved[id as usize] == latest
+                && self
+                    .guard
+                    .bound(Peer::Pursuer(id))
+                    .is_some_and(|p| Some(p) != current)
+        });
+        // Looked at again a whole deadline later, found or not.
+        f.silent_since = Some(now);
+        let tick = self.machine.tick();
+        let Some(pursuer) = successor else {
+            self.out.log(
+                Level::Warn,
+                format!(
+                    "tick {tick}: the organizer has been silent for {} ms and no live pursuer \
+                     can take its role",
+                    f.after.as_millis()
+                ),
+            );
+            return;
+        };
+        let Some(participant) = self.guard.bound(Peer::Pursuer(pursuer)) else {
+            return;
+        };
+        f.epoch += 1;
+        let a = Announcement {
+            epoch: f.epoch,
+            pursuer,
+            participant,
+        };
+        let hello = a.to_hello();
+        f.announced = Some(hello.clone());
+        f.history.push((a.epoch, pursuer, tick));
+        self.guard.rebind(Peer::Organizer, a.sender());
+        self.rounds.resume();
+        self.out.log(
+            Level::Warn,
+            format!(
+                "tick {tick}: the organizer has been silent for {} ms; epoch {}: pursuer_{pursuer} \
+                 takes its role",
+                f.after.as_millis(),
+                a.epoch
+            ),
+        );
+        self.out.stamp("epoch", u64::from(a.epoch), now);
+        self.out.publish(Message::Hello(hello));
+        if let Phase::Ticking(tick) = &mut self.phase {
+            tick.awaited = self.rounds.awaited(&tick.state);
+        }
+    }
+
+    /// The epochs announced so far: (epoch, pursuer, tick).
+    pub fn epochs(&self) -> &[(u32, u32, u64)] {
+        self.failover.as_ref().map_or(&[], |f| &f.history[..])
     }
 
     fn close_tick_if_complete(&mut self, now: Instant) {
@@ -832,7 +986,10 @@ impl Driver for WorldDriver {
                 self.phase = Phase::Done;
                 self.out.end(Ending::Failed(why));
             }
-            Phase::Ticking(_) => self.on_tick_timeout(now),
+            Phase::Ticking(_) => {
+                self.fail_over_if_due(now);
+                self.on_tick_timeout(now);
+            }
             Phase::Pacing { until } if now >= *until => self.open_tick(now),
             Phase::Finishing { .. } => self.on_finishing(now),
             _ => {}
@@ -846,7 +1003,14 @@ impl Driver for WorldDriver {
     fn poll_timeout(&self) -> Option<Instant> {
         match &self.phase {
             Phase::Joining { deadline } => Some(*deadline),
-            Phase::Ticking(t) => Some(t.backoff.due().min(t.deadline)),
+            Phase::Ticking(t) => {
+                let due = t.backoff.due().min(t.deadline);
+                let failover = self
+                    .failover
+                    .as_ref()
+                    .and_then(|f| f.silent_since.map(|s| s + f.after));
+                Some(failover.map_or(due, |f| f.min(due)))
+            }
             Phase::Pacing { until } => Some(*until),
             Phase::Finishing { next, .. } => Some(*next),
             Phase::Done => None,

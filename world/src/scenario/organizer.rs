@@ -214,7 +214,21 @@ pub struct OrganizerConfig {
     pub sofm: SofmConfig,
     pub kmeans: KmeansConfig,
     pub dbscan: DbscanConfig,
+    /// Organizer failover (docs/RELIABILITY.md, "Organizer failover"): how long, in ms, the
+    /// organizer may stay silent while a coalition round waits for it before the world hands
+    /// the role to the live pursuer of lowest id ("one of the pursuers will be selected to be
+    /// the organizer", Section 5). 0 (the default) is no failover: nothing of it runs, and the
+    /// key is left out of the scenario's TOML and JSON, so every result stays as it was.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub failover_after_ms: u64,
 }
+
+fn is_zero(v: &u64) -> bool {
+    *v == 0
+}
+
+/// The longest organizer silence `organizer.failover_after_ms` may wait for: ten minutes.
+pub const MAX_FAILOVER_AFTER_MS: u64 = 600_000;
 
 impl Default for OrganizerConfig {
     fn default() -> Self {
@@ -231,7 +245,16 @@ impl Default for OrganizerConfig {
             sofm: SofmConfig::default(),
             kmeans: KmeansConfig::default(),
             dbscan: DbscanConfig::default(),
+            failover_after_ms: 0,
         }
+    }
+}
+
+impl OrganizerConfig {
+    /// The organizer silence that hands its role on, when failover is on.
+    pub fn failover_after(&self) -> Option<std::time::Duration> {
+        (self.failover_after_ms > 0)
+            .then(|| std::time::Duration::from_millis(self.failover_after_ms))
     }
 }
 
@@ -305,6 +328,16 @@ impl OrganizerConfig {
             self.dbscan.min_points >= 1,
             "organizer.dbscan.min_points",
             || "must be at least 1".into(),
+        )?;
+        check(
+            self.failover_after_ms <= MAX_FAILOVER_AFTER_MS,
+            "organizer.failover_after_ms",
+            || {
+                format!(
+                    "must be in 0..={MAX_FAILOVER_AFTER_MS} ms, 0 for no failover (got {})",
+                    self.failover_after_ms
+                )
+            },
         )?;
         Ok(())
     }
