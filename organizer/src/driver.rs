@@ -8,11 +8,11 @@
 //! Each episode of a run starts on a fresh machine.
 
 use crate::{OrganizerMachine, OrganizerOutput, OrganizerRejection};
-use pursuit_msgs::{topics, Hello, InquiryResponse, Message, WorldState};
+use pursuit_msgs::{topics, CoalitionAssignment, Hello, InquiryResponse, Message, WorldState};
 use std::time::{Duration, Instant};
 use world::driver::{
-    reason, AgentLink, Backoff, Driver, Ending, Endpoint, Entry, Guard, Level, Outbox, Output,
-    Sender, Timeouts,
+    reason, AgentLink, Announcement, Backoff, Driver, Ending, Endpoint, Entry, Guard, Level,
+    Outbox, Output, Peer, Sender, Timeouts,
 };
 use world::plan::RunPlan;
 use world::Scenario;
@@ -50,6 +50,7 @@ impl OrganizerConfig {
 }
 
 pub struct OrganizerDriver {
+    name: String,
     machine: OrganizerMachine,
     config: OrganizerConfig,
     link: AgentLink,
@@ -62,6 +63,33 @@ pub struct OrganizerDriver {
     round_tick: Option<u64>,
     round_opened: Instant,
     backoff: Backoff,
+    /// Organizer failover (docs/PROTOCOL.md, "Organizer failover"): `None` without it.
+    failover: Option<Failover>,
+}
+
+/// An organizer driver's part in failover.
+struct Failover {
+    /// The scenario's `organizer.failover_after_ms`.
+    after: Duration,
+    /// Whether it stands by (following the rounds, publishing nothing) rather than organizes.
+    standby: Option<Standby>,
+}
+
+/// What an organizer standing by keeps to take the role over.
+struct Standby {
+    /// The pursuer whose process it stands by in; `None` for an organizer process that joined
+    /// a run already under way (restarted): it never takes the role.
+    pursuer: Option<u32>,
+    /// The latest state of the episode seen.
+    latest: Option<WorldState>,
+    /// The latest round's assignment seen, from the organizer of the epoch followed.
+    last: Option<CoalitionAssignment>,
+    /// When the organizer was last heard (an assignment), or the standby started.
+    heard: Instant,
+    /// An announcement naming this standby's pursuer, kept until the organizer has been
+    /// silent long enough here too.
+    pending: Option<Announcement>,
+    epoch: u32,
 }
 
 impl OrganizerDriver {
@@ -76,6 +104,7 @@ impl OrganizerDriver {
         let scenario = link.scenario();
         let p = scenario.agents.pursuers as usize;
         Self {
+            name: "organizer".to_string(),
             machine: OrganizerMachine::new(&scenario),
             link,
             guard: Guard::for_agent(),
@@ -95,7 +124,150 @@ impl OrganizerDriver {
             round_tick: None,
             round_opened: now,
             backoff: Backoff::new(config.resend, config.resend_max, now),
+            failover: scenario.organizer.failover_after().map(|after| Failover {
+                after,
+                standby: None,
+            }),
             config,
+        }
+    }
+
+    /// An organizer standing by beside pursuer `pursuer` in its process (and so on its DDS
+    /// participant), for organizer failover: it says no hello and publishes nothing, follows
+    /// the states and the rounds' assignments, and takes the organizer's role when the world
+    /// names `pursuer` in a new epoch and it has itself not heard the organizer for the
+    /// scenario's `organizer.failover_after_ms`. `None` when the scenario has no failover.
+    pub fn standby(
+        plan: RunPlan,
+        config: OrganizerConfig,
+        node_name: &str,
+        pursuer: u32,
+        now: Instant,
+    ) -> Option<Self> {
+        let mut d = Self::new(plan, config, node_name, now);
+        let f = d.failover.as_mut()?;
+        f.standby = Some(Standby {
+            pursuer: Some(pursuer),
+            latest: None,
+            last: None,
+            heard: now,
+            pending: None,
+            epoch: 0,
+        });
+        d.link.stay_quiet();
+        // No matches waited for: it must not slow the start of the process it stands by in.
+        d.endpoints = vec![
+            Endpoint::read(&topics::WORLD_STATE, 0),
+            Endpoint::read(&topics::RESPONSE, 0),
+            Endpoint::read(&topics::RESULT, 0),
+            Endpoint::read(&topics::ASSIGNMENT, 0),
+            Endpoint::read(&topics::HELLO, 0),
+            Endpoint::write(&topics::OUTCOME, 0),
+            Endpoint::write(&topics::INQUIRY, 0),
+            Endpoint::write(&topics::PAYOFF_MAP, 0),
+            Endpoint::write(&topics::ASSIGNMENT, 0),
+        ];
+        d.name = format!("organizer_standby_{pursuer}");
+        Some(d)
+    }
+
+    /// Whether it stands by rather than organizes.
+    pub fn is_standby(&self) -> bool {
+        self.failover.as_ref().is_some_and(|f| f.standby.is_some())
+    }
+
+    /// A message while standing by: the states and assignments are followed, an epoch that
+    /// names this standby's pursuer is kept, the episode's end ends it.
+    fn standby_handle(&mut self, now: Instant, message: &Message, from: Sender) {
+        let Some(f) = &mut self.failover else { return };
+        let Some(sb) = &mut f.standby else { return };
+        match message {
+            Message::WorldState(s) => {
+                self.link.saw_state(now);
+                if s.finished {
+                    if self.link.is_last() {
+                        self.out.log(
+                            Level::Info,
+                            format!("episode finished at tick {} (standing by)", s.tick),
+                        );
+                        self.out.end(Ending::Finished);
+                    }
+                } else if sb.latest.as_ref().is_none_or(|l| s.tick >= l.tick) {
+                    sb.latest = Some(s.clone());
+                }
+            }
+            Message::Assignment(a) => {
+                if sb.last.as_ref().is_none_or(|l| a.round > l.round) {
+                    sb.last = Some(a.clone());
+                }
+                sb.heard = now;
+            }
+            Message::Result(_) if self.link.is_last() => {
+                self.out
+                    .log(Level::Info, "episode result received (standing by)");
+                self.out.end(Ending::Finished);
+            }
+            Message::Hello(h) if Announcement::claims_epoch(h) => {
+                if self.guard.bound(Peer::World) != Some(from.participant()) {
+                    self.out.reject(now, reason::EPOCH_NOT_WORLDS, from, || {
+                        format!(
+                            "hello of the organizer for epoch {} (`{}`) rejected: {}",
+                            h.id,
+                            h.node_name,
+                            reason::EPOCH_NOT_WORLDS
+                        )
+                    });
+                    return;
+                }
+                let Some(a) = Announcement::of(h).filter(|a| a.epoch > sb.epoch) else {
+                    return;
+                };
+                sb.epoch = a.epoch;
+                // Whoever the epoch names, its rounds are the ones to follow from now on.
+                self.guard.rebind(Peer::Organizer, a.sender());
+                if sb.pursuer == Some(a.pursuer) {
+                    sb.pending = Some(a);
+                } else {
+                    // Another's epoch: its organizer's silence counts from now.
+                    sb.heard = now;
+                }
+            }
+            _ => {}
+        }
+    }
+
+    /// Takes the organizer's role when an epoch names this standby's pursuer and the
+    /// organizer has not been heard for the failover deadline: the machine is rebuilt from
+    /// the latest assignment and state, and fed that state, which opens the next round.
+    fn take_over_if_due(&mut self, now: Instant) {
+        let Some(f) = &mut self.failover else { return };
+        let Some(sb) = &f.standby else { return };
+        let Some(a) = sb.pending else { return };
+        if now < sb.heard + f.after {
+            return;
+        }
+        let Some(sb) = f.standby.take() else { return };
+        let scenario = self.link.scenario();
+        self.machine =
+            OrganizerMachine::resume(&scenario, sb.last.as_ref(), sb.latest.as_ref(), a.epoch);
+        self.last_tick = None;
+        self.round_tick = None;
+        self.backoff.reset(now);
+        self.guard.rebind(Peer::Organizer, a.sender());
+        self.out.log(
+            Level::Warn,
+            format!(
+                "epoch {}: taking the organizer's role (pursuer_{}), after round {}",
+                a.epoch,
+                a.pursuer,
+                sb.last
+                    .as_ref()
+                    .map_or("none".to_string(), |l| l.round.to_string())
+            ),
+        );
+        self.out.stamp("epoch", u64::from(a.epoch), now);
+        if let Some(state) = sb.latest {
+            self.on_state(now, &state, Sender::default());
         }
     }
 
@@ -105,6 +277,11 @@ impl OrganizerDriver {
 
     /// Starts an episode: a fresh machine, no tick or round seen.
     fn restart(&mut self, scenario: &Scenario, now: Instant) {
+        if let Some(sb) = self.failover.as_mut().and_then(|f| f.standby.as_mut()) {
+            sb.latest = None;
+            sb.last = None;
+            sb.heard = now;
+        }
         self.machine = OrganizerMachine::new(scenario);
         self.last_tick = None;
         self.round_tick = None;
@@ -221,7 +398,7 @@ impl OrganizerDriver {
 
 impl Driver for OrganizerDriver {
     fn name(&self) -> &str {
-        "organizer"
+        &self.name
     }
 
     fn endpoints(&self) -> &[Endpoint] {
@@ -229,13 +406,50 @@ impl Driver for OrganizerDriver {
     }
 
     fn handle(&mut self, now: Instant, message: &Message, from: Sender) {
-        if self.out.is_done() || !self.guard.screen(now, message, from, &mut self.out) {
+        if self.out.is_done() {
+            return;
+        }
+        if let Message::Hello(_) = message {
+            if self.is_standby() {
+                self.standby_handle(now, message, from);
+                self.take_over_if_due(now);
+            }
+            return;
+        }
+        if !self.guard.screen(now, message, from, &mut self.out) {
             return;
         }
         match self.link.enter(message, &mut self.out) {
             Entry::Stale => return,
             Entry::Next(scenario) => self.restart(&scenario, now),
             Entry::Current => {}
+        }
+        if let (Message::WorldState(s), Some(f)) = (message, &mut self.failover) {
+            if f.standby.is_none() && self.last_tick.is_none() && s.tick > 0 && !s.finished {
+                // Its first state is of a tick after the episode's first: this organizer
+                // joined a run under way (its process was restarted), whose organizer is
+                // someone else's by now. It stands by and never takes the role.
+                self.out.log(
+                    Level::Warn,
+                    format!(
+                        "joined the run at tick {}, after its start: standing by, not organizing",
+                        s.tick
+                    ),
+                );
+                f.standby = Some(Standby {
+                    pursuer: None,
+                    latest: None,
+                    last: None,
+                    heard: now,
+                    pending: None,
+                    epoch: 0,
+                });
+            }
+        }
+        if self.is_standby() {
+            self.standby_handle(now, message, from);
+            self.take_over_if_due(now);
+            return;
         }
         match message {
             Message::WorldState(s) => self.on_state(now, s, from),
@@ -259,6 +473,10 @@ impl Driver for OrganizerDriver {
             return;
         }
         self.link.on_timeout(now, &mut self.out);
+        if self.is_standby() {
+            self.take_over_if_due(now);
+            return;
+        }
         let Some((round, missing)) = self.machine.waiting_for() else {
             return;
         };
@@ -301,6 +519,14 @@ impl Driver for OrganizerDriver {
             return None;
         }
         let mut next = self.link.poll_timeout();
+        if let Some(f) = &self.failover {
+            if let Some(sb) = &f.standby {
+                if sb.pending.is_some() {
+                    next = next.min(sb.heard + f.after);
+                }
+                return Some(next);
+            }
+        }
         if self.machine.waiting_for().is_some() {
             next = next
                 .min(self.backoff.due())

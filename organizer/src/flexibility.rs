@@ -56,6 +56,16 @@ impl RetargetFlexibility {
     pub fn total(&self) -> u32 {
         self.total
     }
+
+    /// The count of an organizer that takes over (a failover) at `total`: the previous
+    /// round's targets came from memberships only the old organizer computed, so the first
+    /// round formed after the takeover adds nothing.
+    pub fn resume(total: u32) -> Self {
+        Self {
+            total,
+            previous: None,
+        }
+    }
 }
 
 /// Reorganizations between two consecutive rounds. Each pursuer set must be sorted.
@@ -86,6 +96,15 @@ impl Flexibility {
 
     pub fn total(&self) -> u32 {
         self.total
+    }
+
+    /// The count of an organizer that takes over (a failover): `total` so far and the last
+    /// round's pursuer sets (each sorted), both read from that round's assignment.
+    pub fn resume(total: u32, previous: Vec<Vec<u32>>) -> Self {
+        Self {
+            total,
+            previous: Some(previous),
+        }
     }
 }
 

@@ -139,6 +139,64 @@ impl OrganizerMachine {
         }
     }
 
+    /// The machine of an organizer that takes the role over mid-episode (a failover's new
+    /// epoch, docs/PROTOCOL.md "Organizer failover"), rebuilt from what the pursuers and the
+    /// world hold: `last`, the latest round's assignment (its round, clock, coalitions and
+    /// both flexibility totals), and `state`, the latest world state (the captures). The
+    /// next state it is fed on which a round is due opens round `last.round + 1`, first
+    /// publishing `last`'s outcome from its coalitions; without `last` it starts at round 0.
+    /// Lost with the old organizer: the SOFM's trained lattice (drawn afresh at the next
+    /// training), its random generator (this one is the organizer's stream of `epoch`), and
+    /// the targets the retarget count compares with (the first round formed adds none).
+    pub fn resume(
+        scenario: &Scenario,
+        last: Option<&CoalitionAssignment>,
+        state: Option<&WorldState>,
+        epoch: u32,
+    ) -> Self {
+        let mut m = Self::new(scenario);
+        m.rng = agent_rng(scenario.seed, Role::Organizer, epoch);
+        if let Some(s) = state {
+            for e in &s.evaders {
+                if e.captured {
+                    if let Some(c) = m.captured.get_mut(e.id as usize) {
+                        *c = true;
+                    }
+                }
+            }
+        }
+        let Some(a) = last else {
+            return m;
+        };
+        let at_start = state.map_or(0, |s| {
+            s.evaders
+                .iter()
+                .filter(|e| e.captured && e.captured_tick <= a.tick)
+                .count()
+        });
+        let sets: Vec<Vec<u32>> = a.coalitions.iter().map(|c| c.pursuer_ids.clone()).collect();
+        m.flexibility = Flexibility::resume(a.flexibility, sets);
+        m.retargets = RetargetFlexibility::resume(a.flexibility_retargets);
+        m.last_coalitions = a.coalitions.clone();
+        let pursuers = scenario.agents.pursuers as usize;
+        m.current = Some(Round {
+            clock: RoundClock::of(a, at_start),
+            previous_outcome: None,
+            inquiry: CoalitionInquiry {
+                round: a.round,
+                tick: a.tick,
+                ..CoalitionInquiry::default()
+            },
+            responses: vec![None; pursuers],
+            missing: 0,
+            formed: Some(Formed {
+                assignment: a.clone(),
+                maps: Vec::new(),
+            }),
+        });
+        m
+    }
+
     /// Feeds the state of a tick. Returns `[Outcome, Inquiry]` when it opens a round
     /// (`[Inquiry]` for the first round), else nothing. A repeated state (same tick) returns
     /// nothing new; use [`Self::resend`] to repeat the current round's messages.

@@ -78,6 +78,12 @@ impl Agent for Pursuer {
         Endpoint::write(&topics::HELLO, 0),
     ];
 
+    const FOLLOWS_ORGANIZER: bool = true;
+
+    fn awaits_organizer(&self) -> bool {
+        self.machine.awaits_organizer()
+    }
+
     fn start(scenario: &Scenario, id: u32) -> Self {
         Self {
             machine: PursuerMachine::new(scenario, id),

@@ -296,6 +296,31 @@ impl PursuerMachine {
         Ok(self.release_move())
     }
 
+    /// Whether the move of the latest tick waits for the organizer: a round opens on it (or
+    /// none was ever assigned) and its assignment, or this pursuer's group's map, is missing.
+    /// What a failover watches (`world::driver::EpochFollower`).
+    pub fn awaits_organizer(&self) -> bool {
+        let Some(seen) = &self.latest else {
+            return false;
+        };
+        if seen.state.finished || self.chosen.is_some() {
+            return false;
+        }
+        let Some(assignment) = &self.assignment else {
+            return true;
+        };
+        let at_start = seen
+            .state
+            .evaders
+            .iter()
+            .filter(|e| e.captured && e.captured_tick <= assignment.tick)
+            .count();
+        let clock = RoundClock::of(assignment, at_start);
+        let reorganize = self.scenario.organizer.reorganize_on_capture;
+        round_due(Some(&clock), &seen.state, reorganize).is_some()
+            || (own_group(assignment, self.id).is_some() && self.map.is_none())
+    }
+
     /// (successes, tasks, abandoned): c_s, c_t, c_b of Section 3.1.
     pub fn counters(&self) -> (u32, u32, u32) {
         let c = &self.capability;
