@@ -185,6 +185,18 @@ pub fn network_of_plan<'a>(plan: &RunPlan, conditions: Conditions, start: Instan
     for (role, driver) in drivers_of_plan(plan, start) {
         net.add(role, driver);
     }
+    // Organizer failover: an organizer stands by in every pursuer's process.
+    for id in 0..plan.base().agents.pursuers {
+        let standby = OrganizerDriver::standby(
+            plan.clone(),
+            OrganizerConfig::new(Timeouts::DEFAULT),
+            &format!("/organizer_standby_{id}"),
+            id,
+            start,
+        );
+        let Some(standby) = standby else { break };
+        net.add_beside(Role::Organizer, Box::new(standby), &format!("pursuer_{id}"));
+    }
     net
 }
 

@@ -139,6 +139,8 @@ impl NetworkRun {
 struct Node {
     driver: Box<dyn Driver>,
     role: Role,
+    /// The participant its messages come from: its own index, or its host's.
+    participant: u64,
     /// Bumped on every call, so that older timer entries are known stale.
     generation: u64,
     ending: Option<Ending>,
@@ -243,11 +245,28 @@ impl<'a> Network<'a> {
         self.nodes.push(Node {
             driver,
             role,
+            participant: index as u64,
             generation: 0,
             ending: None,
             crash: None,
             crashed: false,
         });
+        self
+    }
+
+    /// Adds a node hosted in the process of the node named `host`: it is that node's DDS
+    /// participant (as the nodes of one process are over DDS), so what it publishes comes
+    /// from the same participant. Without such a node it is a participant of its own.
+    pub fn add_beside(&mut self, role: Role, driver: Box<dyn Driver>, host: &str) -> &mut Self {
+        let participant = self
+            .nodes
+            .iter()
+            .find(|n| n.driver.name() == host)
+            .map(|n| n.participant);
+        self.add(role, driver);
+        if let (Some(p), Some(n)) = (participant, self.nodes.last_mut()) {
+            n.participant = p;
+        }
         self
     }
 
@@ -452,7 +471,8 @@ impl<'a> Network<'a> {
             .intruder
             .as_mut()
             .map(|(sender, i)| (*sender, i.on_publish(role, &m)));
-        self.send(Some(from), Sender::numbered(from as u64), m);
+        let participant = self.nodes[from].participant;
+        self.send(Some(from), Sender::numbered(participant), m);
         if let Some((sender, messages)) = injected {
             for m in messages {
                 self.traffic.published += 1;
