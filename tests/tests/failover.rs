@@ -1,0 +1,162 @@
+//! Organizer failover over DDS (issue 11; docs/RELIABILITY.md, "Organizer failover"), inside
+//! a network namespace: a paced run of the small scenario with `organizer.failover_after_ms`,
+//! the organizer process killed with SIGKILL mid-episode. The world names pursuer 0 the
+//! organizer of epoch 1, the organizer standing by in pursuer 0's process takes the role, and
+//! every evader is captured. The organizer process is then started again: it joins as a
+//! standby (its hello refused as an impostor's, its first state a later tick's), publishes no
+//! round, and ends with the run. The test prints the ticks the failover cost.
+
+mod common;
+
+use common::{assert_no_orphans, start_nodes, Episode, Fleet};
+use std::time::{Duration, Instant};
+use system_tests::{netns_exists, read_json, repo_root, ros_tests_enabled};
+use world::Case;
+
+/// The failover deadline of the test's scenario, and the world's per-tick deadline.
+const FAILOVER_MS: u64 = 600;
+const DEADLINE_MS: u64 = 2000;
+const TICK_MS: u64 = 250;
+/// The tick the kill follows.
+const KILL_AFTER_TICK: u64 = 6;
+
+fn no_ros_args(_: &str) -> Vec<String> {
+    Vec::new()
+}
+
+/// The tick of a world log line `tick N: ...`.
+fn tick_of(line: &str) -> Option<u64> {
+    let rest = line.split("tick ").nth(1)?;
+    rest.split(':').next()?.trim().parse().ok()
+}
+
+#[test]
+fn a_killed_organizer_is_replaced_and_a_restarted_one_stands_by() {
+    if !ros_tests_enabled("failover::a_killed_organizer_is_replaced") {
+        return;
+    }
+    let mut f = Fleet::new("failover");
+    let text = std::fs::read_to_string(repo_root().join("scenarios/small.toml"))
+        .expect("read scenarios/small.toml");
+    let text = text.replace(
+        "[organizer]\n",
+        &format!("[organizer]\nfailover_after_ms = {FAILOVER_MS}\n"),
+    );
+    assert!(text.contains("failover_after_ms"));
+    let scenario = f.path("small_failover.toml");
+    std::fs::write(&scenario, text).expect("write the scenario");
+    let episode = Episode::new(&scenario, Case::SofmAgrmf, 3);
+    let result_file = f.path("result.json");
+    let deadline = DEADLINE_MS.to_string();
+    let tick = TICK_MS.to_string();
+    start_nodes(
+        &mut f,
+        &episode,
+        &["--deadline-ms", &deadline, "--join-timeout-s", "60"],
+        &[
+            "--result".to_string(),
+            result_file.display().to_string(),
+            "--tick-period-ms".to_string(),
+            tick,
+            "--progress-every".to_string(),
+            "1".to_string(),
+        ],
+        &[],
+        &no_ros_args,
+    );
+    // Mid-episode: the world has logged tick KILL_AFTER_TICK.
+    let started = Instant::now();
+    loop {
+        let reached = f
+            .log("world")
+            .lines()
+            .filter_map(tick_of)
+            .any(|t| t >= KILL_AFTER_TICK);
+        if reached {
+            break;
+        }
+        assert!(f.status("world").is_none(), "world ended\n{}", f.context());
+        assert!(
+            started.elapsed() < Duration::from_secs(120),
+            "no tick {KILL_AFTER_TICK}\n{}",
+            f.context()
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    f.kill9("organizer");
+    let killed = f.wait("organizer", Duration::from_secs(10));
+    assert_eq!(killed.code(), None, "organizer was not killed: {killed}");
+    // Started again, as a supervisor would: it must stand by, not fight.
+    f.node(
+        "organizer_again",
+        "organizer",
+        &episode.args(&["--deadline-ms", &deadline]),
+    );
+
+    let world = f.wait("world", Duration::from_secs(240));
+    assert!(world.success(), "world: {world}\n{}", f.context());
+    for (name, status) in f.wait_all(Duration::from_secs(90)) {
+        if name == "organizer" {
+            continue;
+        }
+        assert!(status.success(), "{name} exited {status}\n{}", f.context());
+    }
+    assert_no_orphans(&f);
+    let result = read_json(&result_file);
+    assert_eq!(result["captured_all"], true, "{result}\n{}", f.context());
+
+    let world_log = f.log("world");
+    let epoch = world_log
+        .lines()
+        .find(|l| l.contains("epoch 1: pursuer_0 takes its role"))
+        .unwrap_or_else(|| panic!("no epoch 1 in the world's log\n{}", f.context()));
+    let epoch_tick = tick_of(epoch).expect("the epoch line names its tick");
+    assert!(
+        !world_log.contains("epoch 2"),
+        "a second failover\n{world_log}"
+    );
+    assert!(
+        f.log("pursuer_0")
+            .contains("epoch 1: taking the organizer's role"),
+        "{}",
+        f.context()
+    );
+    for i in 0..episode.pursuers() {
+        let log = f.log(&format!("pursuer_{i}"));
+        assert!(
+            log.contains("epoch 1: the organizer's role is pursuer_0's now"),
+            "pursuer_{i}:\n{log}"
+        );
+    }
+    let again = f.log("organizer_again");
+    assert!(
+        again.contains("standing by, not organizing"),
+        "the restarted organizer did not stand by:\n{again}"
+    );
+    assert!(
+        world_log.contains("hello for organizer (`/organizer`) rejected"),
+        "the restarted organizer's hello was not refused:\n{world_log}"
+    );
+    // Ticks lost: deadline ticks on which no pursuer moved.
+    let still: Vec<u64> = world_log
+        .lines()
+        .filter(|l| l.contains("no move after"))
+        .filter(|l| (0..episode.pursuers()).all(|i| l.contains(&format!("pursuer_{i}"))))
+        .filter_map(tick_of)
+        .collect();
+    let (baseline, _) = episode.in_process();
+    let iterations = result["iterations"].as_u64().unwrap_or(0);
+    println!(
+        "failover over DDS ({TICK_MS} ms ticks, failover after {FAILOVER_MS} ms, deadline \
+         {DEADLINE_MS} ms): organizer killed after tick {KILL_AFTER_TICK}, epoch 1 at tick \
+         {epoch_tick}; {} ticks with every pursuer standing still {still:?}; {iterations} \
+         iterations against {} in process without the crash ({:+}); missed moves {}",
+        still.len(),
+        baseline.result.iterations,
+        iterations as i64 - baseline.result.iterations as i64,
+        result["missed_moves"]
+    );
+    let ns = f.ns.name().to_string();
+    drop(f);
+    assert!(!netns_exists(&ns), "namespace {ns} was not removed");
+}
