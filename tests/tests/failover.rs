@@ -3,7 +3,7 @@
 //! the organizer process killed with SIGKILL mid-episode. The world names pursuer 0 the
 //! organizer of epoch 1, the organizer standing by in pursuer 0's process takes the role, and
 //! every evader is captured. The organizer process is then started again: it joins as a
-//! standby (its hello refused as an impostor's, its first state a later tick's), publishes no
+//! standby (its first state is a later tick's; a hello it says is refused as an impostor's), publishes no
 //! round, and ends with the run. The test prints the ticks the failover cost.
 
 mod common;
@@ -11,6 +11,7 @@ mod common;
 use common::{assert_no_orphans, start_nodes, Episode, Fleet};
 use std::time::{Duration, Instant};
 use system_tests::{netns_exists, read_json, repo_root, ros_tests_enabled};
+use world::driver::reason;
 use world::Case;
 
 /// The failover deadline of the test's scenario, and the world's per-tick deadline.
@@ -22,6 +23,12 @@ const KILL_AFTER_TICK: u64 = 6;
 
 fn no_ros_args(_: &str) -> Vec<String> {
     Vec::new()
+}
+
+/// The wall time of a log line `[LEVEL] [secs.nanos] [node]: ...`, in seconds.
+fn time_of(line: &str) -> Option<f64> {
+    let rest = line.split("] [").nth(1)?;
+    rest.split(']').next()?.parse().ok()
 }
 
 /// The tick of a world log line `tick N: ...`.
@@ -75,7 +82,9 @@ fn a_killed_organizer_is_replaced_and_a_restarted_one_stands_by() {
         if reached {
             break;
         }
-        assert!(f.status("world").is_none(), "world ended\n{}", f.context());
+        if let Some(status) = f.status("world") {
+            panic!("world ended ({status})\n{}", f.context());
+        }
         assert!(
             started.elapsed() < Duration::from_secs(120),
             "no tick {KILL_AFTER_TICK}\n{}",
@@ -133,10 +142,21 @@ fn a_killed_organizer_is_replaced_and_a_restarted_one_stands_by() {
         again.contains("standing by, not organizing"),
         "the restarted organizer did not stand by:\n{again}"
     );
-    assert!(
-        world_log.contains("hello for organizer (`/organizer`) rejected"),
-        "the restarted organizer's hello was not refused:\n{world_log}"
-    );
+    // It may have said no hello at all (a state can reach it before its links are up); one
+    // it said is an impostor's, and it published no round: no pursuer refused one.
+    for l in world_log
+        .lines()
+        .filter(|l| l.contains("hello for organizer"))
+    {
+        assert!(l.contains(reason::IMPOSTOR), "{l}");
+    }
+    for i in 0..episode.pursuers() {
+        let log = f.log(&format!("pursuer_{i}"));
+        assert!(
+            !log.contains("for organizer rejected"),
+            "pursuer_{i} was sent a round by an organizer it does not believe:\n{log}"
+        );
+    }
     // Ticks lost: deadline ticks on which no pursuer moved.
     let still: Vec<u64> = world_log
         .lines()
@@ -144,6 +164,32 @@ fn a_killed_organizer_is_replaced_and_a_restarted_one_stands_by() {
         .filter(|l| (0..episode.pursuers()).all(|i| l.contains(&format!("pursuer_{i}"))))
         .filter_map(tick_of)
         .collect();
+    // Wall time of each tick: from the progress line of its opening to the next one (the
+    // world logs `tick N: ...` with every tick at --progress-every 1).
+    let opened: Vec<(u64, f64)> = world_log
+        .lines()
+        .filter(|l| l.contains("evaders captured, flexibility"))
+        .filter_map(|l| Some((tick_of(l)?, time_of(l)?)))
+        .collect();
+    let lengths: Vec<(u64, f64)> = opened
+        .windows(2)
+        .map(|w| (w[0].0, (w[1].1 - w[0].1) * 1e3))
+        .collect();
+    let failover_tick_ms = lengths
+        .iter()
+        .find(|(t, _)| *t == epoch_tick)
+        .map_or(f64::NAN, |(_, ms)| *ms);
+    let mut others: Vec<f64> = lengths
+        .iter()
+        .filter(|(t, _)| *t != epoch_tick)
+        .map(|(_, ms)| *ms)
+        .collect();
+    others.sort_by(f64::total_cmp);
+    let median = others.get(others.len() / 2).copied().unwrap_or(f64::NAN);
+    println!(
+        "the failover's tick {epoch_tick} took {failover_tick_ms:.0} ms of wall time, the \
+         median tick {median:.0} ms (paced at {TICK_MS} ms)"
+    );
     let (baseline, _) = episode.in_process();
     let iterations = result["iterations"].as_u64().unwrap_or(0);
     println!(
