@@ -150,12 +150,27 @@ fn a_killed_organizer_is_replaced_and_a_restarted_one_stands_by() {
     {
         assert!(l.contains(reason::IMPOSTOR), "{l}");
     }
+    // (The new organizer's first messages may reach a pursuer whose own wait is not over
+    // yet: refused, then repaired by re-sending. Those come from pursuer 0's participant.)
     for i in 0..episode.pursuers() {
         let log = f.log(&format!("pursuer_{i}"));
-        assert!(
-            !log.contains("for organizer rejected"),
-            "pursuer_{i} was sent a round by an organizer it does not believe:\n{log}"
-        );
+        let successor = log
+            .lines()
+            .find_map(|l| l.split("pursuer_0's now (participant ").nth(1))
+            .and_then(|rest| rest.get(..24))
+            .unwrap_or_else(|| panic!("pursuer_{i} names no participant:\n{log}"))
+            .to_string();
+        let refused = format!("for organizer rejected: {}", reason::NOT_BOUND);
+        let own = format!("]: pursuer_{i}: ");
+        for l in log
+            .lines()
+            .filter(|l| l.contains(&own) && l.contains(&refused))
+        {
+            assert!(
+                l.contains(&format!("(publisher {successor}")),
+                "pursuer_{i} was sent a round by an organizer that is not pursuer 0's: {l}"
+            );
+        }
     }
     // Ticks lost: deadline ticks on which no pursuer moved.
     let still: Vec<u64> = world_log

@@ -253,8 +253,10 @@ impl<A: Agent> AgentDriver<A> {
             self.out.log(
                 Level::Info,
                 format!(
-                    "epoch {}: the organizer's role is pursuer_{}'s now",
-                    a.epoch, a.pursuer
+                    "epoch {}: the organizer's role is pursuer_{}'s now (participant {})",
+                    a.epoch,
+                    a.pursuer,
+                    a.sender().to_string().get(..24).unwrap_or_default()
                 ),
             );
         }
