@@ -18,6 +18,7 @@ mod agent;
 mod backoff;
 pub mod checkpoint;
 mod episodes;
+mod failover;
 mod trust;
 mod watch;
 mod world;
@@ -25,6 +26,7 @@ mod world;
 pub use agent::{Agent, AgentDriver, AgentLink, Entry, HELLO_PERIOD};
 pub use backoff::Backoff;
 pub use episodes::{Admit, Episodes};
+pub use failover::{Announcement, EpochFollower};
 pub use trust::{
     describe, describe_malformed, reason, Guard, Participant, Peer, Rejections,
     REJECTION_LOG_PERIOD, WORLD_SILENCE_BEFORE_RESUME,
