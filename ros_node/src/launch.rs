@@ -119,7 +119,7 @@ impl Launch {
     pub fn start_node(&self, params: &ParamTable) -> Result<RosNode, Exit> {
         self.report_unused(params);
         let context = self.participant()?;
-        let mut node = self.start_on(&context, &self.node_args, params)?;
+        let mut node = self.start_on(&context, &self.node_args, params, true)?;
         self.rosout.attach(node.rosout_writer(), node.logger_name());
         self.follow_clock(&mut node)?;
         self.startup.up();
@@ -143,6 +143,7 @@ impl Launch {
         }
         self.startup
             .allow(PER_NODE * nodes.len().saturating_sub(1) as u32);
+        open_files_for(nodes.len());
         let context = self.participant()?;
         let mut out = Vec::with_capacity(nodes.len());
         for (i, (name, params)) in nodes.iter().enumerate() {
@@ -150,7 +151,8 @@ impl Launch {
                 tokio::time::sleep(NODE_PACING).await;
             }
             let args = self.ros.for_node(name);
-            out.push(self.start_on(&context, &args, params)?);
+            // One spinner per participant (see `start_on`).
+            out.push(self.start_on(&context, &args, params, i == 0)?);
         }
         if let Some(first) = out.first_mut() {
             self.rosout
@@ -162,11 +164,23 @@ impl Launch {
         Ok(out)
     }
 
+    /// Creates a node on `context` and starts its services; `spinner` starts ros2-client's
+    /// spinner too. A process runs one spinner on its participant, on its first node: each
+    /// spinner makes a `ros_discovery_info` reader and a `/clock` reader of its own, and with
+    /// hundreds of nodes on one participant those readers were what the process spent its
+    /// time on (every `ros_discovery_info` sample, local or remote, and every heartbeat of
+    /// its writers handled once per node; docs/BENCHMARKS.md, "Scale"). Nothing this crate
+    /// uses needs the spinner on the other nodes: their parameter services are this crate's
+    /// own task (`RosNode::spawn_services`), the sim time comes from [`Self::follow_clock`],
+    /// and their DDS match counts are not read (the pump waits for no links in a process of
+    /// several nodes). The ROS graph still lists every node: the participant's
+    /// `ros_discovery_info` names them all, spinner or not.
     fn start_on(
         &self,
         context: &ros2_client::Context,
         args: &NodeArgs,
         params: &ParamTable,
+        spinner: bool,
     ) -> Result<RosNode, Exit> {
         let mut node = RosNode::create_on(
             context,
@@ -178,8 +192,11 @@ impl Launch {
             },
         )
         .map_err(node_exit)?;
-        node.spawn_spinner()
-            .map_err(|e| Exit::failure(e.to_string()))?;
+        if spinner {
+            node.spawn_spinner()
+                .map_err(|e| Exit::failure(e.to_string()))?;
+        }
+        node.spawn_services();
         tracing::info!(
             "node {} up: ROS domain {}, {}",
             node.fully_qualified_name(),
@@ -211,6 +228,47 @@ impl Launch {
                 _ => {}
             }
         }
+    }
+}
+
+/// Open files a process needs per node it hosts. RustDDS gives every reader two socket pairs
+/// (its data notification and its status channel) and every writer one: a pursuer node's 25
+/// endpoints (its 14 service endpoints, /rosout, /parameter_events and the protocol's 9) hold
+/// about 80 descriptors. The large scenario's 330 pursuers in one process ran out of 20 000
+/// ("Too many open files" creating a reader).
+const FILES_PER_NODE: u64 = 128;
+
+/// Raises the process's limit of open files to what `nodes` nodes need (the soft limit up to
+/// the hard one, and the hard one too where the process may: root, up to the kernel's
+/// `fs.nr_open`). Warns, once, when the limit stays below the need; the node whose reader
+/// then cannot be made fails with RustDDS's "Too many open files".
+fn open_files_for(nodes: usize) {
+    let need = 1024 + FILES_PER_NODE * nodes as u64;
+    let mut limit = libc::rlimit {
+        rlim_cur: 0,
+        rlim_max: 0,
+    };
+    // SAFETY: getrlimit and setrlimit read and write only the struct passed.
+    if unsafe { libc::getrlimit(libc::RLIMIT_NOFILE, &mut limit) } != 0 || limit.rlim_cur >= need {
+        return;
+    }
+    let raised = libc::rlimit {
+        rlim_cur: need,
+        rlim_max: limit.rlim_max.max(need),
+    };
+    if unsafe { libc::setrlimit(libc::RLIMIT_NOFILE, &raised) } == 0 {
+        return;
+    }
+    let soft = libc::rlimit {
+        rlim_cur: limit.rlim_max.min(need),
+        rlim_max: limit.rlim_max,
+    };
+    if unsafe { libc::setrlimit(libc::RLIMIT_NOFILE, &soft) } != 0 || soft.rlim_cur < need {
+        tracing::warn!(
+            "{nodes} nodes need about {need} open files; the limit is {} (ulimit -n): raise \
+             it or host fewer nodes per process",
+            soft.rlim_cur.max(limit.rlim_cur)
+        );
     }
 }
 

@@ -286,8 +286,8 @@ impl RosNode {
             .map_err(|e| NodeError::Dds(format!("cannot subscribe to {fqn}: {e}")))
     }
 
-    /// Runs the node's background work (graph bookkeeping, parameter services) on the current
-    /// tokio runtime until [`Self::shutdown`].
+    /// Runs ros2-client's background work for the node (graph bookkeeping: its match counts,
+    /// `wait_for_*`) on the current tokio runtime until [`Self::shutdown`].
     pub fn spawn_spinner(&mut self) -> Result<(), NodeError> {
         let spinner = self
             .node
@@ -298,10 +298,15 @@ impl RosNode {
                 tracing::warn!("node spinner stopped: {e}");
             }
         }));
+        Ok(())
+    }
+
+    /// Answers the node's parameter services and `~/get_type_description` on the current
+    /// tokio runtime until [`Self::shutdown`] (once; a second call does nothing).
+    pub fn spawn_services(&mut self) {
         if let Some(services) = self.services.take() {
             self.services_task = Some(tokio::spawn(services.serve()));
         }
-        Ok(())
     }
 
     /// Leaves the ROS graph in order: the node, then the spinner (it holds the participant

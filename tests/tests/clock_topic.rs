@@ -1,10 +1,11 @@
 //! What ROS 2 sees of `/clock` on the nodes, through rclpy's graph API (`ros2 topic info -v
 //! /clock`): ros2-client 0.12.1's spinner gives every node a `/clock` subscription typed
 //! `builtin_interfaces/msg/Time`, created on the context rather than the node, so no node
-//! claims it (docs/UPSTREAM.md). The nodes cannot avoid it (it is made inside
-//! `Spinner::spin`, which the nodes need for their parameter services and DDS match counts),
-//! so this test pins it: one such subscription per node, hosted alone or composed, none
-//! under a node's name, and no `/clock` publisher. When ros2-client is fixed, this test fails
+//! claims it (docs/UPSTREAM.md). A process cannot avoid it (it is made inside
+//! `Spinner::spin`, which a node alone on its participant needs for its DDS match counts);
+//! a process of several nodes runs one spinner, on its first node (`ros_node::launch`), so
+//! this test pins it: one such subscription per participant, whether it hosts one node or
+//! three, none under a node's name, and no `/clock` publisher. When ros2-client is fixed, this test fails
 //! and says what it sees: then expect `rosgraph_msgs/msg/Clock` under each node's name and
 //! update docs/UPSTREAM.md.
 
@@ -15,8 +16,8 @@ use std::time::Duration;
 use system_tests::{repo_root, ros_tests_enabled};
 
 #[test]
-fn every_node_carries_ros2_clients_stray_clock_subscription() {
-    if !ros_tests_enabled("every_node_carries_ros2_clients_stray_clock_subscription") {
+fn every_participant_carries_ros2_clients_stray_clock_subscription() {
+    if !ros_tests_enabled("every_participant_carries_ros2_clients_stray_clock_subscription") {
         return;
     }
     let mut f = Fleet::new("clock-topic");
@@ -34,7 +35,8 @@ fn every_node_carries_ros2_clients_stray_clock_subscription() {
     // One node alone on its participant, and three composed on another.
     f.node("organizer", "organizer", &wait(&[]));
     f.node("pursuers", "pursuer", &wait(&["--ids", "0-2"]));
-    let nodes = 4;
+    // One spinner on each participant.
+    let nodes = 2;
     f.python(
         "clock",
         "topic_info.py",
@@ -55,7 +57,7 @@ fn every_node_carries_ros2_clients_stray_clock_subscription() {
         f.context()
     );
     let subs = report["subscriptions"].as_array().expect("subscriptions");
-    assert_eq!(subs.len(), nodes, "one per node: {report:#}");
+    assert_eq!(subs.len(), nodes, "one per participant: {report:#}");
     for s in subs {
         assert_eq!(
             s["type"], "builtin_interfaces/msg/Time",
