@@ -26,6 +26,11 @@
 #   --layout L           process (default: one process per node), composed (one process for
 #                        all pursuers and one for all evaders, a node each on one DDS
 #                        participant) or all-in-one (the world's process hosts every node)
+#   --per-process N      with --layout composed: at most N nodes per agent process, so the
+#                        pursuers (and the evaders) are split over several processes of N
+#                        nodes each (default: all of a role in one). A process needs about 90
+#                        open files per pursuer node: the large scenario's 330 do not fit one
+#                        process under a limit of 20 000 (docs/BENCHMARKS.md, "Scale")
 #   --log-dir DIR        one log file per process (default: a new directory under /tmp)
 #   --record DIR         record every topic and /rosout (with --viz the visualizer's topics
 #                        too) into the rosbag2 bag DIR (a new directory): the recorder starts
@@ -64,10 +69,10 @@ die() {
 }
 
 SCENARIO="" CASE="" SEED="" EPISODES="" CASES="" TICK_PERIOD="" LINGER=2 RESULT="" TRACE="" DEADLINE="" JOIN="" LOG_DIR="" NETNS=0 PROFILE=release
-LAYOUT=process VIZ=0 VIZ_LINGER="" RECORD="" HOSTS=1 LINK_LOSS="" ROS_TAIL=()
+LAYOUT=process VIZ=0 VIZ_LINGER="" RECORD="" HOSTS=1 LINK_LOSS="" ROS_TAIL=() PER_PROCESS=
 while (($#)); do
   case "$1" in
-  --scenario | --case | --seed | --episodes | --cases | --tick-period-ms | --linger-s | --result | --trace | --deadline-ms | --join-timeout-s | --log-dir | --layout | --viz-linger | --record | --hosts | --link-loss)
+  --scenario | --case | --seed | --episodes | --cases | --tick-period-ms | --linger-s | --result | --trace | --deadline-ms | --join-timeout-s | --log-dir | --layout | --viz-linger | --record | --hosts | --link-loss | --per-process)
     (($# >= 2)) || die "$1 needs a value"
     case "$1" in
     --scenario) SCENARIO="$2" ;;
@@ -87,6 +92,7 @@ while (($#)); do
     --record) RECORD="$2" ;;
     --hosts) HOSTS="$2" && NETNS=1 ;;
     --link-loss) LINK_LOSS="$2" ;;
+    --per-process) PER_PROCESS="$2" ;;
     esac
     shift 2
     ;;
@@ -104,6 +110,8 @@ done
 [[ -z "$TICK_PERIOD" || "$TICK_PERIOD" =~ ^[0-9]+$ ]] || die "--tick-period-ms must be a non-negative integer"
 [[ "$LINGER" =~ ^[0-9]+(\.[0-9]+)?$ ]] || die "--linger-s must be a non-negative number"
 [[ "$LAYOUT" =~ ^(process|composed|all-in-one)$ ]] || die "--layout must be process, composed or all-in-one"
+[[ -z "$PER_PROCESS" || "$PER_PROCESS" =~ ^[1-9][0-9]*$ ]] || die "--per-process must be a positive integer"
+[[ -z "$PER_PROCESS" || "$LAYOUT" == composed ]] || die "--per-process needs --layout composed"
 [[ "$HOSTS" =~ ^[1-3]$ ]] || die "--hosts must be 1, 2 or 3"
 [[ "$HOSTS" == 1 || "$LAYOUT" != all-in-one ]] || die "--layout all-in-one is one process: it cannot span --hosts $HOSTS"
 if [[ -n "$LINK_LOSS" ]]; then
@@ -166,6 +174,7 @@ fi
 [[ -n "$RESULT" ]] || RESULT="$LOG_DIR/result.json"
 WORLD_ARGS=(--result "$RESULT" --layout "$LAYOUT" --linger-s "$LINGER")
 [[ -n "$TICK_PERIOD" ]] && WORLD_ARGS+=(--tick-period-ms "$TICK_PERIOD")
+[[ -n "$PER_PROCESS" ]] && WORLD_ARGS+=(--per-process "$PER_PROCESS")
 [[ -n "$TRACE" ]] && WORLD_ARGS+=(--trace "$TRACE")
 if [[ -n "$RECORD" ]]; then
   # The world holds the episode (its nodes and endpoints up, nothing sent) until the recorder
@@ -255,6 +264,23 @@ start() { # start H NAME CMD...: runs CMD on host H in the background, its outpu
   CHILDREN+=("$!")
 }
 
+# start_composed H ROLE COUNT: ROLE's COUNT nodes on host H, in one process (log ROLEs.log)
+# or, with --per-process N, in processes of N nodes (ROLEs_0.log, ROLEs_1.log, ...).
+start_composed() {
+  local host="$1" role="$2" count="$3" per first last part=0
+  ((count > 0)) || return 0
+  per="${PER_PROCESS:-$count}"
+  if ((per >= count)); then
+    start "$host" "${role}s" "$BIN_DIR/$role" --ids "0-$((count - 1))" "${COMMON[@]}"
+    return 0
+  fi
+  for ((first = 0; first < count; first += per)); do
+    last=$((first + per - 1 < count - 1 ? first + per - 1 : count - 1))
+    start "$host" "${role}s_$part" "$BIN_DIR/$role" --ids "$first-$last" "${COMMON[@]}"
+    part=$((part + 1))
+  done
+}
+
 printf 'run_scenario.sh: %s pursuers, %s evaders; logs in %s\n' "$PURSUERS" "$EVADERS" "$LOG_DIR" >&2
 RECORDER_PID=""
 if [[ -n "$RECORD" ]]; then
@@ -291,8 +317,8 @@ process)
   ;;
 composed)
   start 0 organizer "$BIN_DIR/organizer" "${COMMON[@]}"
-  ((PURSUERS > 0)) && start 1 pursuers "$BIN_DIR/pursuer" --ids "0-$((PURSUERS - 1))" "${COMMON[@]}"
-  ((EVADERS > 0)) && start 2 evaders "$BIN_DIR/evader" --ids "0-$((EVADERS - 1))" "${COMMON[@]}"
+  start_composed 1 pursuer "$PURSUERS"
+  start_composed 2 evader "$EVADERS"
   ;;
 all-in-one) ;; # the world's process hosts them all
 esac

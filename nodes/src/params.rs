@@ -152,6 +152,11 @@ pub const WORLD: &[(&str, &str)] = &[
         "How the run's nodes are spread over processes: process, composed or all-in-one.",
     ),
     (
+        "per_process",
+        "With layout composed: at most this many agent nodes per process (0: all of a role \
+         in one); counts the processes in the result's timing.",
+    ),
+    (
         "tick_period_ms",
         "Wall time per tick in ms for a paced run (0: as fast as the lockstep allows); the \
          sim time on /clock advances by it each tick.",

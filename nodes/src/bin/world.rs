@@ -54,6 +54,11 @@ struct Args {
     /// node on one participant). Recorded in the result's `timing`. Parameter `layout`.
     #[arg(long, value_name = "LAYOUT")]
     layout: Option<String>,
+    /// With `--layout composed`: at most N agent nodes per process (run_scenario.sh
+    /// --per-process), for the count of processes in the result's `timing`; 0: all of a
+    /// role in one [default: 0]. Parameter `per_process`.
+    #[arg(long, value_name = "N")]
+    per_process: Option<u64>,
     /// Wall time per tick in ms, so a person can watch the run; 0: as fast as the lockstep
     /// allows [default: the scenario's `world.tick_period_ms`, 0]. The sim time on /clock
     /// advances by it each tick (by 100 ms when unpaced). Parameter `tick_period_ms`.
@@ -112,11 +117,16 @@ impl Layout {
         }
     }
 
-    /// Node processes in the run: the world, the organizer, the pursuers and the evaders.
-    fn processes(self, s: &Scenario) -> u32 {
+    /// Node processes in the run: the world, the organizer, the pursuers and the evaders
+    /// (composed: in processes of at most `per_process` nodes, 0 for all in one).
+    fn processes(self, s: &Scenario, per_process: u64) -> u32 {
+        let parts = |n: u32| match per_process {
+            0 => 1,
+            per => u64::from(n).div_ceil(per).max(1) as u32,
+        };
         match self {
             Layout::Process => 2 + s.agents.pursuers + s.agents.evaders,
-            Layout::Composed => 4,
+            Layout::Composed => 2 + parts(s.agents.pursuers) + parts(s.agents.evaders),
             Layout::AllInOne => 1,
         }
     }
@@ -135,6 +145,7 @@ struct Settings {
     resend_max: Duration,
     progress_every: u64,
     layout: Layout,
+    per_process: u64,
     tick_period: Option<Duration>,
     linger: Duration,
     run_id: u32,
@@ -190,7 +201,7 @@ fn run() -> Result<(), Exit> {
         resend_max: settings.resend_max,
         progress_every: settings.progress_every,
         layout: settings.layout.name().to_string(),
-        processes: settings.layout.processes(&scenario),
+        processes: settings.layout.processes(&scenario, settings.per_process),
         tick_period: settings.tick_period,
         run_id: settings.run_id,
         stamps: pump::stamp_clock(launch.use_sim_time),
@@ -353,6 +364,7 @@ fn settings(args: &Args, launch: &Launch) -> Result<Settings, Exit> {
                 .map_err(usage)?
                 .unwrap_or_else(|| "process".to_string()),
         })?,
+        per_process: num(args.per_process, "per_process", 0)?,
         tick_period: tick_period.map(Duration::from_millis),
         linger: Duration::from_secs_f64(linger),
         run_id,
@@ -422,6 +434,7 @@ fn params(s: &Settings, scenario: &Scenario) -> ParamTable {
         .int("resend_max_ms", s.resend_max.as_millis() as i64)
         .unsigned("progress_every", s.progress_every)
         .string("layout", s.layout.name())
+        .unsigned("per_process", s.per_process)
         .unsigned(
             "tick_period_ms",
             s.tick_period
