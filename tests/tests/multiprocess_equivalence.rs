@@ -22,6 +22,11 @@ enum Network {
     /// evaders; run_scenario.sh --hosts 3), each link dropping every arriving datagram with
     /// this probability.
     Hosts(f64),
+    /// A private namespace as it is, for hundreds of nodes: the agents in processes of at
+    /// most this many nodes (run_scenario.sh --per-process), ten minutes to join and a 30 s
+    /// deadline (a loaded machine's rounds of 330 pursuers miss the default 2 s one, and a
+    /// round formed without a response is another episode).
+    Large(&'static str),
 }
 
 fn compare(scenario_file: &str, case: Case, seed: u64, limit: Duration) {
@@ -77,6 +82,11 @@ fn compare_on(
             assert!(dropped > 0, "the drop rule dropped nothing");
             eprintln!("{dropped} datagrams dropped at {p}");
             ran
+        }
+        Network::Large(per_process) => {
+            args.extend(["--per-process", per_process]);
+            args.extend(["--join-timeout-s", "600", "--deadline-ms", "30000"]);
+            run_scenario(&args, limit)
         }
         Network::Hosts(p) => {
             let p = p.to_string();
@@ -248,6 +258,25 @@ fn paper_scenario_composed_layout_matches_in_process() {
         1,
         Duration::from_secs(600),
         Network::Clean,
+        "composed",
+    );
+}
+
+/// The large scenario (1000 × 1000, 330 pursuers, 90 evaders) composed: the pursuer nodes in
+/// two processes of 165 (one participant each; 330 in one exceed the open-file limit), the 90
+/// evader nodes in a third, to the end with the in-process trajectory.
+/// Ignored: the episode alone is 354 ticks of 420 agents over DDS, which on the 2 cores of CI
+/// takes far longer than its budget; docs/BENCHMARKS.md ("Scale") has the command and the
+/// figures.
+#[test]
+#[ignore = "minutes of 420 nodes over DDS: run by hand, docs/BENCHMARKS.md \"Scale\""]
+fn large_scenario_composed_matches_in_process() {
+    compare_on(
+        "scenarios/large.toml",
+        Case::Agrmf,
+        1,
+        Duration::from_secs(1800),
+        Network::Large("165"),
         "composed",
     );
 }
