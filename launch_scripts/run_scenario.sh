@@ -28,7 +28,7 @@
 #                        participant) or all-in-one (the world's process hosts every node)
 #   --per-process N      with --layout composed: at most N nodes per agent process, so the
 #                        pursuers (and the evaders) are split over several processes of N
-#                        nodes each (default: all of a role in one). A process needs about 90
+#                        nodes each (default: all of a role in one). A process needs about 76
 #                        open files per pursuer node: the large scenario's 330 do not fit one
 #                        process under a limit of 20 000 (docs/BENCHMARKS.md, "Scale")
 #   --log-dir DIR        one log file per process (default: a new directory under /tmp)

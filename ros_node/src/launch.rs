@@ -234,9 +234,9 @@ impl Launch {
 /// Open files a process needs per node it hosts. RustDDS gives every reader two socket pairs
 /// (its data notification and its status channel) and every writer one: a pursuer node's 25
 /// endpoints (its 14 service endpoints, /rosout, /parameter_events and the protocol's 9) hold
-/// about 80 descriptors. The large scenario's 330 pursuers in one process ran out of 20 000
+/// about 76 descriptors (12 603 measured for a process of 165). The large scenario's 330 pursuers in one process ran out of 20 000
 /// ("Too many open files" creating a reader).
-const FILES_PER_NODE: u64 = 128;
+const FILES_PER_NODE: u64 = 80;
 
 /// Raises the process's limit of open files to what `nodes` nodes need (the soft limit up to
 /// the hard one, and the hard one too where the process may: root, up to the kernel's

@@ -23,9 +23,10 @@ enum Network {
     /// this probability.
     Hosts(f64),
     /// A private namespace as it is, for hundreds of nodes: the agents in processes of at
-    /// most this many nodes (run_scenario.sh --per-process), ten minutes to join and a 30 s
-    /// deadline (a loaded machine's rounds of 330 pursuers miss the default 2 s one, and a
-    /// round formed without a response is another episode).
+    /// most this many nodes (run_scenario.sh --per-process), ten minutes to join and a 120 s
+    /// deadline (a loaded machine's rounds of 330 pursuers miss the default 2 s one, and at a
+    /// load average of 30 twice missed 30 s; a tick or round gone without a response is
+    /// another episode).
     Large(&'static str),
 }
 
@@ -85,7 +86,7 @@ fn compare_on(
         }
         Network::Large(per_process) => {
             args.extend(["--per-process", per_process]);
-            args.extend(["--join-timeout-s", "600", "--deadline-ms", "30000"]);
+            args.extend(["--join-timeout-s", "600", "--deadline-ms", "120000"]);
             run_scenario(&args, limit)
         }
         Network::Hosts(p) => {
