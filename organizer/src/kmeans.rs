@@ -45,9 +45,11 @@ pub fn kmeans<R: Rng + ?Sized>(cfg: &KmeansConfig, points: Points, rng: &mut R) 
         return (0..n).collect();
     }
     let mut best: Option<(f64, Vec<usize>)> = None;
+    // The silhouette of every k reads the same pairwise distances: computed once.
+    let distances = pairwise_distances(points);
     for k in 2..=(n - 1).min(MAX_AUTO_K) {
         let fit = best_fit(points, k, cfg, rng);
-        let score = silhouette(points, &fit.labels);
+        let score = silhouette_of(&distances, &fit.labels);
         if best.as_ref().is_none_or(|(s, _)| score > *s) {
             best = Some((score, fit.labels));
         }
@@ -113,17 +115,42 @@ pub fn seed_centres<R: Rng + ?Sized>(points: Points, k: usize, rng: &mut R) -> V
         let row = points.row(pick);
         centres.extend_from_slice(row);
         for (i, d) in nearest.iter_mut().enumerate() {
-            *d = d.min(squared_distance(points.row(i), row));
+            *d = d.min(squared_distance_below(points.row(i), row, *d));
         }
     }
     centres
+}
+
+/// How many terms [`squared_distance_below`] adds between looks at its bound.
+const BOUND_BLOCK: usize = 16;
+
+/// `squared_distance(a, b)` where that is below `bound`, else some value at least `bound`:
+/// the same terms added in the same order, given up once the partial sum reaches the bound.
+/// The terms are squares (≥ 0, or NaN) and rounding is monotone, so a partial sum never
+/// exceeds the full one: a search for the smallest distance (`d < best`, `min`) decides the
+/// same with it as with the full sums, and every distance it keeps is bit for bit the full
+/// sum.
+fn squared_distance_below(a: &[f64], b: &[f64], bound: f64) -> f64 {
+    if a.is_empty() {
+        return squared_distance(a, b);
+    }
+    let mut sum = 0.0;
+    for (xs, ys) in a.chunks(BOUND_BLOCK).zip(b.chunks(BOUND_BLOCK)) {
+        for (x, y) in xs.iter().zip(ys) {
+            sum += (x - y) * (x - y);
+        }
+        if sum >= bound {
+            return sum;
+        }
+    }
+    sum
 }
 
 /// The nearest centre (ties: the lowest index) and its squared distance.
 fn nearest_centre(v: &[f64], centres: &[f64], dim: usize) -> (usize, f64) {
     let mut best = (0, f64::INFINITY);
     for (c, centre) in centres.chunks_exact(dim.max(1)).enumerate() {
-        let d = squared_distance(v, centre);
+        let d = squared_distance_below(v, centre, best.1);
         if d < best.1 {
             best = (c, d);
         }
@@ -194,8 +221,28 @@ pub fn lloyd<R: Rng + ?Sized>(points: Points, k: usize, max_iterations: u32, rng
 /// its own cluster and b the lowest mean distance to another cluster; 0 for a point alone in
 /// its cluster, and 0 overall when there is only one cluster.
 pub fn silhouette(points: Points, labels: &[usize]) -> f64 {
+    if labels.len() != points.len() {
+        return 0.0;
+    }
+    silhouette_of(&pairwise_distances(points), labels)
+}
+
+/// `distance(row i, row j)` at `i * n + j`, for the n points.
+fn pairwise_distances(points: Points) -> Vec<f64> {
     let n = points.len();
-    if n == 0 || labels.len() != n {
+    let mut d = Vec::with_capacity(n * n);
+    for i in 0..n {
+        for j in 0..n {
+            d.push(distance(points.row(i), points.row(j)));
+        }
+    }
+    d
+}
+
+/// [`silhouette`] from the points' [`pairwise_distances`]: the same sums in the same order.
+fn silhouette_of(distances: &[f64], labels: &[usize]) -> f64 {
+    let n = labels.len();
+    if n == 0 || distances.len() != n * n {
         return 0.0;
     }
     let k = labels.iter().max().map_or(0, |m| m + 1);
@@ -216,7 +263,7 @@ pub fn silhouette(points: Points, labels: &[usize]) -> f64 {
         sums.fill(0.0);
         for j in 0..n {
             if j != i {
-                sums[labels[j]] += distance(points.row(i), points.row(j));
+                sums[labels[j]] += distances[i * n + j];
             }
         }
         let a = sums[own] / (size[own] - 1) as f64;
@@ -238,6 +285,37 @@ mod tests {
     use crate::points::groups_from_labels;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
+
+    /// The bounded distance is the full one, bit for bit, wherever it is below the bound,
+    /// and at least the bound elsewhere: for lengths around the block size and bounds on
+    /// both sides of the distance.
+    #[test]
+    fn a_bounded_distance_is_the_full_one_below_its_bound() {
+        use rand::Rng;
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        for len in [1, 2, 15, 16, 17, 33, 330] {
+            for _ in 0..50 {
+                let a: Vec<f64> = (0..len).map(|_| rng.random::<f64>()).collect();
+                let b: Vec<f64> = (0..len).map(|_| rng.random::<f64>()).collect();
+                let full = squared_distance(&a, &b);
+                for bound in [
+                    f64::INFINITY,
+                    full * 2.0,
+                    full.next_up(),
+                    full,
+                    full * 0.5,
+                    0.0,
+                ] {
+                    let d = squared_distance_below(&a, &b, bound);
+                    if full < bound {
+                        assert_eq!(d.to_bits(), full.to_bits(), "len {len} bound {bound}");
+                    } else {
+                        assert!(d >= bound, "len {len}: {d} < {bound}");
+                    }
+                }
+            }
+        }
+    }
 
     /// Blobs of sizes 3, 2 and 4 in 2-D around (0,0), (10,0) and (0,10).
     fn blobs() -> Vec<f64> {
