@@ -63,8 +63,15 @@ fn every_participant_carries_ros2_clients_stray_clock_subscription() {
             s["type"], "builtin_interfaces/msg/Time",
             "ros2-client 0.12.1's /clock reader is typed Time; fixed upstream? {report:#}"
         );
-        assert_eq!(
-            s["node"], "_NODE_NAMESPACE_UNKNOWN_/_NODE_NAME_UNKNOWN_",
+        // rmw's two names for no node: the participant's ros_discovery_info does not list
+        // the reader, or (when the probe is quicker than that sample) has not arrived yet.
+        let node = s["node"].as_str().unwrap_or_default();
+        assert!(
+            [
+                "_NODE_NAMESPACE_UNKNOWN_/_NODE_NAME_UNKNOWN_",
+                "_CREATED_BY_BARE_DDS_APP_/_CREATED_BY_BARE_DDS_APP_"
+            ]
+            .contains(&node),
             "ros2-client 0.12.1's /clock reader belongs to no node; fixed upstream? {report:#}"
         );
     }
