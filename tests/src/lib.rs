@@ -310,6 +310,17 @@ pub fn assert_same_result(
     in_process: &world::EpisodeResult,
     scenario: &world::Scenario,
 ) {
+    assert_same_result_split(node, in_process, scenario, None);
+}
+
+/// [`assert_same_result`] for a composed run whose agents were started in processes of at
+/// most `per_process` nodes (run_scenario.sh --per-process; None: all of a role in one).
+pub fn assert_same_result_split(
+    node: &serde_json::Value,
+    in_process: &world::EpisodeResult,
+    scenario: &world::Scenario,
+    per_process: Option<u32>,
+) {
     assert_eq!(
         node["missed_moves"], 0,
         "a node missed a tick deadline: {node}"
@@ -323,7 +334,10 @@ pub fn assert_same_result(
         .unwrap_or_else(|| panic!("no timing in the node's result: {node}"));
     let processes = match timing["layout"].as_str() {
         Some("process") => 2 + scenario.agents.pursuers + scenario.agents.evaders,
-        Some("composed") => 4,
+        Some("composed") => {
+            let parts = |n: u32| per_process.map_or(1, |per| n.div_ceil(per).max(1));
+            2 + parts(scenario.agents.pursuers) + parts(scenario.agents.evaders)
+        }
         Some("all-in-one") => 1,
         other => panic!("unknown layout {other:?}: {timing}"),
     };

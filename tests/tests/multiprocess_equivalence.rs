@@ -8,7 +8,7 @@
 use experiments::run_episode;
 use std::time::Duration;
 use system_tests::{
-    assert_same_result, read_json, repo_root, run_scenario, run_scenario_in, Netns, Scratch,
+    assert_same_result_split, read_json, repo_root, run_scenario, run_scenario_in, Netns, Scratch,
 };
 use world::{Case, Scenario};
 
@@ -109,7 +109,11 @@ fn compare_on(
     // Every field but the node's wall-clock `timing`: trajectory hash, iterations, rounds and
     // both flexibility counts. The world only reads the counts from the organizer's
     // assignments, as the in-process runner does, by the same RoundLedger.
-    assert_same_result(&got, &expected.result, &scenario);
+    let per_process = match network {
+        Network::Large(per) => Some(per.parse().expect("a number of nodes")),
+        _ => None,
+    };
+    assert_same_result_split(&got, &expected.result, &scenario, per_process);
     let dds_trace = std::fs::read_to_string(&trace).expect("trace written");
     let in_process_trace = String::from_utf8(in_process_trace).unwrap();
     let a: Vec<serde_json::Value> = in_process_trace
