@@ -8,7 +8,7 @@
 use experiments::run_episode;
 use std::time::Duration;
 use system_tests::{
-    assert_same_result, read_json, repo_root, run_scenario, run_scenario_in, Netns, Scratch,
+    assert_same_result_split, read_json, repo_root, run_scenario, run_scenario_in, Netns, Scratch,
 };
 use world::{Case, Scenario};
 
@@ -22,6 +22,12 @@ enum Network {
     /// evaders; run_scenario.sh --hosts 3), each link dropping every arriving datagram with
     /// this probability.
     Hosts(f64),
+    /// A private namespace as it is, for hundreds of nodes: the agents in processes of at
+    /// most this many nodes (run_scenario.sh --per-process), ten minutes to join and a 120 s
+    /// deadline (a loaded machine's rounds of 330 pursuers miss the default 2 s one, and at a
+    /// load average of 30 twice missed 30 s; a tick or round gone without a response is
+    /// another episode).
+    Large(&'static str),
 }
 
 fn compare(scenario_file: &str, case: Case, seed: u64, limit: Duration) {
@@ -78,6 +84,11 @@ fn compare_on(
             eprintln!("{dropped} datagrams dropped at {p}");
             ran
         }
+        Network::Large(per_process) => {
+            args.extend(["--per-process", per_process]);
+            args.extend(["--join-timeout-s", "600", "--deadline-ms", "120000"]);
+            run_scenario(&args, limit)
+        }
         Network::Hosts(p) => {
             let p = p.to_string();
             args.extend(["--hosts", "3", "--link-loss", &p]);
@@ -98,7 +109,11 @@ fn compare_on(
     // Every field but the node's wall-clock `timing`: trajectory hash, iterations, rounds and
     // both flexibility counts. The world only reads the counts from the organizer's
     // assignments, as the in-process runner does, by the same RoundLedger.
-    assert_same_result(&got, &expected.result, &scenario);
+    let per_process = match network {
+        Network::Large(per) => Some(per.parse().expect("a number of nodes")),
+        _ => None,
+    };
+    assert_same_result_split(&got, &expected.result, &scenario, per_process);
     let dds_trace = std::fs::read_to_string(&trace).expect("trace written");
     let in_process_trace = String::from_utf8(in_process_trace).unwrap();
     let a: Vec<serde_json::Value> = in_process_trace
@@ -248,6 +263,25 @@ fn paper_scenario_composed_layout_matches_in_process() {
         1,
         Duration::from_secs(600),
         Network::Clean,
+        "composed",
+    );
+}
+
+/// The large scenario (1000 × 1000, 330 pursuers, 90 evaders) composed: the pursuer nodes in
+/// two processes of 165 (one participant each; 330 in one exceed the open-file limit), the 90
+/// evader nodes in a third, to the end with the in-process trajectory.
+/// Ignored: the episode alone is 354 ticks of 420 agents over DDS, which on the 2 cores of CI
+/// takes far longer than its budget; docs/BENCHMARKS.md ("Scale") has the command and the
+/// figures.
+#[test]
+#[ignore = "minutes of 420 nodes over DDS: run by hand, docs/BENCHMARKS.md \"Scale\""]
+fn large_scenario_composed_matches_in_process() {
+    compare_on(
+        "scenarios/large.toml",
+        Case::Agrmf,
+        1,
+        Duration::from_secs(1800),
+        Network::Large("165"),
         "composed",
     );
 }
