@@ -100,6 +100,9 @@ fn write(
                     ..Default::default()
                 }),
                 "PayoffMap" => cdr::encode(&PayoffMap {
+                    map_width: 1,
+                    map_height: 2,
+                    parts: 1,
                     width: 1,
                     height: 2,
                     values: vec![0.25, 1.5],

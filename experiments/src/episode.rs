@@ -15,8 +15,10 @@ use pursuit_msgs::{
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeSet;
 use std::io::Write;
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 use world::driver::{Driver, Level, Timeouts, WorldConfig, WorldDriver};
+use world::payoff_parts::{assemble, Added, Assembler};
 use world::plan::RunPlan;
 use world::{EpisodeResult, Scenario, WorldMachine};
 
@@ -69,7 +71,7 @@ pub struct RoundSnapshot {
     /// The pursuers' answers to the inquiry, in the order they were published.
     pub responses: Vec<InquiryResponse>,
     pub assignment: CoalitionAssignment,
-    /// One per group, in the order the organizer published them.
+    /// One per group, whole (assembled from its parts), in the order they were completed.
     pub maps: Vec<PayoffMap>,
 }
 
@@ -85,6 +87,7 @@ pub struct RoundRecorder {
     responses: Vec<InquiryResponse>,
     assignment: Option<CoalitionAssignment>,
     maps: Vec<PayoffMap>,
+    parts: Assembler,
 }
 
 impl RoundRecorder {
@@ -96,6 +99,7 @@ impl RoundRecorder {
             responses: Vec::new(),
             assignment: None,
             maps: Vec::new(),
+            parts: Assembler::default(),
         }
     }
 
@@ -131,10 +135,10 @@ impl Observer for RoundRecorder {
             Message::Assignment(a) if a.round == self.round && self.assignment.is_none() => {
                 self.assignment = Some(a.clone())
             }
-            Message::PayoffMap(m)
-                if m.round == self.round && !self.maps.iter().any(|k| k.group_id == m.group_id) =>
-            {
-                self.maps.push(m.clone())
+            Message::PayoffMap(m) if m.round == self.round => {
+                if let Ok(Added::Complete(parts)) = self.parts.add(&Arc::new(m.clone())) {
+                    self.maps.push(assemble(&parts))
+                }
             }
             _ => {}
         }

@@ -22,6 +22,8 @@ use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::io::{BufRead, Write};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use world::payoff_parts::{assemble, Added, Assembler};
 use world::Scenario;
 
 /// Why there is no picture. [`RenderError::is_bad_input`] tells the command line which are the
@@ -221,7 +223,7 @@ pub fn scenario_of(trace: &Trace, path: Option<&Path>) -> Result<Scenario, Rende
 #[derive(Debug, Clone)]
 pub struct Round {
     pub assignment: CoalitionAssignment,
-    /// One per group, in the order published.
+    /// One per group, whole (assembled from its parts), in the order published.
     pub maps: Vec<PayoffMap>,
 }
 
@@ -232,6 +234,8 @@ pub struct Film {
     pub rounds: Vec<Round>,
     /// Per state: the index in `rounds` of the latest round formed at or before its tick.
     pub round_at: Vec<Option<usize>>,
+    /// The parts of maps not yet whole.
+    parts: Assembler,
 }
 
 impl Observer for Film {
@@ -256,13 +260,16 @@ impl Observer for Film {
                 }
             }
             Message::PayoffMap(m) => {
+                let Ok(Added::Complete(parts)) = self.parts.add(&Arc::new(m.clone())) else {
+                    return;
+                };
                 if let Some(r) = self
                     .rounds
                     .iter_mut()
                     .rev()
                     .find(|r| r.assignment.round == m.round)
                 {
-                    r.maps.push(m.clone());
+                    r.maps.push(assemble(&parts));
                 }
             }
             _ => {}

@@ -1,6 +1,6 @@
 //! The messages of a large-scenario episode against a DDS sample of 64 KiB on the wire (the
 //! CDR payload ros2-client publishes, header included), in every case: states of 420 agents,
-//! inquiries of 90 evaders, responses, assignments, payoff map windows, outcomes and the
+//! inquiries of 90 evaders, responses, assignments, payoff maps' parts, outcomes and the
 //! result. The episode is cut short (the first rounds are the widest: every evader is
 //! still free), since sizes depend on how many agents and evaders there are, not on the tick.
 
@@ -11,9 +11,9 @@ use pursuit_msgs::Message;
 use std::collections::BTreeMap;
 use world::Scenario;
 
-/// The largest payload each topic carried.
+/// The largest payload each topic carried, and the most parts of a map.
 #[derive(Default)]
-struct Largest(BTreeMap<&'static str, usize>);
+struct Largest(BTreeMap<&'static str, usize>, u32);
 
 impl Observer for Largest {
     fn on_publish(&mut self, _from: Role, message: &Message) {
@@ -27,6 +27,9 @@ impl Observer for Largest {
         let size = pursuit_msgs::with_every_message!(encode)
             .expect("every message encodes")
             .len();
+        if let Message::PayoffMap(m) = message {
+            self.1 = self.1.max(m.parts);
+        }
         let top = self.0.entry(message.kind()).or_default();
         *top = (*top).max(size);
     }
@@ -52,42 +55,29 @@ fn largest(case: &str) -> BTreeMap<&'static str, usize> {
     ] {
         assert!(largest.0.contains_key(kind), "{case}: no {kind} was sent");
     }
-    eprintln!("{case}: {:?}", largest.0);
+    eprintln!(
+        "{case}: {:?}, a map in up to {} parts",
+        largest.0, largest.1
+    );
     largest.0
 }
 
-fn over(case: &str, sizes: &BTreeMap<&'static str, usize>, skip: &[&str]) -> Vec<String> {
+fn over(case: &str, sizes: &BTreeMap<&'static str, usize>) -> Vec<String> {
     sizes
         .iter()
-        .filter(|(kind, size)| **size >= LIMIT && !skip.contains(kind))
+        .filter(|(_, size)| **size >= LIMIT)
         .map(|(kind, size)| format!("{case}: a {kind} of {size} bytes"))
         .collect()
 }
 
+/// A group's map goes out in parts (`organizer::payoff::split`), windows around its evaders'
+/// Gaussian bumps of at most 121 × 121 cells for 330 members: even a group spanning the grid
+/// (DBSCAN's) sends no message of 64 KiB.
 #[test]
-fn a_large_episode_sends_no_message_of_64_kib_but_wide_group_maps() {
+fn a_large_episode_sends_no_message_of_64_kib() {
     let mut failures = Vec::new();
-    // Without grouping every group is one evader, and its map one evader's window.
-    for case in ["AGR", "AGRMF"] {
-        failures.extend(over(case, &largest(case), &[]));
-    }
-    // With grouping a group's map is the window around all its evaders; see the test below.
-    for case in ["SOFM+AGRMF", "KMEANS+AGRMF", "DBSCAN+AGRMF"] {
-        failures.extend(over(case, &largest(case), &["map"]));
-    }
-    assert!(failures.is_empty(), "{failures:?}");
-}
-
-/// A group's map is one window, the bounding box of its evaders plus the margin; for groups
-/// spread over a 1000 x 1000 grid that is up to the whole grid (4 MB of f32). Splitting such
-/// maps into windows around each evader needs a new field in PayoffMap (which part of how
-/// many); until then this test states the bound and fails (docs/BENCHMARKS.md, "Scale").
-#[test]
-#[ignore = "wide groups' payoff maps are one bounding-box window, up to 4 MB: docs/BENCHMARKS.md"]
-fn a_large_episode_sends_no_payoff_map_of_64_kib() {
-    let mut failures = Vec::new();
-    for case in ["SOFM+AGRMF", "KMEANS+AGRMF", "DBSCAN+AGRMF"] {
-        failures.extend(over(case, &largest(case), &[]));
+    for case in ["AGR", "AGRMF", "SOFM+AGRMF", "KMEANS+AGRMF", "DBSCAN+AGRMF"] {
+        failures.extend(over(case, &largest(case)));
     }
     assert!(failures.is_empty(), "{failures:?}");
 }

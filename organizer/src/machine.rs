@@ -90,6 +90,7 @@ struct Round {
 
 struct Formed {
     assignment: CoalitionAssignment,
+    /// Every group's map in the parts it is sent in (`payoff::split`), group by group.
     maps: Vec<PayoffMap>,
 }
 
@@ -203,7 +204,7 @@ impl OrganizerMachine {
     }
 
     /// Feeds one pursuer's response. When the last expected response of the open round
-    /// arrives, returns `[Assignment, PayoffMap per group]` and closes collection.
+    /// arrives, returns `[Assignment, the parts of every group's PayoffMap]` and closes collection.
     pub fn on_response(
         &mut self,
         response: &InquiryResponse,
@@ -242,7 +243,7 @@ impl OrganizerMachine {
     /// Forms the open round from the responses received so far, leaving out the pursuers not
     /// heard from (they get no coalition and move on their own until the next round). The node
     /// calls this when a round's responses are overdue, so that a crashed pursuer cannot stall
-    /// every later round. Returns `[Assignment, PayoffMap per group]`, or nothing when no
+    /// every later round. Returns `[Assignment, the parts of every group's PayoffMap]`, or nothing when no
     /// round is open or not a single response came in.
     pub fn close_round(&mut self) -> Vec<OrganizerOutput> {
         match &self.current {
@@ -290,7 +291,7 @@ impl OrganizerMachine {
         self.last_coalitions = assignment.coalitions.clone();
         let formed = Formed {
             assignment,
-            maps: plan.maps,
+            maps: plan.maps.iter().flat_map(crate::payoff::split).collect(),
         };
         let mut out = Vec::with_capacity(1 + formed.maps.len());
         formed.push_to(&mut out);

@@ -6,9 +6,16 @@
 //! evaders of one group raise a ridge between them that draws the coalition to surround the
 //! group rather than one evader. The paper prints the exponent without σ; σ = 1 matches it.
 //!
-//! Only a window is sent: the bounding box of the group's evaders widened by the configured
+//! The map is a window: the bounding box of the group's evaders widened by the configured
 //! margin and clipped to the grid. Beyond ⌈3σ⌉ cells a Gaussian is under 1.2 % of its peak,
 //! and pursuers treat cells outside the window as paying 0.
+//!
+//! It travels in parts ([`split`]), each message under the 64 KiB of a DDS sample: the window
+//! is cut into square tiles small enough for one message, and each tile that holds a cell
+//! whose value is not +0 (in f32) is sent cropped to those cells: windows around the group's
+//! evaders' Gaussian bumps, a bump wider than a tile in several. Every cell left out pays
+//! exactly +0 in the map, so the map a receiver assembles (`world::payoff_parts`) is the
+//! window bit for bit.
 
 use pursuit_msgs::PayoffMap;
 use world::{Cell, Grid};
@@ -116,11 +123,109 @@ pub fn payoff_map(
         round: label.round,
         group_id: label.group_id,
         pursuer_ids: label.pursuer_ids.to_vec(),
+        map_origin_x: ox,
+        map_origin_y: oy,
+        map_width: w,
+        map_height: h,
+        part: 0,
+        parts: 1,
         origin_x: ox,
         origin_y: oy,
         width: w,
         height: h,
         values: acc.into_iter().map(|v| v as f32).collect(),
+    }
+}
+
+/// The bytes a part's values may take, with its labels: under a DDS sample's 64 KiB with
+/// room for the CDR header and the fixed fields.
+pub const PART_BYTES: usize = 60_000;
+
+/// The side of the square tiles a map of `pursuers` listed members is cut into: as many
+/// values as fit in [`PART_BYTES`] beside the member list.
+pub fn tile_side(pursuers: usize) -> u32 {
+    let values = PART_BYTES.saturating_sub(4 * pursuers) / 4;
+    ((values as f64).sqrt() as u32).max(1)
+}
+
+/// A whole map (one part, [`payoff_map`]'s) as the parts it is sent in: every tile of
+/// [`tile_side`] cells a side (from the window's origin) that holds a value other than +0,
+/// cropped to those values, in row-major tile order; one empty part when no value is. Each
+/// part's CDR is under 64 KiB, the tiles do not overlap, and every cell left out is +0.
+pub fn split(map: &PayoffMap) -> Vec<PayoffMap> {
+    let side = tile_side(map.pursuer_ids.len()) as usize;
+    let (w, h) = (map.width as usize, map.height as usize);
+    let empty = |x: i32, y: i32| PayoffMap {
+        part: 0,
+        origin_x: x,
+        origin_y: y,
+        width: 0,
+        height: 0,
+        values: Vec::new(),
+        ..labels_of(map)
+    };
+    let mut parts = Vec::new();
+    for ty in (0..h).step_by(side.max(1)) {
+        for tx in (0..w).step_by(side.max(1)) {
+            let (x1, y1) = ((tx + side).min(w), (ty + side).min(h));
+            let (mut c0, mut r0, mut c1, mut r1) = (usize::MAX, usize::MAX, 0, 0);
+            for r in ty..y1 {
+                let line = &map.values[r * w + tx..r * w + x1];
+                if let Some(first) = line.iter().position(|v| v.to_bits() != 0) {
+                    let last = line.iter().rposition(|v| v.to_bits() != 0).unwrap_or(first);
+                    c0 = c0.min(tx + first);
+                    c1 = c1.max(tx + last);
+                    r0 = r0.min(r);
+                    r1 = r1.max(r);
+                }
+            }
+            if c0 > c1 {
+                continue;
+            }
+            let mut values = Vec::with_capacity((c1 - c0 + 1) * (r1 - r0 + 1));
+            for r in r0..=r1 {
+                values.extend_from_slice(&map.values[r * w + c0..=r * w + c1]);
+            }
+            parts.push(PayoffMap {
+                origin_x: map.origin_x + c0 as i32,
+                origin_y: map.origin_y + r0 as i32,
+                width: (c1 - c0 + 1) as u32,
+                height: (r1 - r0 + 1) as u32,
+                values,
+                ..empty(0, 0)
+            });
+        }
+    }
+    if parts.is_empty() {
+        parts.push(empty(map.origin_x, map.origin_y));
+    }
+    let n = parts.len() as u32;
+    for (k, p) in parts.iter_mut().enumerate() {
+        p.part = k as u32;
+        p.parts = n;
+    }
+    parts
+}
+
+/// The labels of a map without its values (which may be many).
+fn labels_of(m: &PayoffMap) -> PayoffMap {
+    PayoffMap {
+        episode: m.episode,
+        run_id: m.run_id,
+        round: m.round,
+        group_id: m.group_id,
+        pursuer_ids: m.pursuer_ids.clone(),
+        map_origin_x: m.map_origin_x,
+        map_origin_y: m.map_origin_y,
+        map_width: m.map_width,
+        map_height: m.map_height,
+        part: m.part,
+        parts: m.parts,
+        origin_x: m.origin_x,
+        origin_y: m.origin_y,
+        width: m.width,
+        height: m.height,
+        values: Vec::new(),
     }
 }
 
@@ -235,5 +340,68 @@ mod tests {
         let map = payoff_map(&Grid::new(5, 5), &[], 1.0, 2, LABEL);
         assert_eq!((map.width, map.height), (0, 0));
         assert!(map.values.is_empty());
+    }
+
+    #[test]
+    fn split_parts_cover_every_value_and_assemble_to_the_map_bit_for_bit() {
+        use world::payoff_parts::{assemble, is_whole, overlap, part_window, Added, Assembler};
+        let grid = Grid::new(1000, 1000);
+        // Evaders spread over the grid: the window is nearly all of it, its values mostly +0.
+        let s: Vec<PayoffSource> = (0..12)
+            .map(|k| src(40 + 83 * k, 960 - 79 * k, 1.0 + k as f64, 0.5))
+            .chain([src(500, 500, 2.0, 1.0), src(501, 502, 1.0, 1.0)])
+            .collect();
+        let label = MapLabel {
+            round: 3,
+            group_id: 1,
+            pursuer_ids: &(0..330).collect::<Vec<u32>>(),
+        };
+        for sigma in [1.0, 40.0] {
+            let margin = 4 + (3.0 * sigma) as u32;
+            let map = payoff_map(&grid, &s, sigma, margin, label);
+            assert!(is_whole(&map));
+            let parts = split(&map);
+            assert!(parts.len() > 1, "σ = {sigma}");
+            let side = tile_side(330);
+            for (k, p) in parts.iter().enumerate() {
+                assert_eq!((p.part, p.parts), (k as u32, parts.len() as u32));
+                assert!(p.width <= side && p.height <= side);
+                // The CDR: header, 14 fixed 4-byte fields, two sequence lengths, the sequences.
+                let bytes = 4 + 14 * 4 + 8 + 4 * (p.pursuer_ids.len() + p.values.len());
+                assert!(bytes < 64 * 1024, "{bytes}");
+                for q in &parts[..k] {
+                    assert!(!overlap(part_window(p), part_window(q)));
+                }
+            }
+            let mut asm = Assembler::new(2);
+            let mut whole = None;
+            for p in parts.iter().rev() {
+                if let Ok(Added::Complete(all)) = asm.add(&std::sync::Arc::new(p.clone())) {
+                    whole = Some(assemble(&all));
+                }
+            }
+            let whole = whole.expect("complete");
+            assert_eq!(whole.values.len(), map.values.len());
+            assert!(whole
+                .values
+                .iter()
+                .zip(&map.values)
+                .all(|(a, b)| a.to_bits() == b.to_bits()));
+            assert_eq!(whole, map);
+        }
+    }
+
+    #[test]
+    fn a_small_map_is_one_part_and_an_empty_one_an_empty_part() {
+        let grid = Grid::new(20, 20);
+        let map = payoff_map(&grid, &[src(5, 5, 2.0, 1.5)], 1.0, 4, LABEL);
+        assert_eq!(split(&map), vec![map.clone()]);
+        let none = payoff_map(&grid, &[], 1.0, 2, LABEL);
+        let parts = split(&none);
+        assert_eq!(parts.len(), 1);
+        assert_eq!(
+            (parts[0].parts, parts[0].width, parts[0].values.len()),
+            (1, 0, 0)
+        );
     }
 }

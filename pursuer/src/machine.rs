@@ -30,6 +30,7 @@ use pursuit_msgs::{
     WorldState,
 };
 use std::sync::Arc;
+use world::payoff_parts::{assemble, Added, Assembler};
 use world::scenario::{BlockedMove, CaptureStep, MapUse};
 use world::schedule::{round_due, RoundClock};
 use world::{Action, Cell, Grid, Scenario, StateView};
@@ -89,7 +90,9 @@ pub struct PursuerMachine {
     assignment: Option<CoalitionAssignment>,
     /// This pursuer's group's map for the held assignment's round.
     map: Option<Arc<PayoffMap>>,
-    early_maps: Vec<PayoffMap>,
+    /// The parts of the maps listing this pursuer, until each map is whole.
+    parts: Assembler,
+    early_maps: Vec<Arc<PayoffMap>>,
     plan: Option<Plan>,
     answered: Option<InquiryResponse>,
     pending: Option<CoalitionInquiry>,
@@ -115,6 +118,7 @@ impl PursuerMachine {
             chosen: None,
             assignment: None,
             map: None,
+            parts: Assembler::new(EARLY_MAPS),
             early_maps: Vec::new(),
             plan: None,
             answered: None,
@@ -248,35 +252,40 @@ impl PursuerMachine {
                 .iter()
                 .position(|m| m.round == round && m.group_id == g)
             {
-                self.map = Some(crate::mapshare::shared(&self.early_maps.swap_remove(k)));
+                self.map = Some(self.early_maps.swap_remove(k));
             }
         }
         self.early_maps.retain(|m| m.round > round);
+        self.parts.drop_before(round);
         self.assignment = Some(assignment.clone());
         Ok(self.release_move())
     }
 
-    /// A group's payoff map (maps of other groups are ignored). May release a pending move.
+    /// A part of a group's payoff map (maps of other groups are ignored): held until every
+    /// part of the map is in (`world::payoff_parts`). The whole map may release a pending move.
     pub fn on_payoff_map(
         &mut self,
-        map: &PayoffMap,
+        part: &PayoffMap,
     ) -> Result<Vec<PursuerOutput>, PursuerRejection> {
-        if !map.pursuer_ids.contains(&self.id) {
+        if !part.pursuer_ids.contains(&self.id) {
             return Ok(Vec::new());
         }
-        let known = crate::mapshare::held(map);
-        match &known {
-            Some(_) => validate::payoff_map_of_known_values(&self.grid, self.counts, map),
-            None => validate::payoff_map(&self.grid, self.counts, map),
+        validate::payoff_map(&self.grid, self.counts, part).map_err(PursuerRejection::Malformed)?;
+        if let Some(held) = &self.assignment {
+            if part.round < held.round {
+                return Err(stale("payoff map", part.round, held.round));
+            }
         }
-        .map_err(PursuerRejection::Malformed)?;
+        let part = crate::mapshare::part(part);
+        let parts = match self.parts.add(&part).map_err(PursuerRejection::Malformed)? {
+            Added::Complete(parts) => parts,
+            Added::Waiting | Added::Repeat => return Ok(Vec::new()),
+        };
+        let map = crate::mapshare::assembled(&parts, || assemble(&parts));
         let Some(held) = &self.assignment else {
             self.keep_early(map);
             return Ok(Vec::new());
         };
-        if map.round < held.round {
-            return Err(stale("payoff map", map.round, held.round));
-        }
         if map.round > held.round {
             self.keep_early(map);
             return Ok(Vec::new());
@@ -292,7 +301,7 @@ impl PursuerMachine {
             // A repeat (the first one counts).
             return Ok(Vec::new());
         }
-        self.map = Some(known.unwrap_or_else(|| crate::mapshare::shared(map)));
+        self.map = Some(map);
         Ok(self.release_move())
     }
 
@@ -315,7 +324,7 @@ impl PursuerMachine {
         self.plan.as_ref().map(|p| &p.table)
     }
 
-    fn keep_early(&mut self, map: &PayoffMap) {
+    fn keep_early(&mut self, map: Arc<PayoffMap>) {
         if self
             .early_maps
             .iter()
@@ -323,7 +332,7 @@ impl PursuerMachine {
         {
             return;
         }
-        self.early_maps.push(map.clone());
+        self.early_maps.push(map);
         if self.early_maps.len() > EARLY_MAPS {
             self.early_maps.sort_by_key(|m| m.round);
             self.early_maps.remove(0);
@@ -584,7 +593,8 @@ fn cut(map: &PayoffMap, cells: &[(u32, Cell)], own: Cell) -> PayoffMap {
     window_of(map, (origin.0, origin.1, size.0, size.1), values)
 }
 
-/// `map`'s labels on another window (without copying `map`'s values, which may be many).
+/// `map`'s labels on another window, a whole map of its own (without copying `map`'s values,
+/// which may be many).
 fn window_of(map: &PayoffMap, (x, y, w, h): (i32, i32, u32, u32), values: Vec<f32>) -> PayoffMap {
     PayoffMap {
         episode: map.episode,
@@ -592,6 +602,12 @@ fn window_of(map: &PayoffMap, (x, y, w, h): (i32, i32, u32, u32), values: Vec<f3
         round: map.round,
         group_id: map.group_id,
         pursuer_ids: map.pursuer_ids.clone(),
+        map_origin_x: x,
+        map_origin_y: y,
+        map_width: w,
+        map_height: h,
+        part: 0,
+        parts: 1,
         origin_x: x,
         origin_y: y,
         width: w,

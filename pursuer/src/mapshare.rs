@@ -2,8 +2,8 @@
 //! around evaders spread over a large grid) can hold a million cells, and every member keeps
 //! the same one and cuts the same share of it for each evader; one copy per member and a cut
 //! per member made the map the bulk of a large run's memory and time. A small per-thread
-//! memo hands every member the same `Arc` for a map equal bit for bit to one already held,
-//! and the share already cut from it, so a hit is exactly what a fresh copy or cut would give:
+//! memo hands every member the same `Arc` for the map assembled from parts equal bit for bit
+//! to parts already assembled, and the share already cut from it, so a hit is exactly what a fresh copy or cut would give:
 //! results do not depend on whether the agents share a process. Per thread, so parallel
 //! episodes never contend for it.
 
@@ -16,6 +16,8 @@ use world::Cell;
 
 /// Maps kept per thread: a round's groups, a few rounds back.
 const MAPS: usize = 16;
+/// Parts kept per thread: a round's maps' parts (each under 64 KiB).
+const PARTS_KEPT: usize = 512;
 /// Shares kept per thread: about one per evader of a round's groups.
 const SHARES: usize = 128;
 
@@ -24,7 +26,8 @@ const SHARES: usize = 128;
 type ShareKey = (Arc<PayoffMap>, Vec<(u32, Cell)>, u32);
 
 thread_local! {
-    static HELD: Memo<Arc<PayoffMap>, Arc<PayoffMap>> = const { RefCell::new(VecDeque::new()) };
+    static PARTS: Memo<Arc<PayoffMap>, Arc<PayoffMap>> = const { RefCell::new(VecDeque::new()) };
+    static HELD: Memo<Vec<Arc<PayoffMap>>, Arc<PayoffMap>> = const { RefCell::new(VecDeque::new()) };
     static CUTS: Memo<ShareKey, Option<Arc<PayoffMap>>> = const { RefCell::new(VecDeque::new()) };
 }
 
@@ -34,6 +37,12 @@ fn identical(a: &PayoffMap, b: &PayoffMap) -> bool {
     a.episode == b.episode
         && a.round == b.round
         && a.group_id == b.group_id
+        && a.map_origin_x == b.map_origin_x
+        && a.map_origin_y == b.map_origin_y
+        && a.map_width == b.map_width
+        && a.map_height == b.map_height
+        && a.part == b.part
+        && a.parts == b.parts
         && a.origin_x == b.origin_x
         && a.origin_y == b.origin_y
         && a.width == b.width
@@ -48,21 +57,40 @@ fn identical(a: &PayoffMap, b: &PayoffMap) -> bool {
         })
 }
 
-/// The map already held when one identical to `map` is (it passed the full checks then).
-pub fn held(map: &PayoffMap) -> Option<Arc<PayoffMap>> {
-    HELD.with(|h| {
-        h.borrow()
+/// The part as a shared value: the one already held when an identical part is, so that the
+/// members of a group, which all hold its map's parts until the map is whole, hold one copy.
+/// Searched newest first: the parts of the round being received are the last ones kept.
+pub fn part(m: &PayoffMap) -> Arc<PayoffMap> {
+    if let Some(held) = PARTS.with(|p| {
+        p.borrow()
             .iter()
-            .find(|(m, _)| identical(m, map))
-            .map(|(_, v)| v.clone())
-    })
+            .rev()
+            .find(|(k, _)| identical(k, m))
+            .map(|(_, v)| Arc::clone(v))
+    }) {
+        return held;
+    }
+    let held = Arc::new(m.clone());
+    PARTS.with(|p| {
+        let mut p = p.borrow_mut();
+        if p.len() >= PARTS_KEPT {
+            p.pop_front();
+        }
+        p.push_back((Arc::clone(&held), Arc::clone(&held)));
+    });
+    held
 }
 
-/// The map as a shared value: the one already held when an identical map is.
-pub fn shared(map: &PayoffMap) -> Arc<PayoffMap> {
-    let made = std::cell::OnceCell::new();
-    let held = || Arc::clone(made.get_or_init(|| Arc::new(map.clone())));
-    memo::get_or(&HELD, MAPS, |m| identical(m, map), held, held)
+/// The whole map of these parts (all of one map, in part order, each from [`part`]): the one
+/// already assembled from these very parts, else `assemble()`'s.
+pub fn assembled(parts: &[Arc<PayoffMap>], assemble: impl FnOnce() -> PayoffMap) -> Arc<PayoffMap> {
+    memo::get_or(
+        &HELD,
+        MAPS,
+        |held| held.len() == parts.len() && held.iter().zip(parts).all(|(a, b)| Arc::ptr_eq(a, b)),
+        || parts.to_vec(),
+        || Arc::new(assemble()),
+    )
 }
 
 /// `cut()`, answered from the memo when this very map was cut by the same cells for the same

@@ -239,8 +239,9 @@ def main(argv):
     send("state_wrong_counts", "pursuit/world_state", state(args.width, args.height, 2))
 
     send("payoff_map_wrong_size", "coalition/payoff_map",
-         PayoffMap(round=0, group_id=0, pursuer_ids=list(range(args.pursuers)), origin_x=0, origin_y=0,
-                   width=3, height=3, values=[0.0, 1.0, 2.0, 3.0]))
+         PayoffMap(round=0, group_id=0, pursuer_ids=list(range(args.pursuers)),
+                   map_origin_x=0, map_origin_y=0, map_width=3, map_height=3, part=0, parts=1,
+                   origin_x=0, origin_y=0, width=3, height=3, values=[0.0, 1.0, 2.0, 3.0]))
     send("assignment_unknown_pursuer", "coalition/assignment",
          CoalitionAssignment(round=0, tick=0, expires_tick=10, flexibility=0,
                              flexibility_retargets=0,

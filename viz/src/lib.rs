@@ -24,6 +24,8 @@ use ros_std_msgs::std_msgs::{ColorRGBA, Header};
 use ros_std_msgs::tf2_msgs::TFMessage;
 use ros_std_msgs::visualization_msgs::{Marker, MarkerArray};
 use std::collections::BTreeMap;
+use std::sync::Arc;
+use world::payoff_parts::{assemble, Added, Assembler};
 use world::{Grid, Scenario, StateView, WorldMachine};
 
 /// The frame everything is drawn in.
@@ -97,6 +99,8 @@ pub struct Scene {
     /// Maps by (round, group); only the rounds from the shown assignment's on are kept (a
     /// map may arrive before its round's assignment: they travel on different topics).
     maps: BTreeMap<(u32, u32), PayoffMap>,
+    /// The parts of maps not yet whole (`world::payoff_parts`).
+    parts: Assembler,
 }
 
 impl Scene {
@@ -107,6 +111,8 @@ impl Scene {
             state: None,
             assignment: None,
             maps: BTreeMap::new(),
+            // Two rounds' groups: a round's maps may come before its assignment.
+            parts: Assembler::new(2 * scenario.agents.evaders as usize),
         }
     }
 
@@ -152,11 +158,13 @@ impl Scene {
             .map_err(|e| Ignored::BadState(format!("assignment refused: {e}")))?;
         self.assignment = Some(a.clone());
         self.maps.retain(|(round, _), _| *round >= a.round);
+        self.parts.drop_before(a.round);
         Ok(())
     }
 
-    /// Takes a group's map; returns the group if it belongs to the round shown (then its grid
-    /// is worth publishing), `None` if it waits for its round's assignment.
+    /// Takes a part of a group's map; returns the group once the map is whole and belongs to
+    /// the round shown (then its grid is worth publishing), `None` while parts are missing or
+    /// the map waits for its round's assignment.
     pub fn on_payoff_map(&mut self, m: &PayoffMap) -> Result<Option<u32>, Ignored> {
         if self.round().is_some_and(|r| m.round < r) {
             return Err(Ignored::Stale);
@@ -170,7 +178,15 @@ impl Scene {
                 self.max_groups()
             )));
         }
-        self.maps.insert((m.round, m.group_id), m.clone());
+        let parts = match self
+            .parts
+            .add(&Arc::new(m.clone()))
+            .map_err(Ignored::BadMap)?
+        {
+            Added::Complete(parts) => parts,
+            Added::Waiting | Added::Repeat => return Ok(None),
+        };
+        self.maps.insert((m.round, m.group_id), assemble(&parts));
         Ok((self.round() == Some(m.round)).then_some(m.group_id))
     }
 

@@ -186,6 +186,12 @@ fn a_map_before_its_assignment_waits_and_bad_maps_are_refused() {
         round: 0,
         group_id: 1,
         pursuer_ids: vec![0],
+        map_origin_x: 2,
+        map_origin_y: 3,
+        map_width: 2,
+        map_height: 1,
+        part: 0,
+        parts: 1,
         origin_x: 2,
         origin_y: 3,
         width: 2,
@@ -274,4 +280,53 @@ fn coalition_colours_follow_the_lowest_evader() {
     assert_eq!(coalition_colour(&[4, 2]), COALITION_COLOURS[2]);
     assert_eq!(coalition_colour(&[]), NO_COALITION);
     assert_eq!(coalition_colour(&[10]), COALITION_COLOURS[1]);
+}
+
+#[test]
+fn a_map_in_parts_is_drawn_once_whole_with_zeros_between_its_parts() {
+    let scenario = small();
+    let mut scene = Scene::new(&scenario);
+    let a = CoalitionAssignment {
+        round: 0,
+        expires_tick: 10,
+        coalitions: vec![pursuit_msgs::Coalition {
+            group_id: 1,
+            evader_ids: vec![0],
+            pursuer_ids: vec![0],
+        }],
+        ..Default::default()
+    };
+    scene.on_assignment(&a).unwrap();
+    // A 4 × 1 map at (2, 3) in two parts: (2, 3) and (5, 3); the cells between pay 0.
+    let part = |k: u32, x: i32, v: f32| PayoffMap {
+        group_id: 1,
+        pursuer_ids: vec![0],
+        map_origin_x: 2,
+        map_origin_y: 3,
+        map_width: 4,
+        map_height: 1,
+        part: k,
+        parts: 2,
+        origin_x: x,
+        origin_y: 3,
+        width: 1,
+        height: 1,
+        values: vec![v],
+        ..Default::default()
+    };
+    assert_eq!(scene.on_payoff_map(&part(1, 5, 0.5)), Ok(None));
+    assert!(scene.payoff_grid(1, STAMP).data.is_empty());
+    let overlapping = PayoffMap {
+        width: 4,
+        values: vec![1.0; 4],
+        ..part(0, 2, 1.0)
+    };
+    assert!(matches!(
+        scene.on_payoff_map(&overlapping),
+        Err(Ignored::BadMap(_))
+    ));
+    assert_eq!(scene.on_payoff_map(&part(0, 2, 1.0)), Ok(Some(1)));
+    let grid = scene.payoff_grid(1, STAMP);
+    assert_eq!((grid.info.width, grid.info.height), (4, 1));
+    assert_eq!(grid.data, vec![100, 0, 0, 50]);
 }

@@ -3,7 +3,7 @@
 //! reported as malformed and dropped; the checks are the ones the protocol lists (unknown
 //! ids, map size not `width*height`, window off the grid, non-finite values).
 
-use crate::{Cell, Grid};
+use crate::{payoff_parts, Cell, Grid};
 use pursuit_msgs::{CoalitionAssignment, CoalitionInquiry, CoalitionOutcome, PayoffMap};
 
 /// The sizes every id is checked against.
@@ -13,6 +13,9 @@ pub struct Counts {
     pub evaders: u32,
 }
 
+/// One part of a group's map (`world::payoff_parts`): a part number below the count, the
+/// map's window on the grid, the part's window inside the map's, `width*height` finite
+/// values, known pursuers. How the parts fit together is `payoff_parts::Assembler`'s check.
 pub fn payoff_map(grid: &Grid, counts: Counts, m: &PayoffMap) -> Result<(), String> {
     payoff_window(grid, m)?;
     if let Some(v) = m.values.iter().find(|v| !v.is_finite()) {
@@ -21,19 +24,13 @@ pub fn payoff_map(grid: &Grid, counts: Counts, m: &PayoffMap) -> Result<(), Stri
     ids(&m.pursuer_ids, counts.pursuers, "pursuer")
 }
 
-/// [`payoff_map`] for a map whose values are bit for bit those of a map that passed it: the
-/// same checks in the same order, without the scan of every value (a wide group's window
-/// holds up to a value per grid cell, and every member receives it).
-pub fn payoff_map_of_known_values(
-    grid: &Grid,
-    counts: Counts,
-    m: &PayoffMap,
-) -> Result<(), String> {
-    payoff_window(grid, m)?;
-    ids(&m.pursuer_ids, counts.pursuers, "pursuer")
-}
-
 fn payoff_window(grid: &Grid, m: &PayoffMap) -> Result<(), String> {
+    if m.part >= m.parts {
+        return Err(format!(
+            "payoff map of group {} is part {} of {}",
+            m.group_id, m.part, m.parts
+        ));
+    }
     let cells = u64::from(m.width) * u64::from(m.height);
     if m.values.len() as u64 != cells {
         return Err(format!(
@@ -44,22 +41,32 @@ fn payoff_window(grid: &Grid, m: &PayoffMap) -> Result<(), String> {
             m.height
         ));
     }
-    if cells > 0 {
-        let inside = m.origin_x >= 0
-            && m.origin_y >= 0
-            && i64::from(m.origin_x) + i64::from(m.width) <= i64::from(grid.width())
-            && i64::from(m.origin_y) + i64::from(m.height) <= i64::from(grid.height());
-        if !inside {
-            return Err(format!(
-                "payoff window {}x{} at ({}, {}) is off the {}x{} grid",
-                m.width,
-                m.height,
-                m.origin_x,
-                m.origin_y,
-                grid.width(),
-                grid.height()
-            ));
-        }
+    let whole = (0, 0, grid.width(), grid.height());
+    let map = payoff_parts::map_window(m);
+    if !payoff_parts::inside(map, whole) {
+        return Err(format!(
+            "payoff map window {}x{} at ({}, {}) is off the {}x{} grid",
+            m.map_width,
+            m.map_height,
+            m.map_origin_x,
+            m.map_origin_y,
+            grid.width(),
+            grid.height()
+        ));
+    }
+    if !payoff_parts::inside(payoff_parts::part_window(m), map) {
+        return Err(format!(
+            "payoff window {}x{} at ({}, {}) of part {} is outside its map's {}x{} at ({}, {})",
+            m.width,
+            m.height,
+            m.origin_x,
+            m.origin_y,
+            m.part,
+            m.map_width,
+            m.map_height,
+            m.map_origin_x,
+            m.map_origin_y
+        ));
     }
     Ok(())
 }
@@ -140,6 +147,12 @@ mod tests {
             round: 1,
             group_id: 0,
             pursuer_ids: vec![0, 1],
+            map_origin_x: 1,
+            map_origin_y: 2,
+            map_width: 4,
+            map_height: 3,
+            part: 1,
+            parts: 2,
             origin_x: 2,
             origin_y: 3,
             width: 3,
@@ -157,20 +170,41 @@ mod tests {
         assert!(payoff_map(&g, COUNTS, &m).is_err());
         let mut m = good_map();
         m.origin_x = 3;
-        assert!(payoff_map(&g, COUNTS, &m).is_err());
+        assert!(
+            payoff_map(&g, COUNTS, &m).is_err(),
+            "outside the map's window"
+        );
         let mut m = good_map();
         m.origin_y = -1;
         assert!(payoff_map(&g, COUNTS, &m).is_err());
+        let mut m = good_map();
+        m.map_origin_x = 2;
+        assert!(payoff_map(&g, COUNTS, &m).is_err(), "map off the grid");
         let mut m = good_map();
         m.values[2] = f32::NAN;
         assert!(payoff_map(&g, COUNTS, &m).is_err());
         let mut m = good_map();
         m.pursuer_ids = vec![0, 9];
         assert!(payoff_map(&g, COUNTS, &m).is_err());
+        for (part, parts) in [(2, 2), (0, 0), (u32::MAX, 3)] {
+            let m = PayoffMap {
+                part,
+                parts,
+                ..good_map()
+            };
+            assert!(
+                payoff_map(&g, COUNTS, &m).is_err(),
+                "part {part} of {parts}"
+            );
+        }
         // A huge declared size must not overflow.
         let mut m = good_map();
         m.width = u32::MAX;
         m.height = u32::MAX;
+        assert!(payoff_map(&g, COUNTS, &m).is_err());
+        let mut m = good_map();
+        m.map_width = u32::MAX;
+        m.map_origin_x = i32::MAX;
         assert!(payoff_map(&g, COUNTS, &m).is_err());
         let empty = PayoffMap {
             width: 0,
@@ -179,32 +213,6 @@ mod tests {
             ..good_map()
         };
         assert!(payoff_map(&g, COUNTS, &empty).is_ok());
-    }
-
-    #[test]
-    fn known_values_get_every_check_but_the_value_scan_with_the_same_errors() {
-        let g = Grid::new(5, 5);
-        let mut bad = vec![good_map(); 4];
-        bad[0].values.pop();
-        bad[1].origin_x = 3;
-        bad[2].pursuer_ids = vec![0, 9];
-        bad[3].origin_y = -1;
-        bad[3].pursuer_ids = vec![9];
-        for m in &bad {
-            assert_eq!(
-                payoff_map_of_known_values(&g, COUNTS, m),
-                payoff_map(&g, COUNTS, m)
-            );
-            assert!(payoff_map(&g, COUNTS, m).is_err());
-        }
-        assert!(payoff_map_of_known_values(&g, COUNTS, &good_map()).is_ok());
-        // Smaller grids or counts than the map was checked against still fail.
-        let small = Counts {
-            pursuers: 1,
-            evaders: 2,
-        };
-        assert!(payoff_map_of_known_values(&g, small, &good_map()).is_err());
-        assert!(payoff_map_of_known_values(&Grid::new(4, 4), COUNTS, &good_map()).is_err());
     }
 
     #[test]

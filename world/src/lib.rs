@@ -11,6 +11,7 @@ pub mod driver;
 pub mod grid;
 pub mod machine;
 pub mod moves;
+pub mod payoff_parts;
 pub mod placement;
 pub mod plan;
 pub mod result;

@@ -94,6 +94,12 @@ fn map(round: u32, group: u32) -> PayoffMap {
         round,
         group_id: group,
         pursuer_ids: if group == 0 { vec![0, 1] } else { vec![2] },
+        map_origin_x: 4,
+        map_origin_y: 4,
+        map_width: 5,
+        map_height: 5,
+        part: 0,
+        parts: 1,
         origin_x: 4,
         origin_y: 4,
         width: 5,
@@ -498,6 +504,12 @@ fn first_move_in_a_two_evader_group(map_use: MapUse) -> Action {
         round: 0,
         group_id: 0,
         pursuer_ids: vec![0],
+        map_origin_x: 0,
+        map_origin_y: 0,
+        map_width: W,
+        map_height: W,
+        part: 0,
+        parts: 1,
         origin_x: 0,
         origin_y: 0,
         width: W,
@@ -523,4 +535,102 @@ fn the_whole_group_map_draws_to_its_strongest_peak_and_the_split_to_the_nearest_
         first_move_in_a_two_evader_group(MapUse::Whole),
         Action::Right
     );
+}
+
+/// `map(round, group)`'s 5 × 5 window (4..=8) as two parts: rows 4–5 and rows 6–8.
+fn map_in_parts(round: u32, group: u32) -> [PayoffMap; 2] {
+    let whole = map(round, group);
+    let part = |k: u32, y: i32, h: u32| PayoffMap {
+        part: k,
+        parts: 2,
+        origin_y: y,
+        height: h,
+        values: vec![0.5; 5 * h as usize],
+        ..whole.clone()
+    };
+    [part(0, 4, 2), part(1, 6, 3)]
+}
+
+#[test]
+fn a_map_in_parts_counts_once_every_part_is_in_and_moves_as_the_whole_map() {
+    let whole = {
+        let mut p = PursuerMachine::new(&scenario(), 0);
+        p.on_world_state(&state(0)).unwrap();
+        p.on_inquiry(&inquiry(0, 0)).unwrap();
+        p.on_assignment(&assignment(0, 0, 5)).unwrap();
+        moves(&p.on_payoff_map(&map(0, 0)).unwrap())
+    };
+    for order in [[0, 1], [1, 0]] {
+        let parts = map_in_parts(0, 0);
+        let mut p = PursuerMachine::new(&scenario(), 0);
+        p.on_world_state(&state(0)).unwrap();
+        p.on_inquiry(&inquiry(0, 0)).unwrap();
+        p.on_assignment(&assignment(0, 0, 5)).unwrap();
+        assert!(p.on_payoff_map(&parts[order[0]]).unwrap().is_empty());
+        // A repeat of the held part changes nothing.
+        assert!(p.on_payoff_map(&parts[order[0]]).unwrap().is_empty());
+        assert_eq!(moves(&p.on_payoff_map(&parts[order[1]]).unwrap()), whole);
+        // Parts re-sent with the round are repeats.
+        assert!(p.on_payoff_map(&parts[0]).unwrap().is_empty());
+    }
+}
+
+#[test]
+fn parts_that_do_not_fit_are_rejected_and_a_lost_part_still_completes_the_map() {
+    let [a, b] = map_in_parts(0, 0);
+    let mut p = PursuerMachine::new(&scenario(), 0);
+    p.on_world_state(&state(0)).unwrap();
+    p.on_inquiry(&inquiry(0, 0)).unwrap();
+    p.on_assignment(&assignment(0, 0, 5)).unwrap();
+    assert!(p.on_payoff_map(&a).unwrap().is_empty());
+    let bad = [
+        // Out of range.
+        PayoffMap {
+            part: 2,
+            ..b.clone()
+        },
+        // Another count than the part held.
+        PayoffMap {
+            parts: 3,
+            ..b.clone()
+        },
+        // Overlapping the part held.
+        PayoffMap {
+            origin_y: 5,
+            ..b.clone()
+        },
+        // Outside its map's window.
+        PayoffMap {
+            origin_x: 5,
+            ..b.clone()
+        },
+        // Another map window than the part held.
+        PayoffMap {
+            map_width: 6,
+            ..b.clone()
+        },
+        // The held part again with other values.
+        PayoffMap {
+            values: vec![0.25; 10],
+            ..a.clone()
+        },
+    ];
+    for m in &bad {
+        assert!(
+            matches!(p.on_payoff_map(m), Err(PursuerRejection::Malformed(_))),
+            "{m:?}"
+        );
+    }
+    // A part of an older round is stale.
+    let mut q = started();
+    q.on_world_state(&state(5)).unwrap();
+    q.on_inquiry(&inquiry(1, 5)).unwrap();
+    q.on_outcome(&outcome(0, 1, 0)).unwrap();
+    q.on_assignment(&assignment(1, 5, 10)).unwrap();
+    assert!(matches!(
+        q.on_payoff_map(&map_in_parts(0, 0)[1]),
+        Err(PursuerRejection::Stale(_))
+    ));
+    // The missing part, when it comes (re-sent), completes the map.
+    assert_eq!(moves(&p.on_payoff_map(&b).unwrap()).len(), 1);
 }
