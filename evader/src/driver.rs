@@ -28,7 +28,9 @@ impl Agent for Evader {
         Endpoint::write(&topics::HELLO, 0),
     ];
 
-    fn start(scenario: &Scenario, id: u32) -> Self {
+    type Host = ();
+
+    fn start(scenario: &Scenario, id: u32, _: &()) -> Self {
         Self {
             machine: EvaderMachine::new(scenario, id),
         }

@@ -8,7 +8,7 @@
 use crate::network::{Conditions, Network, Observer, Role, Timings};
 use evader::EvaderDriver;
 use organizer::{OrganizerConfig, OrganizerDriver};
-use pursuer::PursuerDriver;
+use pursuer::{MemoStore, PursuerDriver};
 use pursuit_msgs::{
     CoalitionAssignment, CoalitionInquiry, InquiryResponse, Message, PayoffMap, WorldState,
 };
@@ -220,18 +220,34 @@ pub fn drivers_of_plan(plan: &RunPlan, start: Instant) -> Vec<(Role, Box<dyn Dri
             start,
         )),
     ));
+    // The engine is the pursuers' host: one store of memos for all of them.
+    let memos = MemoStore::new();
     for id in 0..scenario.agents.pursuers {
         let name = format!("/pursuer_{id}");
         drivers.push((
             Role::Pursuer,
-            Box::new(PursuerDriver::new(plan.clone(), id, timeouts, &name, start)),
+            Box::new(PursuerDriver::new(
+                plan.clone(),
+                id,
+                timeouts,
+                &name,
+                start,
+                memos.clone(),
+            )),
         ));
     }
     for id in 0..scenario.agents.evaders {
         let name = format!("/evader_{id}");
         drivers.push((
             Role::Evader,
-            Box::new(EvaderDriver::new(plan.clone(), id, timeouts, &name, start)),
+            Box::new(EvaderDriver::new(
+                plan.clone(),
+                id,
+                timeouts,
+                &name,
+                start,
+                (),
+            )),
         ));
     }
     drivers

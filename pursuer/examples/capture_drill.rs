@@ -35,7 +35,9 @@ fn episode(d: u8, k: u32, start_radius: i32, seed: u64, cap: u64, show: bool) ->
     s.agents.evader_difficulties = Some(vec![d]);
     let life = u64::from(s.organizer.life);
     let mut world = WorldMachine::new(&s);
-    let mut pursuers: Vec<PursuerMachine> = (0..k).map(|id| PursuerMachine::new(&s, id)).collect();
+    let mut pursuers: Vec<PursuerMachine> = (0..k)
+        .map(|id| PursuerMachine::new(&s, id, pursuer::MemoStore::new()))
+        .collect();
     let mut ev = EvaderMachine::new(&s, 0);
     let ids: Vec<u32> = (0..k).collect();
     let mut round = 0u32;

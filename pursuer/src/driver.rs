@@ -6,7 +6,7 @@
 //! (`world::driver::AgentDriver`) adds the hello, the watch on the world, the run's episodes
 //! (a fresh machine for each), and the end.
 
-use crate::{PursuerMachine, PursuerOutput, PursuerRejection};
+use crate::{MemoStore, PursuerMachine, PursuerOutput, PursuerRejection};
 use pursuit_msgs::{topics, Hello, Message, WorldState};
 use std::time::Instant;
 use world::driver::{reason, Agent, AgentDriver, Endpoint, Level, Outbox, Sender};
@@ -78,9 +78,11 @@ impl Agent for Pursuer {
         Endpoint::write(&topics::HELLO, 0),
     ];
 
-    fn start(scenario: &Scenario, id: u32) -> Self {
+    type Host = MemoStore;
+
+    fn start(scenario: &Scenario, id: u32, memos: &MemoStore) -> Self {
         Self {
-            machine: PursuerMachine::new(scenario, id),
+            machine: PursuerMachine::new(scenario, id, memos.clone()),
         }
     }
 

@@ -21,6 +21,7 @@
 
 use crate::capability::Capability;
 use crate::capture;
+use crate::memo::MemoStore;
 use crate::qlearning::QTable;
 use crate::steer;
 use crate::targets;
@@ -92,6 +93,8 @@ pub struct PursuerMachine {
     map: Option<Arc<PayoffMap>>,
     /// The parts of the maps listing this pursuer, until each map is whole.
     parts: Assembler,
+    /// The memos this pursuer shares with the others of its host.
+    memos: MemoStore,
     early_maps: Vec<Arc<PayoffMap>>,
     plan: Option<Plan>,
     answered: Option<InquiryResponse>,
@@ -102,7 +105,9 @@ pub struct PursuerMachine {
 }
 
 impl PursuerMachine {
-    pub fn new(scenario: &Scenario, id: u32) -> Self {
+    /// Pursuer `id` of `scenario`, sharing the memos of `memos` (the host's store: a clone
+    /// of one [`MemoStore`] for every pursuer the host runs).
+    pub fn new(scenario: &Scenario, id: u32, memos: MemoStore) -> Self {
         let w = &scenario.world;
         let obstacles: Vec<Cell> = w.obstacles.iter().map(|[x, y]| Cell::new(*x, *y)).collect();
         Self {
@@ -119,6 +124,7 @@ impl PursuerMachine {
             assignment: None,
             map: None,
             parts: Assembler::new(EARLY_MAPS),
+            memos,
             early_maps: Vec::new(),
             plan: None,
             answered: None,
@@ -276,12 +282,12 @@ impl PursuerMachine {
                 return Err(stale("payoff map", part.round, held.round));
             }
         }
-        let part = crate::mapshare::part(part);
+        let part = crate::mapshare::part(&self.memos, part);
         let parts = match self.parts.add(&part).map_err(PursuerRejection::Malformed)? {
             Added::Complete(parts) => parts,
             Added::Waiting | Added::Repeat => return Ok(Vec::new()),
         };
-        let map = crate::mapshare::assembled(&parts, || assemble(&parts));
+        let map = crate::mapshare::assembled(&self.memos, &parts, || assemble(&parts));
         let Some(held) = &self.assignment else {
             self.keep_early(map);
             return Ok(Vec::new());
@@ -439,7 +445,7 @@ impl PursuerMachine {
             .coalitions
             .iter()
             .find(|c| c.pursuer_ids.contains(&self.id));
-        let split = coalition.map(|c| (c, targets::of_coalition(view, cfg, c)));
+        let split = coalition.map(|c| (c, targets::of_coalition(&self.memos, view, cfg, c)));
         let target = split.as_ref().and_then(|(c, t)| {
             let k = c.pursuer_ids.iter().position(|&p| p == self.id)?;
             let e = view.evaders.get(t[k]? as usize)?;
@@ -503,10 +509,20 @@ impl PursuerMachine {
             let share = if whole {
                 None
             } else {
-                share_of(map, self.sightings.as_ref(), &c.evader_ids, target.id)
+                share_of(
+                    &self.memos,
+                    map,
+                    self.sightings.as_ref(),
+                    &c.evader_ids,
+                    target.id,
+                )
             };
-            let table =
-                crate::qcache::solve(&self.grid, share.as_deref().unwrap_or(map), &cfg.qlearning);
+            let table = crate::qcache::solve(
+                &self.memos,
+                &self.grid,
+                share.as_deref().unwrap_or(map),
+                &cfg.qlearning,
+            );
             self.plan = Some(Plan {
                 map: Arc::clone(map),
                 target: planned_for,
@@ -539,6 +555,7 @@ fn covers(map: &PayoffMap, cell: Cell) -> bool {
 /// nearest of the group's evaders when the round opened (ties shared). `None` when the map
 /// is all its own (one evader) or the round's sightings are unknown.
 fn share_of(
+    memos: &MemoStore,
     map: &Arc<PayoffMap>,
     sightings: Option<&CoalitionInquiry>,
     group: &[u32],
@@ -555,7 +572,7 @@ fn share_of(
     if cells.len() < 2 {
         return None;
     }
-    crate::mapshare::share(map, &cells, target, || Some(cut(map, &cells, own)))
+    crate::mapshare::share(memos, map, &cells, target, || Some(cut(map, &cells, own)))
 }
 
 /// The cells of `map` for which `own` is the nearest of `cells` (ties shared), cropped to

@@ -1,32 +1,30 @@
 //! Memoised Q-learning solves. A solve is a pure function of the grid, the map and the
 //! parameters, and the members of a group that go for the same evader solve the very same map
-//! share in the same round; so a small per-thread memo returns the table already solved
+//! share in the same round; so a small memo returns the table already solved
 //! instead of sweeping again. Keys compare the inputs exactly (values bit for bit), so a hit
 //! is the table a fresh solve would give: results do not depend on whether agents share a
-//! process. Per thread, so parallel episodes never contend for it.
+//! host. The memo lives in the host's store (`memo::MemoStore`).
 
-use crate::memo::{self, Memo};
+use crate::memo::{self, MemoStore};
 use crate::qlearning::QTable;
 use pursuit_msgs::PayoffMap;
-use std::cell::RefCell;
-use std::collections::VecDeque;
 use world::scenario::QLearningConfig;
 use world::Grid;
 
-/// Tables kept per thread: a round's distinct shares (about one per evader) fit many times.
+/// Tables kept per store: a round's distinct shares (about one per evader) fit many times.
 const CAPACITY: usize = 32;
 
 #[derive(PartialEq)]
-struct Key {
+pub(crate) struct SolveKey {
     grid: (u32, u32, Vec<world::Cell>),
     cfg: [u64; 4],
     window: (i32, i32, u32, u32),
     values: Vec<u32>,
 }
 
-impl Key {
-    fn of(grid: &Grid, map: &PayoffMap, cfg: &QLearningConfig) -> Key {
-        Key {
+impl SolveKey {
+    fn of(grid: &Grid, map: &PayoffMap, cfg: &QLearningConfig) -> SolveKey {
+        SolveKey {
             grid: (grid.width(), grid.height(), grid.obstacle_cells()),
             cfg: [
                 cfg.discount.to_bits(),
@@ -40,18 +38,14 @@ impl Key {
     }
 }
 
-thread_local! {
-    static MEMO: Memo<Key, QTable> = const { RefCell::new(VecDeque::new()) };
-}
-
 /// [`QTable::solve`], answered from the memo when the same inputs were solved recently.
-pub fn solve(grid: &Grid, map: &PayoffMap, cfg: &QLearningConfig) -> QTable {
-    let key = Key::of(grid, map, cfg);
+pub fn solve(memos: &MemoStore, grid: &Grid, map: &PayoffMap, cfg: &QLearningConfig) -> QTable {
+    let key = SolveKey::of(grid, map, cfg);
     memo::get_or(
-        &MEMO,
+        &memos.memos().solves,
         CAPACITY,
         |k| *k == key,
-        || Key::of(grid, map, cfg),
+        || SolveKey::of(grid, map, cfg),
         || QTable::solve(grid, map, cfg),
     )
 }
@@ -87,8 +81,9 @@ mod tests {
         let cfg = QLearningConfig::default();
         let m = map(vec![0.0, 1.0, 0.5, 0.2, 2.0, 0.1]);
         let fresh = QTable::solve(&grid, &m, &cfg);
-        let first = solve(&grid, &m, &cfg);
-        let second = solve(&grid, &m, &cfg);
+        let memos = MemoStore::new();
+        let first = solve(&memos, &grid, &m, &cfg);
+        let second = solve(&memos, &grid, &m, &cfg);
         for x in 0..10 {
             for y in 0..10 {
                 let c = world::Cell::new(x, y);
@@ -97,7 +92,12 @@ mod tests {
             }
         }
         // A different value is a different key.
-        let other = solve(&grid, &map(vec![0.0, 1.0, 0.5, 0.2, 2.5, 0.1]), &cfg);
+        let other = solve(
+            &memos,
+            &grid,
+            &map(vec![0.0, 1.0, 0.5, 0.2, 2.5, 0.1]),
+            &cfg,
+        );
         assert_ne!(
             other.value(world::Cell::new(3, 4)).to_bits(),
             fresh.value(world::Cell::new(3, 4)).to_bits()

@@ -2,10 +2,8 @@
 //! pursuers; the pursuers divide the evaders among themselves, each by the same rule on the
 //! same state, so they agree without a message.
 
-use crate::memo::{self, Memo};
+use crate::memo::{self, MemoStore};
 use pursuit_msgs::Coalition;
-use std::cell::RefCell;
-use std::collections::VecDeque;
 use world::assignment::{bottleneck_assignment, Demand};
 use world::rules::CaptureRule;
 use world::scenario::{MapUse, PursuerConfig, Split};
@@ -13,11 +11,16 @@ use world::{Cell, EvaderView, StateView, Surroundings};
 
 /// Each coalition member's target evader, in `c.pursuer_ids` order, by the rule the scenario
 /// sets (`pursuer.map_use` and `pursuer.split`): what every member computes for itself, and
-/// what the visualizer draws.
-pub fn of_coalition(view: &StateView, cfg: &PursuerConfig, c: &Coalition) -> Vec<Option<u32>> {
+/// what the visualizer draws. Answered from the host's store when the same split was made.
+pub fn of_coalition(
+    memos: &MemoStore,
+    view: &StateView,
+    cfg: &PursuerConfig,
+    c: &Coalition,
+) -> Vec<Option<u32>> {
     let key = SplitKey::of(view, cfg, c);
     memo::get_or(
-        &SPLITS,
+        &memos.memos().splits,
         SPLIT_MEMO,
         |k| *k == key,
         || SplitKey::of(view, cfg, c),
@@ -25,7 +28,7 @@ pub fn of_coalition(view: &StateView, cfg: &PursuerConfig, c: &Coalition) -> Vec
     )
 }
 
-/// Splits kept per thread: one per coalition of a round is plenty.
+/// Splits kept per store: one per coalition of a round is plenty.
 const SPLIT_MEMO: usize = 16;
 
 /// Everything a split reads: the rule, the members and their cells, the group's evaders as
@@ -34,7 +37,7 @@ const SPLIT_MEMO: usize = 16;
 /// lets one member compute it for all. The key compares the inputs exactly, so a hit is what
 /// a fresh split gives, whether or not the agents share a process.
 #[derive(PartialEq)]
-struct SplitKey {
+pub(crate) struct SplitKey {
     rule: (MapUse, Split),
     pursuer_ids: Vec<u32>,
     evader_ids: Vec<u32>,
@@ -70,11 +73,9 @@ impl SplitKey {
     }
 }
 
-thread_local! {
-    static SPLITS: Memo<SplitKey, Vec<Option<u32>>> = const { RefCell::new(VecDeque::new()) };
-}
-
-fn split(view: &StateView, cfg: &PursuerConfig, c: &Coalition) -> Vec<Option<u32>> {
+/// [`of_coalition`] without a store: the split computed afresh (for a reader that is no
+/// pursuer, like the visualizer).
+pub fn split(view: &StateView, cfg: &PursuerConfig, c: &Coalition) -> Vec<Option<u32>> {
     match (cfg.map_use, cfg.split) {
         (MapUse::Whole, _) => nearest_targets(view, &c.pursuer_ids, &c.evader_ids),
         (MapUse::Split, Split::ClosestPairs) => targets(view, &c.pursuer_ids, &c.evader_ids),

@@ -25,7 +25,10 @@ fn capture_ticks(d: u8, pursuers: &[[i32; 2]], policy: EvaderPolicy, seed: u64) 
     let life = u64::from(s.organizer.life);
     let ids: Vec<u32> = (0..pursuers.len() as u32).collect();
     let mut world = WorldMachine::new(&s);
-    let mut team: Vec<PursuerMachine> = ids.iter().map(|&i| PursuerMachine::new(&s, i)).collect();
+    let mut team: Vec<PursuerMachine> = ids
+        .iter()
+        .map(|&i| PursuerMachine::new(&s, i, pursuer::MemoStore::new()))
+        .collect();
     let mut evader = EvaderMachine::new(&s, 0);
     let mut round = 0;
     while !world.is_finished() {

@@ -199,3 +199,44 @@ fn violations_name_the_path_to_the_offender() {
         ]
     );
 }
+
+/// The `.rs` files under `dir`, recursively.
+fn sources(dir: &Path, out: &mut Vec<PathBuf>) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            sources(&p, out);
+        } else if p.extension().is_some_and(|x| x == "rs") {
+            out.push(p);
+        }
+    }
+}
+
+/// No globals either: the pursuers' memos live in a store their host makes
+/// (`pursuer::MemoStore`), so no role crate's source declares a thread-local or a mutable
+/// static.
+#[test]
+fn role_crates_declare_no_thread_local_or_mutable_static() {
+    let mut found = Vec::new();
+    for &role in ROLES {
+        let mut files = Vec::new();
+        sources(&repo_root().join(role).join("src"), &mut files);
+        assert!(!files.is_empty(), "no sources of {role}");
+        for f in files {
+            let text = std::fs::read_to_string(&f).expect("a source file");
+            for (n, line) in text.lines().enumerate() {
+                let code = line.trim_start();
+                if code.starts_with("//") {
+                    continue;
+                }
+                if code.contains("thread_local!") || code.contains("static mut ") {
+                    found.push(format!("{}:{}: {}", f.display(), n + 1, code));
+                }
+            }
+        }
+    }
+    assert!(found.is_empty(), "globals in role crates: {found:#?}");
+}

@@ -275,14 +275,14 @@ impl Scene {
     }
 
     /// Each pursuer's coalition colour and target, by pursuer id: the rule every pursuer
-    /// applies to itself (`pursuer::targets::of_coalition`); `None` outside any coalition or
+    /// applies to itself (`pursuer::targets::split`, what `of_coalition` gives); `None` outside any coalition or
     /// once its coalition's evaders are all caught.
     fn pursuer_roles(&self, view: &StateView) -> Vec<([u8; 3], Option<u32>)> {
         let mut roles = vec![(NO_COALITION, None); view.pursuers.len()];
         if let Some(a) = &self.assignment {
             for c in &a.coalitions {
                 let colour = coalition_colour(&c.evader_ids);
-                let targets = pursuer::targets::of_coalition(view, &self.scenario.pursuer, c);
+                let targets = pursuer::targets::split(view, &self.scenario.pursuer, c);
                 for (p, t) in c.pursuer_ids.iter().zip(targets) {
                     if let Some(r) = roles.get_mut(*p as usize) {
                         *r = (colour, t);

@@ -52,6 +52,7 @@ fn run() -> Result<(), Exit> {
                 common.timeouts(),
                 &node.fully_qualified_name(),
                 Instant::now(),
+                (),
             ))
         },
     )

@@ -4,7 +4,7 @@
 //! the process's one DDS participant, like the nodes of a component container.
 
 use clap::Parser;
-use pursuer::PursuerDriver;
+use pursuer::{MemoStore, PursuerDriver};
 use ros_node::{CommonArgs, Exit, Launch};
 use std::process::ExitCode;
 use std::time::Instant;
@@ -38,6 +38,8 @@ fn run() -> Result<(), Exit> {
     let common = args.common.resolve(&launch.overrides)?;
     let plan = common.load_plan()?;
     let scenario = plan.scenario(0);
+    // The process is its pursuers' host: one store of memos for every pursuer it runs.
+    let memos = MemoStore::new();
     pursuit_nodes::serve_agents(
         "pursuer",
         &ids,
@@ -52,6 +54,7 @@ fn run() -> Result<(), Exit> {
                 common.timeouts(),
                 &node.fully_qualified_name(),
                 Instant::now(),
+                memos.clone(),
             ))
         },
     )

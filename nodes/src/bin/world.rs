@@ -200,6 +200,8 @@ fn run() -> Result<(), Exit> {
     let pursuers = scenario.agents.pursuers as usize;
     // Node 0 is the world; with every node hosted here, then the organizer, the pursuers
     // and the evaders, in the order `nodes` lists them.
+    // This process is its pursuers' host: one store of memos for all of them.
+    let memos = pursuer::MemoStore::new();
     let driver_of = |i: usize, node: &RosNode| -> Box<dyn Driver> {
         let now = Instant::now();
         let fqn = node.fully_qualified_name();
@@ -222,6 +224,7 @@ fn run() -> Result<(), Exit> {
                 timeouts,
                 &fqn,
                 now,
+                memos.clone(),
             )),
             i => Box::new(EvaderDriver::new(
                 plan.clone(),
@@ -229,6 +232,7 @@ fn run() -> Result<(), Exit> {
                 timeouts,
                 &fqn,
                 now,
+                (),
             )),
         }
     };

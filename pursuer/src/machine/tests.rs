@@ -1,4 +1,5 @@
 use super::*;
+use crate::MemoStore;
 use pursuit_msgs::{AgentPose, Coalition, EvaderSighting, EvaderStatus, GridCell, PursuerOutcome};
 
 const W: u32 = 12;
@@ -143,7 +144,7 @@ fn responses(out: &[PursuerOutput]) -> Vec<InquiryResponse> {
 
 /// A pursuer 0 that has gone through round 0 at tick 0 and moved.
 fn started() -> PursuerMachine {
-    let mut p = PursuerMachine::new(&scenario(), 0);
+    let mut p = PursuerMachine::new(&scenario(), 0, MemoStore::new());
     assert!(p.on_world_state(&state(0)).unwrap().is_empty());
     assert_eq!(responses(&p.on_inquiry(&inquiry(0, 0)).unwrap()).len(), 1);
     assert!(p.on_assignment(&assignment(0, 0, 5)).unwrap().is_empty());
@@ -153,7 +154,7 @@ fn started() -> PursuerMachine {
 
 #[test]
 fn waits_for_assignment_and_map_on_a_round_tick() {
-    let mut p = PursuerMachine::new(&scenario(), 0);
+    let mut p = PursuerMachine::new(&scenario(), 0, MemoStore::new());
     assert!(p.on_world_state(&state(0)).unwrap().is_empty());
     let r = responses(&p.on_inquiry(&inquiry(0, 0)).unwrap());
     assert_eq!(r.len(), 1);
@@ -179,7 +180,7 @@ fn waits_for_assignment_and_map_on_a_round_tick() {
 
 #[test]
 fn a_map_before_its_assignment_is_kept() {
-    let mut p = PursuerMachine::new(&scenario(), 0);
+    let mut p = PursuerMachine::new(&scenario(), 0, MemoStore::new());
     p.on_world_state(&state(0)).unwrap();
     p.on_inquiry(&inquiry(0, 0)).unwrap();
     assert!(p.on_payoff_map(&map(0, 0)).unwrap().is_empty());
@@ -191,7 +192,7 @@ fn a_map_before_its_assignment_is_kept() {
 
 #[test]
 fn a_pursuer_in_no_coalition_needs_no_map() {
-    let mut p = PursuerMachine::new(&scenario(), 0);
+    let mut p = PursuerMachine::new(&scenario(), 0, MemoStore::new());
     p.on_world_state(&state(0)).unwrap();
     let mut a = assignment(0, 0, 5);
     a.coalitions[0].pursuer_ids = vec![1];
@@ -221,7 +222,7 @@ fn moves_at_once_between_rounds_and_waits_when_life_expires() {
 fn a_capture_opens_a_round_and_case_agr_has_no_life() {
     let mut s = scenario();
     s.organizer.reorganize_on_capture = true;
-    let mut p = PursuerMachine::new(&s, 0);
+    let mut p = PursuerMachine::new(&s, 0, MemoStore::new());
     p.on_world_state(&state(0)).unwrap();
     p.on_assignment(&assignment(0, 0, u64::MAX)).unwrap();
     assert_eq!(moves(&p.on_payoff_map(&map(0, 0)).unwrap()).len(), 1);
@@ -256,7 +257,7 @@ fn repeated_state_returns_the_same_move() {
         assert_eq!(p.on_world_state(&state(1)).unwrap(), first);
     }
     // While waiting, a repeat returns nothing.
-    let mut q = PursuerMachine::new(&scenario(), 0);
+    let mut q = PursuerMachine::new(&scenario(), 0, MemoStore::new());
     assert!(q.on_world_state(&state(0)).unwrap().is_empty());
     assert!(q.on_world_state(&state(0)).unwrap().is_empty());
 }
@@ -333,7 +334,7 @@ fn stale_inputs_are_rejected_without_effect() {
 
 #[test]
 fn malformed_inputs_are_rejected_without_effect() {
-    let mut p = PursuerMachine::new(&scenario(), 0);
+    let mut p = PursuerMachine::new(&scenario(), 0, MemoStore::new());
     p.on_world_state(&state(0)).unwrap();
     p.on_assignment(&assignment(0, 0, 5)).unwrap();
     let mut bad = map(0, 0);
@@ -402,7 +403,7 @@ fn finished_state_gets_no_move() {
 
 #[test]
 fn an_unknown_id_is_an_error_not_a_panic() {
-    let mut p = PursuerMachine::new(&scenario(), 17);
+    let mut p = PursuerMachine::new(&scenario(), 17, MemoStore::new());
     assert!(p.on_world_state(&state(0)).is_err());
 }
 
@@ -516,7 +517,7 @@ fn first_move_in_a_two_evader_group(map_use: MapUse) -> Action {
         height: W,
         values,
     };
-    let mut p = PursuerMachine::new(&s, 0);
+    let mut p = PursuerMachine::new(&s, 0, MemoStore::new());
     assert!(p.on_world_state(&state).unwrap().is_empty());
     assert_eq!(responses(&p.on_inquiry(&inquiry).unwrap()).len(), 1);
     assert!(p.on_assignment(&assignment).unwrap().is_empty());
@@ -554,7 +555,7 @@ fn map_in_parts(round: u32, group: u32) -> [PayoffMap; 2] {
 #[test]
 fn a_map_in_parts_counts_once_every_part_is_in_and_moves_as_the_whole_map() {
     let whole = {
-        let mut p = PursuerMachine::new(&scenario(), 0);
+        let mut p = PursuerMachine::new(&scenario(), 0, MemoStore::new());
         p.on_world_state(&state(0)).unwrap();
         p.on_inquiry(&inquiry(0, 0)).unwrap();
         p.on_assignment(&assignment(0, 0, 5)).unwrap();
@@ -562,7 +563,7 @@ fn a_map_in_parts_counts_once_every_part_is_in_and_moves_as_the_whole_map() {
     };
     for order in [[0, 1], [1, 0]] {
         let parts = map_in_parts(0, 0);
-        let mut p = PursuerMachine::new(&scenario(), 0);
+        let mut p = PursuerMachine::new(&scenario(), 0, MemoStore::new());
         p.on_world_state(&state(0)).unwrap();
         p.on_inquiry(&inquiry(0, 0)).unwrap();
         p.on_assignment(&assignment(0, 0, 5)).unwrap();
@@ -578,7 +579,7 @@ fn a_map_in_parts_counts_once_every_part_is_in_and_moves_as_the_whole_map() {
 #[test]
 fn parts_that_do_not_fit_are_rejected_and_a_lost_part_still_completes_the_map() {
     let [a, b] = map_in_parts(0, 0);
-    let mut p = PursuerMachine::new(&scenario(), 0);
+    let mut p = PursuerMachine::new(&scenario(), 0, MemoStore::new());
     p.on_world_state(&state(0)).unwrap();
     p.on_inquiry(&inquiry(0, 0)).unwrap();
     p.on_assignment(&assignment(0, 0, 5)).unwrap();

@@ -122,8 +122,13 @@ pub trait Agent: Sized {
     /// What it reads and writes; the same for every agent of the kind.
     const ENDPOINTS: &'static [Endpoint];
 
+    /// What the host (the node process, the in-process engine) hands every agent of the kind
+    /// it runs, kept by the driver for each episode's machine: the pursuers' shared memos
+    /// (`pursuer::MemoStore`); `()` for an agent that shares nothing.
+    type Host: Clone;
+
     /// A fresh machine for an episode of `scenario`.
-    fn start(scenario: &Scenario, id: u32) -> Self;
+    fn start(scenario: &Scenario, id: u32, host: &Self::Host) -> Self;
 
     /// A world state of the current episode from `from`: the machine validates it and queues
     /// its answers (a refusal goes to [`Outbox::reject`]). Returns whether the state fits the
@@ -148,8 +153,9 @@ pub trait Agent: Sized {
 /// The driver of an [`Agent`]: the hello, the watch on the world, whom to believe (the
 /// [`Guard`]), the run's episodes (a fresh machine for each), the final state or the result
 /// that ends it.
-pub struct AgentDriver<A> {
+pub struct AgentDriver<A: Agent> {
     agent: A,
+    host: A::Host,
     id: u32,
     name: String,
     link: AgentLink,
@@ -159,8 +165,15 @@ pub struct AgentDriver<A> {
 
 impl<A: Agent> AgentDriver<A> {
     /// Agent `id` of the run `plan`; `node_name` is the fully qualified name the hello
-    /// carries.
-    pub fn new(plan: RunPlan, id: u32, timeouts: Timeouts, node_name: &str, now: Instant) -> Self {
+    /// carries; `host` what its host shares with it ([`Agent::Host`]).
+    pub fn new(
+        plan: RunPlan,
+        id: u32,
+        timeouts: Timeouts,
+        node_name: &str,
+        now: Instant,
+        host: A::Host,
+    ) -> Self {
         let hello = Hello {
             role: A::ROLE,
             id,
@@ -168,7 +181,8 @@ impl<A: Agent> AgentDriver<A> {
         };
         let link = AgentLink::new(hello, plan, timeouts, now);
         Self {
-            agent: A::start(&link.scenario(), id),
+            agent: A::start(&link.scenario(), id, &host),
+            host,
             id,
             name: format!("{}_{id}", A::KIND),
             link,
@@ -209,7 +223,7 @@ impl<A: Agent> Driver for AgentDriver<A> {
         }
         match self.link.enter(message, &mut self.out) {
             Entry::Stale => return,
-            Entry::Next(scenario) => self.agent = A::start(&scenario, self.id),
+            Entry::Next(scenario) => self.agent = A::start(&scenario, self.id, &self.host),
             Entry::Current => {}
         }
         match message {
