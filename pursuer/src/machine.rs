@@ -21,6 +21,7 @@
 
 use crate::capability::Capability;
 use crate::capture;
+use crate::memo::MemoStore;
 use crate::qlearning::QTable;
 use crate::steer;
 use crate::targets;
@@ -30,6 +31,7 @@ use pursuit_msgs::{
     WorldState,
 };
 use std::sync::Arc;
+use world::payoff_parts::{assemble, Added, Assembler};
 use world::scenario::{BlockedMove, CaptureStep, MapUse};
 use world::schedule::{round_due, RoundClock};
 use world::{Action, Cell, Grid, Scenario, StateView};
@@ -89,7 +91,11 @@ pub struct PursuerMachine {
     assignment: Option<CoalitionAssignment>,
     /// This pursuer's group's map for the held assignment's round.
     map: Option<Arc<PayoffMap>>,
-    early_maps: Vec<PayoffMap>,
+    /// The parts of the maps listing this pursuer, until each map is whole.
+    parts: Assembler,
+    /// The memos this pursuer shares with the others of its host.
+    memos: MemoStore,
+    early_maps: Vec<Arc<PayoffMap>>,
     plan: Option<Plan>,
     answered: Option<InquiryResponse>,
     pending: Option<CoalitionInquiry>,
@@ -99,7 +105,9 @@ pub struct PursuerMachine {
 }
 
 impl PursuerMachine {
-    pub fn new(scenario: &Scenario, id: u32) -> Self {
+    /// Pursuer `id` of `scenario`, sharing the memos of `memos` (the host's store: a clone
+    /// of one [`MemoStore`] for every pursuer the host runs).
+    pub fn new(scenario: &Scenario, id: u32, memos: MemoStore) -> Self {
         let w = &scenario.world;
         let obstacles: Vec<Cell> = w.obstacles.iter().map(|[x, y]| Cell::new(*x, *y)).collect();
         Self {
@@ -115,6 +123,8 @@ impl PursuerMachine {
             chosen: None,
             assignment: None,
             map: None,
+            parts: Assembler::new(EARLY_MAPS),
+            memos,
             early_maps: Vec::new(),
             plan: None,
             answered: None,
@@ -248,35 +258,40 @@ impl PursuerMachine {
                 .iter()
                 .position(|m| m.round == round && m.group_id == g)
             {
-                self.map = Some(crate::mapshare::shared(&self.early_maps.swap_remove(k)));
+                self.map = Some(self.early_maps.swap_remove(k));
             }
         }
         self.early_maps.retain(|m| m.round > round);
+        self.parts.drop_before(round);
         self.assignment = Some(assignment.clone());
         Ok(self.release_move())
     }
 
-    /// A group's payoff map (maps of other groups are ignored). May release a pending move.
+    /// A part of a group's payoff map (maps of other groups are ignored): held until every
+    /// part of the map is in (`world::payoff_parts`). The whole map may release a pending move.
     pub fn on_payoff_map(
         &mut self,
-        map: &PayoffMap,
+        part: &PayoffMap,
     ) -> Result<Vec<PursuerOutput>, PursuerRejection> {
-        if !map.pursuer_ids.contains(&self.id) {
+        if !part.pursuer_ids.contains(&self.id) {
             return Ok(Vec::new());
         }
-        let known = crate::mapshare::held(map);
-        match &known {
-            Some(_) => validate::payoff_map_of_known_values(&self.grid, self.counts, map),
-            None => validate::payoff_map(&self.grid, self.counts, map),
+        validate::payoff_map(&self.grid, self.counts, part).map_err(PursuerRejection::Malformed)?;
+        if let Some(held) = &self.assignment {
+            if part.round < held.round {
+                return Err(stale("payoff map", part.round, held.round));
+            }
         }
-        .map_err(PursuerRejection::Malformed)?;
+        let part = crate::mapshare::part(&self.memos, part);
+        let parts = match self.parts.add(&part).map_err(PursuerRejection::Malformed)? {
+            Added::Complete(parts) => parts,
+            Added::Waiting | Added::Repeat => return Ok(Vec::new()),
+        };
+        let map = crate::mapshare::assembled(&self.memos, &parts, || assemble(&parts));
         let Some(held) = &self.assignment else {
             self.keep_early(map);
             return Ok(Vec::new());
         };
-        if map.round < held.round {
-            return Err(stale("payoff map", map.round, held.round));
-        }
         if map.round > held.round {
             self.keep_early(map);
             return Ok(Vec::new());
@@ -292,7 +307,7 @@ impl PursuerMachine {
             // A repeat (the first one counts).
             return Ok(Vec::new());
         }
-        self.map = Some(known.unwrap_or_else(|| crate::mapshare::shared(map)));
+        self.map = Some(map);
         Ok(self.release_move())
     }
 
@@ -340,7 +355,7 @@ impl PursuerMachine {
         self.plan.as_ref().map(|p| &p.table)
     }
 
-    fn keep_early(&mut self, map: &PayoffMap) {
+    fn keep_early(&mut self, map: Arc<PayoffMap>) {
         if self
             .early_maps
             .iter()
@@ -348,7 +363,7 @@ impl PursuerMachine {
         {
             return;
         }
-        self.early_maps.push(map.clone());
+        self.early_maps.push(map);
         if self.early_maps.len() > EARLY_MAPS {
             self.early_maps.sort_by_key(|m| m.round);
             self.early_maps.remove(0);
@@ -455,7 +470,7 @@ impl PursuerMachine {
             .coalitions
             .iter()
             .find(|c| c.pursuer_ids.contains(&self.id));
-        let split = coalition.map(|c| (c, targets::of_coalition(view, cfg, c)));
+        let split = coalition.map(|c| (c, targets::of_coalition(&self.memos, view, cfg, c)));
         let target = split.as_ref().and_then(|(c, t)| {
             let k = c.pursuer_ids.iter().position(|&p| p == self.id)?;
             let e = view.evaders.get(t[k]? as usize)?;
@@ -519,10 +534,20 @@ impl PursuerMachine {
             let share = if whole {
                 None
             } else {
-                share_of(map, self.sightings.as_ref(), &c.evader_ids, target.id)
+                share_of(
+                    &self.memos,
+                    map,
+                    self.sightings.as_ref(),
+                    &c.evader_ids,
+                    target.id,
+                )
             };
-            let table =
-                crate::qcache::solve(&self.grid, share.as_deref().unwrap_or(map), &cfg.qlearning);
+            let table = crate::qcache::solve(
+                &self.memos,
+                &self.grid,
+                share.as_deref().unwrap_or(map),
+                &cfg.qlearning,
+            );
             self.plan = Some(Plan {
                 map: Arc::clone(map),
                 target: planned_for,
@@ -555,6 +580,7 @@ fn covers(map: &PayoffMap, cell: Cell) -> bool {
 /// nearest of the group's evaders when the round opened (ties shared). `None` when the map
 /// is all its own (one evader) or the round's sightings are unknown.
 fn share_of(
+    memos: &MemoStore,
     map: &Arc<PayoffMap>,
     sightings: Option<&CoalitionInquiry>,
     group: &[u32],
@@ -571,7 +597,7 @@ fn share_of(
     if cells.len() < 2 {
         return None;
     }
-    crate::mapshare::share(map, &cells, target, || Some(cut(map, &cells, own)))
+    crate::mapshare::share(memos, map, &cells, target, || Some(cut(map, &cells, own)))
 }
 
 /// The cells of `map` for which `own` is the nearest of `cells` (ties shared), cropped to
@@ -609,7 +635,8 @@ fn cut(map: &PayoffMap, cells: &[(u32, Cell)], own: Cell) -> PayoffMap {
     window_of(map, (origin.0, origin.1, size.0, size.1), values)
 }
 
-/// `map`'s labels on another window (without copying `map`'s values, which may be many).
+/// `map`'s labels on another window, a whole map of its own (without copying `map`'s values,
+/// which may be many).
 fn window_of(map: &PayoffMap, (x, y, w, h): (i32, i32, u32, u32), values: Vec<f32>) -> PayoffMap {
     PayoffMap {
         episode: map.episode,
@@ -617,6 +644,12 @@ fn window_of(map: &PayoffMap, (x, y, w, h): (i32, i32, u32, u32), values: Vec<f3
         round: map.round,
         group_id: map.group_id,
         pursuer_ids: map.pursuer_ids.clone(),
+        map_origin_x: x,
+        map_origin_y: y,
+        map_width: w,
+        map_height: h,
+        part: 0,
+        parts: 1,
         origin_x: x,
         origin_y: y,
         width: w,

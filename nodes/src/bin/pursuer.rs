@@ -8,7 +8,7 @@
 
 use clap::Parser;
 use organizer::{OrganizerConfig, OrganizerDriver};
-use pursuer::PursuerDriver;
+use pursuer::{MemoStore, PursuerDriver};
 use ros_node::{pump, CommonArgs, Exit, Launch, ParamTable, RosNode};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
@@ -43,6 +43,8 @@ fn run() -> Result<(), Exit> {
     let common = args.common.resolve(&launch.overrides)?;
     let plan = common.load_plan()?;
     let scenario = plan.scenario(0);
+    // The process is its pursuers' host: one store of memos for every pursuer it runs.
+    let memos = MemoStore::new();
     if scenario.organizer.failover_after().is_some() {
         if let Some(id) = ids.iter().find(|id| **id >= scenario.agents.pursuers) {
             return Err(Exit::usage(format!(
@@ -77,6 +79,7 @@ fn run() -> Result<(), Exit> {
                     common.timeouts(),
                     &name,
                     Instant::now(),
+                    memos.clone(),
                 ));
             }
             let standby =
@@ -108,6 +111,7 @@ fn run() -> Result<(), Exit> {
                 common.timeouts(),
                 &node.fully_qualified_name(),
                 Instant::now(),
+                memos.clone(),
             ))
         },
     )

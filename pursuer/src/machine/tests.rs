@@ -1,4 +1,5 @@
 use super::*;
+use crate::MemoStore;
 use pursuit_msgs::{AgentPose, Coalition, EvaderSighting, EvaderStatus, GridCell, PursuerOutcome};
 
 const W: u32 = 12;
@@ -94,6 +95,12 @@ fn map(round: u32, group: u32) -> PayoffMap {
         round,
         group_id: group,
         pursuer_ids: if group == 0 { vec![0, 1] } else { vec![2] },
+        map_origin_x: 4,
+        map_origin_y: 4,
+        map_width: 5,
+        map_height: 5,
+        part: 0,
+        parts: 1,
         origin_x: 4,
         origin_y: 4,
         width: 5,
@@ -137,7 +144,7 @@ fn responses(out: &[PursuerOutput]) -> Vec<InquiryResponse> {
 
 /// A pursuer 0 that has gone through round 0 at tick 0 and moved.
 fn started() -> PursuerMachine {
-    let mut p = PursuerMachine::new(&scenario(), 0);
+    let mut p = PursuerMachine::new(&scenario(), 0, MemoStore::new());
     assert!(p.on_world_state(&state(0)).unwrap().is_empty());
     assert_eq!(responses(&p.on_inquiry(&inquiry(0, 0)).unwrap()).len(), 1);
     assert!(p.on_assignment(&assignment(0, 0, 5)).unwrap().is_empty());
@@ -147,7 +154,7 @@ fn started() -> PursuerMachine {
 
 #[test]
 fn waits_for_assignment_and_map_on_a_round_tick() {
-    let mut p = PursuerMachine::new(&scenario(), 0);
+    let mut p = PursuerMachine::new(&scenario(), 0, MemoStore::new());
     assert!(p.on_world_state(&state(0)).unwrap().is_empty());
     let r = responses(&p.on_inquiry(&inquiry(0, 0)).unwrap());
     assert_eq!(r.len(), 1);
@@ -173,7 +180,7 @@ fn waits_for_assignment_and_map_on_a_round_tick() {
 
 #[test]
 fn a_map_before_its_assignment_is_kept() {
-    let mut p = PursuerMachine::new(&scenario(), 0);
+    let mut p = PursuerMachine::new(&scenario(), 0, MemoStore::new());
     p.on_world_state(&state(0)).unwrap();
     p.on_inquiry(&inquiry(0, 0)).unwrap();
     assert!(p.on_payoff_map(&map(0, 0)).unwrap().is_empty());
@@ -185,7 +192,7 @@ fn a_map_before_its_assignment_is_kept() {
 
 #[test]
 fn a_pursuer_in_no_coalition_needs_no_map() {
-    let mut p = PursuerMachine::new(&scenario(), 0);
+    let mut p = PursuerMachine::new(&scenario(), 0, MemoStore::new());
     p.on_world_state(&state(0)).unwrap();
     let mut a = assignment(0, 0, 5);
     a.coalitions[0].pursuer_ids = vec![1];
@@ -215,7 +222,7 @@ fn moves_at_once_between_rounds_and_waits_when_life_expires() {
 fn a_capture_opens_a_round_and_case_agr_has_no_life() {
     let mut s = scenario();
     s.organizer.reorganize_on_capture = true;
-    let mut p = PursuerMachine::new(&s, 0);
+    let mut p = PursuerMachine::new(&s, 0, MemoStore::new());
     p.on_world_state(&state(0)).unwrap();
     p.on_assignment(&assignment(0, 0, u64::MAX)).unwrap();
     assert_eq!(moves(&p.on_payoff_map(&map(0, 0)).unwrap()).len(), 1);
@@ -250,7 +257,7 @@ fn repeated_state_returns_the_same_move() {
         assert_eq!(p.on_world_state(&state(1)).unwrap(), first);
     }
     // While waiting, a repeat returns nothing.
-    let mut q = PursuerMachine::new(&scenario(), 0);
+    let mut q = PursuerMachine::new(&scenario(), 0, MemoStore::new());
     assert!(q.on_world_state(&state(0)).unwrap().is_empty());
     assert!(q.on_world_state(&state(0)).unwrap().is_empty());
 }
@@ -327,7 +334,7 @@ fn stale_inputs_are_rejected_without_effect() {
 
 #[test]
 fn malformed_inputs_are_rejected_without_effect() {
-    let mut p = PursuerMachine::new(&scenario(), 0);
+    let mut p = PursuerMachine::new(&scenario(), 0, MemoStore::new());
     p.on_world_state(&state(0)).unwrap();
     p.on_assignment(&assignment(0, 0, 5)).unwrap();
     let mut bad = map(0, 0);
@@ -396,7 +403,7 @@ fn finished_state_gets_no_move() {
 
 #[test]
 fn an_unknown_id_is_an_error_not_a_panic() {
-    let mut p = PursuerMachine::new(&scenario(), 17);
+    let mut p = PursuerMachine::new(&scenario(), 17, MemoStore::new());
     assert!(p.on_world_state(&state(0)).is_err());
 }
 
@@ -498,13 +505,19 @@ fn first_move_in_a_two_evader_group(map_use: MapUse) -> Action {
         round: 0,
         group_id: 0,
         pursuer_ids: vec![0],
+        map_origin_x: 0,
+        map_origin_y: 0,
+        map_width: W,
+        map_height: W,
+        part: 0,
+        parts: 1,
         origin_x: 0,
         origin_y: 0,
         width: W,
         height: W,
         values,
     };
-    let mut p = PursuerMachine::new(&s, 0);
+    let mut p = PursuerMachine::new(&s, 0, MemoStore::new());
     assert!(p.on_world_state(&state).unwrap().is_empty());
     assert_eq!(responses(&p.on_inquiry(&inquiry).unwrap()).len(), 1);
     assert!(p.on_assignment(&assignment).unwrap().is_empty());
@@ -523,4 +536,102 @@ fn the_whole_group_map_draws_to_its_strongest_peak_and_the_split_to_the_nearest_
         first_move_in_a_two_evader_group(MapUse::Whole),
         Action::Right
     );
+}
+
+/// `map(round, group)`'s 5 × 5 window (4..=8) as two parts: rows 4–5 and rows 6–8.
+fn map_in_parts(round: u32, group: u32) -> [PayoffMap; 2] {
+    let whole = map(round, group);
+    let part = |k: u32, y: i32, h: u32| PayoffMap {
+        part: k,
+        parts: 2,
+        origin_y: y,
+        height: h,
+        values: vec![0.5; 5 * h as usize],
+        ..whole.clone()
+    };
+    [part(0, 4, 2), part(1, 6, 3)]
+}
+
+#[test]
+fn a_map_in_parts_counts_once_every_part_is_in_and_moves_as_the_whole_map() {
+    let whole = {
+        let mut p = PursuerMachine::new(&scenario(), 0, MemoStore::new());
+        p.on_world_state(&state(0)).unwrap();
+        p.on_inquiry(&inquiry(0, 0)).unwrap();
+        p.on_assignment(&assignment(0, 0, 5)).unwrap();
+        moves(&p.on_payoff_map(&map(0, 0)).unwrap())
+    };
+    for order in [[0, 1], [1, 0]] {
+        let parts = map_in_parts(0, 0);
+        let mut p = PursuerMachine::new(&scenario(), 0, MemoStore::new());
+        p.on_world_state(&state(0)).unwrap();
+        p.on_inquiry(&inquiry(0, 0)).unwrap();
+        p.on_assignment(&assignment(0, 0, 5)).unwrap();
+        assert!(p.on_payoff_map(&parts[order[0]]).unwrap().is_empty());
+        // A repeat of the held part changes nothing.
+        assert!(p.on_payoff_map(&parts[order[0]]).unwrap().is_empty());
+        assert_eq!(moves(&p.on_payoff_map(&parts[order[1]]).unwrap()), whole);
+        // Parts re-sent with the round are repeats.
+        assert!(p.on_payoff_map(&parts[0]).unwrap().is_empty());
+    }
+}
+
+#[test]
+fn parts_that_do_not_fit_are_rejected_and_a_lost_part_still_completes_the_map() {
+    let [a, b] = map_in_parts(0, 0);
+    let mut p = PursuerMachine::new(&scenario(), 0, MemoStore::new());
+    p.on_world_state(&state(0)).unwrap();
+    p.on_inquiry(&inquiry(0, 0)).unwrap();
+    p.on_assignment(&assignment(0, 0, 5)).unwrap();
+    assert!(p.on_payoff_map(&a).unwrap().is_empty());
+    let bad = [
+        // Out of range.
+        PayoffMap {
+            part: 2,
+            ..b.clone()
+        },
+        // Another count than the part held.
+        PayoffMap {
+            parts: 3,
+            ..b.clone()
+        },
+        // Overlapping the part held.
+        PayoffMap {
+            origin_y: 5,
+            ..b.clone()
+        },
+        // Outside its map's window.
+        PayoffMap {
+            origin_x: 5,
+            ..b.clone()
+        },
+        // Another map window than the part held.
+        PayoffMap {
+            map_width: 6,
+            ..b.clone()
+        },
+        // The held part again with other values.
+        PayoffMap {
+            values: vec![0.25; 10],
+            ..a.clone()
+        },
+    ];
+    for m in &bad {
+        assert!(
+            matches!(p.on_payoff_map(m), Err(PursuerRejection::Malformed(_))),
+            "{m:?}"
+        );
+    }
+    // A part of an older round is stale.
+    let mut q = started();
+    q.on_world_state(&state(5)).unwrap();
+    q.on_inquiry(&inquiry(1, 5)).unwrap();
+    q.on_outcome(&outcome(0, 1, 0)).unwrap();
+    q.on_assignment(&assignment(1, 5, 10)).unwrap();
+    assert!(matches!(
+        q.on_payoff_map(&map_in_parts(0, 0)[1]),
+        Err(PursuerRejection::Stale(_))
+    ));
+    // The missing part, when it comes (re-sent), completes the map.
+    assert_eq!(moves(&p.on_payoff_map(&b).unwrap()).len(), 1);
 }
