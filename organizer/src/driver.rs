@@ -210,12 +210,7 @@ impl OrganizerDriver {
             Message::Hello(h) if Announcement::claims_epoch(h) => {
                 if self.guard.bound(Peer::World) != Some(from.participant()) {
                     self.out.reject(now, reason::EPOCH_NOT_WORLDS, from, || {
-                        format!(
-                            "hello of the organizer for epoch {} (`{}`) rejected: {}",
-                            h.id,
-                            h.node_name,
-                            reason::EPOCH_NOT_WORLDS
-                        )
+                        Announcement::refusal(h)
                     });
                     return;
                 }

@@ -169,19 +169,13 @@ impl OrganizerMachine {
         let Some(a) = last else {
             return m;
         };
-        let at_start = state.map_or(0, |s| {
-            s.evaders
-                .iter()
-                .filter(|e| e.captured && e.captured_tick <= a.tick)
-                .count()
-        });
         let sets: Vec<Vec<u32>> = a.coalitions.iter().map(|c| c.pursuer_ids.clone()).collect();
         m.flexibility = Flexibility::resume(a.flexibility, sets);
         m.retargets = RetargetFlexibility::resume(a.flexibility_retargets);
         m.last_coalitions = a.coalitions.clone();
         let pursuers = scenario.agents.pursuers as usize;
         m.current = Some(Round {
-            clock: RoundClock::of(a, at_start),
+            clock: state.map_or(RoundClock::of(a, 0), |s| RoundClock::seen_from(a, s)),
             previous_outcome: None,
             inquiry: CoalitionInquiry {
                 round: a.round,

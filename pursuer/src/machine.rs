@@ -324,13 +324,7 @@ impl PursuerMachine {
         let Some(assignment) = &self.assignment else {
             return true;
         };
-        let at_start = seen
-            .state
-            .evaders
-            .iter()
-            .filter(|e| e.captured && e.captured_tick <= assignment.tick)
-            .count();
-        let clock = RoundClock::of(assignment, at_start);
+        let clock = RoundClock::seen_from(assignment, &seen.state);
         let reorganize = self.scenario.organizer.reorganize_on_capture;
         round_due(Some(&clock), &seen.state, reorganize).is_some()
             || (own_group(assignment, self.id).is_some() && self.map.is_none())
@@ -420,13 +414,7 @@ impl PursuerMachine {
             return Vec::new();
         }
         // The captures counted at the round's start, read from this (newer) state.
-        let at_start = seen
-            .state
-            .evaders
-            .iter()
-            .filter(|e| e.captured && e.captured_tick <= assignment.tick)
-            .count();
-        let clock = RoundClock::of(assignment, at_start);
+        let clock = RoundClock::seen_from(assignment, &seen.state);
         let reorganize = self.scenario.organizer.reorganize_on_capture;
         if round_due(Some(&clock), &seen.state, reorganize).is_some() {
             return Vec::new();

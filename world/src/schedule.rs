@@ -29,6 +29,18 @@ impl RoundClock {
             captured_at_start,
         }
     }
+
+    /// The clock of an assignment, its captures at the start read from `state`, which may be
+    /// newer than the round (a capture is dated, so the ones after the round's tick are left
+    /// out): what a node that holds the assignment but not its tick's state knows.
+    pub fn seen_from(assignment: &CoalitionAssignment, state: &WorldState) -> Self {
+        let at_start = state
+            .evaders
+            .iter()
+            .filter(|e| e.captured && e.captured_tick <= assignment.tick)
+            .count();
+        Self::of(assignment, at_start)
+    }
 }
 
 /// Why a round starts.

@@ -238,12 +238,7 @@ impl<A: Agent> AgentDriver<A> {
         }
         if self.guard.bound(Peer::World) != Some(from.participant()) {
             self.out.reject(now, reason::EPOCH_NOT_WORLDS, from, || {
-                format!(
-                    "hello of the organizer for epoch {} (`{}`) rejected: {}",
-                    h.id,
-                    h.node_name,
-                    reason::EPOCH_NOT_WORLDS
-                )
+                Announcement::refusal(h)
             });
             return;
         }

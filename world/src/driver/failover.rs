@@ -61,6 +61,16 @@ impl Announcement {
     }
 
     /// Whether a hello claims an epoch (well formed or not): what only the world may say.
+    /// The log line for an epoch announcement refused as not the world's.
+    pub fn refusal(h: &Hello) -> String {
+        format!(
+            "hello of the organizer for epoch {} (`{}`) rejected: {}",
+            h.id,
+            h.node_name,
+            super::reason::EPOCH_NOT_WORLDS
+        )
+    }
+
     pub fn claims_epoch(h: &Hello) -> bool {
         h.role == Hello::ROLE_ORGANIZER && h.id > 0
     }

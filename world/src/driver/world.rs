@@ -453,12 +453,7 @@ impl WorldDriver {
                 .is_some_and(|f| f.announced.as_ref() == Some(h));
             if !own {
                 self.reject(now, reason::EPOCH_NOT_WORLDS, from, || {
-                    format!(
-                        "hello of the organizer for epoch {} (`{}`) rejected: {}",
-                        h.id,
-                        h.node_name,
-                        reason::EPOCH_NOT_WORLDS
-                    )
+                    Announcement::refusal(h)
                 });
             }
             return;
