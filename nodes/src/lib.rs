@@ -36,12 +36,23 @@ pub fn serve_agents(
             (format!("{role}_{id}"), params)
         })
         .collect();
-    let make = |i: usize, node: &RosNode| driver_of(ids[i], node);
+    serve(launch, common, &nodes, &|i, node| driver_of(ids[i], node))
+}
+
+/// Hosts `nodes` on the process's one participant, a driver on each (`driver_of` gets the
+/// node's index and the node), until every driver is done: no trace, checkpoint or hold, and
+/// no linger (only the world has those). The first failure among the drivers is the exit.
+pub fn serve(
+    launch: &Launch,
+    common: &Common,
+    nodes: &[(String, ParamTable)],
+    driver_of: &dyn Fn(usize, &RosNode) -> Box<dyn Driver>,
+) -> Result<(), Exit> {
     let pumped = pump::host(
         launch,
         common,
-        &nodes,
-        &make,
+        nodes,
+        driver_of,
         pump::Files::default(),
         None,
         Duration::ZERO,

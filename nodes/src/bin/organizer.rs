@@ -3,7 +3,6 @@
 
 use clap::Parser;
 use organizer::{OrganizerConfig, OrganizerDriver};
-use ros_node::pump;
 use ros_node::{CommonArgs, Exit, Launch};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
@@ -67,14 +66,5 @@ fn run() -> Result<(), Exit> {
             Instant::now(),
         ))
     };
-    let pumped = pump::host(
-        &launch,
-        &common,
-        &nodes,
-        &driver_of,
-        pump::Files::default(),
-        None,
-        Duration::ZERO,
-    )?;
-    pumped.failure().map_or(Ok(()), Err)
+    pursuit_nodes::serve(&launch, &common, &nodes, &driver_of)
 }

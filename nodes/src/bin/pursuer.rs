@@ -9,9 +9,9 @@
 use clap::Parser;
 use organizer::{OrganizerConfig, OrganizerDriver};
 use pursuer::{MemoStore, PursuerDriver};
-use ros_node::{pump, CommonArgs, Exit, Launch, ParamTable, RosNode};
+use ros_node::{CommonArgs, Exit, Launch, ParamTable, RosNode};
 use std::process::ExitCode;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 use world::driver::Driver;
 
 #[derive(Debug, Parser)]
@@ -86,16 +86,7 @@ fn run() -> Result<(), Exit> {
                 OrganizerDriver::standby(plan.clone(), config, &name, ids[i - n], Instant::now());
             Box::new(standby.expect("failover is on"))
         };
-        let pumped = pump::host(
-            &launch,
-            &common,
-            &nodes,
-            &driver_of,
-            pump::Files::default(),
-            None,
-            Duration::ZERO,
-        )?;
-        return pumped.failure().map_or(Ok(()), Err);
+        return pursuit_nodes::serve(&launch, &common, &nodes, &driver_of);
     }
     pursuit_nodes::serve_agents(
         "pursuer",
