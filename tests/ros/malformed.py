@@ -65,9 +65,16 @@ def main(argv):
     if ok:
         # Little-endian CDR encapsulation, then three bytes of a message that needs dozens.
         blob = bytes([0x00, 0x01, 0x00, 0x00, 0x01, 0x02, 0x03])
-        for _ in range(args.count):
+        # In bursts of a quarter of the writer's keep-last depth with a pause between: a
+        # reliable keep-last writer replaces samples its reader has not acknowledged yet, so a
+        # single burst of 1000 reached the reader only in part on a loaded machine (479 once).
+        burst = max(1, pursuit_ros.qos_profile(t).depth // 4)
+        for i in range(args.count):
             writer.publish(blob)
             report["sent"] += 1
+            if (i + 1) % burst == 0:
+                rclpy.spin_once(node, timeout_sec=0.01)
+                time.sleep(0.01)
         end = time.monotonic() + args.settle
         while time.monotonic() < end:
             rclpy.spin_once(node, timeout_sec=0.05)
