@@ -185,8 +185,18 @@ pub fn network_of<'a>(scenario: &Scenario, conditions: Conditions, start: Instan
 /// [`network_of`] for a run of several episodes on the same nodes (every episode of a plan
 /// has the same agents).
 pub fn network_of_plan<'a>(plan: &RunPlan, conditions: Conditions, start: Instant) -> Network<'a> {
+    network_of_plan_with(plan, world_config(), conditions, start)
+}
+
+/// [`network_of_plan`] with the world configured by `world` (e.g. writing checkpoints).
+pub fn network_of_plan_with<'a>(
+    plan: &RunPlan,
+    world: WorldConfig,
+    conditions: Conditions,
+    start: Instant,
+) -> Network<'a> {
     let mut net = Network::new(start, conditions);
-    for (role, driver) in drivers_of_plan(plan, start) {
+    for (role, driver) in drivers_of_plan_with(plan, world, start) {
         net.add(role, driver);
     }
     // Organizer failover: an organizer stands by in every pursuer's process.
@@ -212,13 +222,27 @@ pub fn drivers_of(scenario: &Scenario, start: Instant) -> Vec<(Role, Box<dyn Dri
 
 /// [`drivers_of`] for a run of several episodes on the same nodes.
 pub fn drivers_of_plan(plan: &RunPlan, start: Instant) -> Vec<(Role, Box<dyn Driver>)> {
-    let scenario = plan.base();
-    let timeouts = Timeouts::DEFAULT;
-    let mut drivers: Vec<(Role, Box<dyn Driver>)> = Vec::new();
-    let mut config = WorldConfig::new(timeouts);
+    drivers_of_plan_with(plan, world_config(), start)
+}
+
+/// The in-process runner's world configuration: the nodes' defaults, no progress lines, one
+/// process in memory.
+pub fn world_config() -> WorldConfig {
+    let mut config = WorldConfig::new(Timeouts::DEFAULT);
     config.progress_every = 0;
     config.layout = "memory".to_string();
     config.processes = 1;
+    config
+}
+
+fn drivers_of_plan_with(
+    plan: &RunPlan,
+    config: WorldConfig,
+    start: Instant,
+) -> Vec<(Role, Box<dyn Driver>)> {
+    let scenario = plan.base();
+    let timeouts = Timeouts::DEFAULT;
+    let mut drivers: Vec<(Role, Box<dyn Driver>)> = Vec::new();
     drivers.push((
         Role::World,
         Box::new(WorldDriver::new(plan.clone(), config, start, start)),

@@ -220,7 +220,7 @@ pub struct Network<'a> {
     logs: Vec<LogLine>,
     world: Option<usize>,
     reports: Vec<Report>,
-    /// Each node's latest checkpoint.
+    /// Each node's checkpoint file, as its writes left it.
     checkpoints: HashMap<usize, Vec<u8>>,
     restarts: Vec<Restart<'a>>,
 }
@@ -530,9 +530,9 @@ impl<'a> Network<'a> {
                     text,
                 }),
                 Output::Trace(line) => self.pending_trace.push(line),
-                Output::Checkpoint(bytes) => {
+                Output::Checkpoint(write) => {
                     self.write_trace();
-                    self.checkpoints.insert(i, bytes);
+                    write.apply_to(self.checkpoints.entry(i).or_default());
                 }
                 Output::Stamp(_) | Output::Clock(_) => {}
                 Output::Report(report) => self.reports.push(*report),

@@ -4,11 +4,14 @@
 //! none twice) and every agent finished. The network-namespace test
 //! `tests/tests/checkpoint.rs` does the same over DDS with `kill -9`.
 
-use experiments::episode::{drivers_of_plan, virtual_limit};
+use experiments::episode::{drivers_of_plan, network_of_plan_with, virtual_limit, world_config};
 use experiments::network::{Conditions, Network, NetworkRun, Role};
+use std::cell::RefCell;
 use std::path::Path;
+use std::rc::Rc;
 use std::time::{Duration, Instant};
-use world::driver::{Driver, Timeouts, WorldConfig, WorldDriver};
+use world::driver::checkpoint::{Checkpoint, Persist};
+use world::driver::{Driver, Output, Sender, WorldConfig, WorldDriver};
 use world::plan::RunPlan;
 use world::{Case, Scenario};
 
@@ -20,26 +23,17 @@ fn scenario(file: &str, case: Case, seed: u64) -> Scenario {
     s
 }
 
-/// The in-memory runner's world configuration (experiments::episode::drivers_of_plan), with
-/// a checkpoint per tick.
+/// The in-memory runner's world configuration, with a checkpoint per tick.
 fn config() -> WorldConfig {
-    let mut config = WorldConfig::new(Timeouts::DEFAULT);
-    config.progress_every = 0;
-    config.layout = "memory".to_string();
-    config.processes = 1;
+    let mut config = world_config();
     config.checkpoints = true;
     config
 }
 
-/// The in-memory runner's nodes, the world writing checkpoints.
+/// The in-memory runner's nodes (with the organizers standing by, when the scenario has
+/// failover), the world writing checkpoints.
 fn network_of_plan<'a>(plan: &RunPlan, conditions: Conditions, start: Instant) -> Network<'a> {
-    let mut net = Network::new(start, conditions);
-    let world = WorldDriver::new(plan.clone(), config(), start, start);
-    net.add(Role::World, Box::new(world));
-    for (role, driver) in drivers_of_plan(plan, start).into_iter().skip(1) {
-        net.add(role, driver);
-    }
-    net
+    network_of_plan_with(plan, config(), conditions, start)
 }
 
 /// The world restarted `delay` after its crash, from its last checkpoint.
@@ -211,14 +205,197 @@ fn a_foreign_or_damaged_checkpoint_is_refused() {
     let now = Instant::now();
     let mut other = s.clone();
     other.seed = 4;
-    let refuse =
-        |plan: &RunPlan, b: &[u8]| match WorldDriver::resume(plan.clone(), config(), b, now, now) {
-            Ok(_) => panic!("resumed"),
-            Err(e) => e,
-        };
+    let resume =
+        |plan: &RunPlan, b: &[u8]| WorldDriver::resume(plan.clone(), config(), b, now, now);
+    let refuse = |plan: &RunPlan, b: &[u8]| match resume(plan, b) {
+        Ok(_) => panic!("resumed"),
+        Err(e) => e,
+    };
     assert!(refuse(&RunPlan::single(other), &bytes).contains("another scenario"));
-    let mut cut = bytes.clone();
-    cut.truncate(bytes.len() / 2);
-    assert!(refuse(&plan, &cut).contains("corrupt"));
+    // A journal cut inside its first record, or with a byte changed, is refused; one whose
+    // last record is cut short (the crash came while it was written) opens the tick before.
+    let first = bytes.iter().skip(1).position(|&b| b == b'\n').unwrap() + 2;
+    assert!(refuse(&plan, &bytes[..first + 10]).contains("corrupt"));
+    let mut flipped = bytes.clone();
+    flipped[first + 100] ^= 1;
+    assert!(refuse(&plan, &flipped).contains("corrupt"));
+    let mut world = resume(&plan, &bytes[..bytes.len() - 5]).expect("resumes a tick earlier");
+    let logs: Vec<String> = std::iter::from_fn(|| world.poll_output())
+        .filter_map(|o| match o {
+            world::driver::Output::Log(_, text) => Some(text),
+            _ => None,
+        })
+        .collect();
+    assert!(
+        logs.iter()
+            .any(|l| l.contains("cut short") && l.contains("tick 3 opens again")),
+        "{logs:?}"
+    );
     assert!(refuse(&plan, b"{}").contains("not a world checkpoint"));
+}
+
+/// Organizer failover, then the world killed and resumed, then a second failover: the
+/// resumed world goes on with the epoch (epoch 2, not a second epoch 1 that every agent would
+/// take for an old one) and the run is the uninterrupted one with the same two failovers,
+/// hash and trace.
+#[test]
+fn a_world_resumed_after_a_failover_goes_on_with_its_epoch() {
+    let mut s = scenario("scenarios/small.toml", Case::SofmAgrmf, 3);
+    s.organizer.failover_after_ms = 500;
+    let plan = RunPlan::single(s);
+    // The organizer dies at tick 8 (epoch 1: pursuer 0's standby), the world at tick
+    // WORLD_TICK, the organizer of epoch 1 at tick 20 (epoch 2: pursuer 1's).
+    const WORLD_TICK: u64 = 14;
+    let run = |kill_world: bool| {
+        let mut trace = Vec::new();
+        let run = {
+            let mut net = network_of_plan(&plan, Conditions::PERFECT, Instant::now());
+            net.trace(&mut trace);
+            net.crash_at_tick("organizer", 8);
+            net.crash_at_tick("organizer_standby_0", 20);
+            if kill_world {
+                net.crash_at_tick("world", WORLD_TICK);
+                restarted(&mut net, &plan, Duration::from_millis(1500));
+            }
+            net.run(virtual_limit(plan.base()) * 2).unwrap()
+        };
+        (run, String::from_utf8(trace).unwrap())
+    };
+    let (want, want_trace) = run(false);
+    let (got, trace) = run(true);
+    let lines = |r: &NetworkRun, node: &str, text: &str| {
+        r.logs
+            .iter()
+            .filter(|l| l.node == node && l.text.contains(text))
+            .count()
+    };
+    for r in [&want, &got] {
+        assert!(r.report().unwrap().result.captured_all);
+        assert!(r.report().unwrap().result.iterations > 20);
+        assert_eq!(lines(r, "world", "epoch 1: pursuer_0 takes its role"), 1);
+        assert_eq!(lines(r, "world", "epoch 2: pursuer_1 takes its role"), 1);
+        assert_eq!(
+            lines(
+                r,
+                "pursuer_5",
+                "epoch 2: the organizer's role is pursuer_1's now"
+            ),
+            1
+        );
+    }
+    assert_eq!(
+        lines(
+            &got,
+            "world",
+            &format!("resumed from a checkpoint: run id 0, episode 1 of 1, tick {WORLD_TICK}, organizer epoch 1 (pursuer_0)")
+        ),
+        1,
+        "{:#?}",
+        got.logs.iter().filter(|l| l.node == "world").collect::<Vec<_>>()
+    );
+    assert_eq!(hashes(&got), hashes(&want));
+    assert_eq!(got.report().unwrap().result, want.report().unwrap().result);
+    assert_eq!(trace, want_trace);
+    for (name, ending) in &got.endings {
+        if !["world", "organizer", "organizer_standby_0"].contains(&name.as_str()) {
+            assert!(
+                matches!(ending, Some(world::driver::Ending::Finished)),
+                "{name}: {ending:?}"
+            );
+        }
+    }
+}
+
+/// The world, its checkpoint writes kept in order.
+struct Counted {
+    world: WorldDriver,
+    writes: Rc<RefCell<Vec<Persist>>>,
+}
+
+impl Driver for Counted {
+    fn name(&self) -> &str {
+        self.world.name()
+    }
+    fn endpoints(&self) -> &[world::driver::Endpoint] {
+        self.world.endpoints()
+    }
+    fn handle(&mut self, now: Instant, message: &pursuit_msgs::Message, from: Sender) {
+        self.world.handle(now, message, from)
+    }
+    fn handle_timeout(&mut self, now: Instant) {
+        self.world.handle_timeout(now)
+    }
+    fn poll_output(&mut self) -> Option<Output> {
+        let out = self.world.poll_output()?;
+        if let Output::Checkpoint(write) = &out {
+            self.writes.borrow_mut().push(write.clone());
+        }
+        Some(out)
+    }
+    fn poll_timeout(&self) -> Option<Instant> {
+        self.world.poll_timeout()
+    }
+    fn reject_malformed(&mut self, now: Instant, topic: &str, error: &str) {
+        self.world.reject_malformed(now, topic, error)
+    }
+}
+
+/// A tick costs what one tick holds: in a long episode of the paper's setup (33 pursuers, 9
+/// evaders, the paper-faithful variant, seed 2: well over 100 ticks) the journal starts once, then grows by one record a tick, and the record
+/// of tick 100 is no bigger than about that of tick 10, however many moves the episode
+/// has gathered; the whole checkpoint of tick 100 would be many times either.
+#[test]
+fn a_tick_appends_a_record_of_about_the_same_size_however_long_the_episode() {
+    let plan = RunPlan::single(scenario(
+        "scenarios/paper-faithful.toml",
+        Case::SofmAgrmf,
+        2,
+    ));
+    let start = Instant::now();
+    let writes = Rc::new(RefCell::new(Vec::new()));
+    let mut net = Network::new(start, Conditions::PERFECT);
+    let world = WorldDriver::new(plan.clone(), config(), start, start);
+    net.add(
+        Role::World,
+        Box::new(Counted {
+            world,
+            writes: writes.clone(),
+        }),
+    );
+    for (role, driver) in drivers_of_plan(&plan, start).into_iter().skip(1) {
+        net.add(role, driver);
+    }
+    let run = net.run(virtual_limit(plan.base())).unwrap();
+    let ticks = run.report().unwrap().result.iterations;
+    assert!(ticks > 100, "a long enough episode: {ticks} ticks");
+    let writes = writes.borrow();
+    // One write per tick; only the first starts a journal.
+    assert!(matches!(writes[0], Persist::Replace(_)));
+    assert!(writes[1..].iter().all(|w| matches!(w, Persist::Append(_))));
+    assert!(writes.len() as u64 >= ticks);
+    let size = |k: usize| writes[k].bytes().len();
+    let (at10, at100) = (size(10), size(100));
+    let mut file = Vec::new();
+    for w in &writes[..=100] {
+        w.clone().apply_to(&mut file);
+    }
+    // What rewriting the whole checkpoint at tick 100 would have cost, as before the journal.
+    let cp = Checkpoint::decode(&file).expect("the journal reads back");
+    assert_eq!(cp.tick, 100);
+    let whole = cp.start().bytes().len();
+    eprintln!(
+        "checkpoint journal, paper-faithful SOFM+AGRMF seed 2 ({ticks} ticks): start {} B, \
+         record of tick 10 {at10} B, of tick 100 {at100} B, journal at tick 100 {} B, \
+         the whole checkpoint at tick 100 {whole} B",
+        size(0),
+        file.len()
+    );
+    assert!(
+        at100 <= at10 + at10 / 2,
+        "tick 10: {at10} B, tick 100: {at100} B"
+    );
+    // The records of ticks 91..=100 together add about ten times tick 10's.
+    let last_ten: usize = (91..=100).map(size).sum();
+    assert!(last_ten <= 15 * at10, "{last_ten} B for ten ticks");
+    assert!(whole > 4 * at100, "whole {whole} B, a record {at100} B");
 }

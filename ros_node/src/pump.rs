@@ -166,11 +166,13 @@ pub fn stamp_clock(use_sim_time: bool) -> StampClock {
     }
 }
 
-/// Writes one checkpoint file's bytes.
-pub type CheckpointWriter<'w> = &'w mut dyn FnMut(&[u8]) -> std::io::Result<()>;
+/// Writes one checkpoint output: a new journal (atomically) or a tick's record (appended),
+/// fsynced either way.
+pub type CheckpointWriter<'w> =
+    &'w mut dyn FnMut(&world::driver::checkpoint::Persist) -> std::io::Result<()>;
 
 /// Where the world's files go: its JSONL trace, and its checkpoints (each `Output::Checkpoint`
-/// is handed to `checkpoint`, which writes it atomically, after the trace is flushed: the
+/// is handed to `checkpoint`, which writes it and fsyncs it, after the trace is flushed: the
 /// trace file then holds at least the lines the checkpoint counts).
 #[derive(Default)]
 pub struct Files<'w> {
@@ -583,13 +585,13 @@ impl Carry<'_, '_> {
                             .map_err(|e| Exit::failure(format!("writing the trace: {e}")))?;
                     }
                 }
-                Output::Checkpoint(bytes) => {
+                Output::Checkpoint(persist) => {
                     if let Some(write) = self.files.checkpoint.as_deref_mut() {
                         if let Some(w) = self.files.trace.as_deref_mut() {
                             w.flush()
                                 .map_err(|e| Exit::failure(format!("writing the trace: {e}")))?;
                         }
-                        write(&bytes)
+                        write(&persist)
                             .map_err(|e| Exit::failure(format!("writing the checkpoint: {e}")))?;
                     }
                 }

@@ -98,6 +98,15 @@ pub struct RoundLedger {
     reorganize_on_capture: bool,
 }
 
+/// A ledger's change over a tick (see [`RoundLedger::since`]): what a world checkpoint's
+/// tick record keeps of the rounds, a few values however long the episode.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LedgerDelta {
+    seen: Vec<(u32, Seen)>,
+    clock: Option<RoundClock>,
+    given_up: Option<u32>,
+}
+
 /// What the ledger keeps of one round's assignment: its clock and the organizer's two
 /// flexibility counts so far.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -173,6 +182,31 @@ impl RoundLedger {
     /// Waits again for a round given up on: a new organizer (a failover's epoch) forms it.
     pub fn resume(&mut self) {
         self.given_up = None;
+    }
+
+    /// What changed since the rounds below `from` were saved, for a world checkpoint's tick
+    /// record: the rounds recorded from `from` on, the clock and the round given up on. The
+    /// rounds are recorded in order (the clock moves only to a recorded round, and a round past
+    /// the next one is refused), so the rounds below the newest saved one never change.
+    pub fn since(&self, from: u32) -> LedgerDelta {
+        LedgerDelta {
+            seen: self.seen.range(from..).map(|(r, s)| (*r, *s)).collect(),
+            clock: self.clock,
+            given_up: self.given_up,
+        }
+    }
+
+    /// The first round [`Self::since`] has not yet given out, once everything recorded is
+    /// saved.
+    pub fn saved_to(&self) -> u32 {
+        self.seen.keys().next_back().map_or(0, |r| r + 1)
+    }
+
+    /// A saved change applied, as [`Self::since`] gave it out.
+    pub fn apply(&mut self, delta: LedgerDelta) {
+        self.seen.extend(delta.seen);
+        self.clock = delta.clock;
+        self.given_up = delta.given_up;
     }
 
     /// Rounds whose assignment was seen.

@@ -14,6 +14,7 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
+use world::driver::checkpoint::Persist;
 use world::driver::{Driver, Ending, Report, WorldConfig, WorldDriver};
 use world::plan::RunPlan;
 use world::result::Timing;
@@ -80,9 +81,11 @@ struct Args {
     /// episode from its first message in every layout. Parameter `hold_until`.
     #[arg(long, value_name = "FILE")]
     hold_until: Option<PathBuf>,
-    /// Write the world's checkpoint here at every tick, before its state goes out (atomically:
-    /// a temp file beside it, fsync, rename), so that a world killed mid-run can be started
-    /// again with --resume. Parameter `checkpoint`.
+    /// Write the world's checkpoint journal here, so that a world killed mid-run can be
+    /// started again with --resume: as each episode starts (and as a resumed world goes on)
+    /// the file is replaced atomically (a temp file beside it, fsync, rename), then each
+    /// tick's record is appended and fsynced before its state goes out. Parameter
+    /// `checkpoint`.
     #[arg(long, value_name = "FILE")]
     checkpoint: Option<PathBuf>,
     /// Go on with the run of this checkpoint (the same scenario and flags otherwise): the
@@ -293,8 +296,9 @@ fn run() -> Result<(), Exit> {
             )),
         }
     };
-    let mut write_checkpoint = |bytes: &[u8]| match &checkpoint_file {
-        Some(path) => write_atomically(path, bytes),
+    let mut journal = None;
+    let mut write_checkpoint = |persist: &Persist| match &checkpoint_file {
+        Some(path) => persist_checkpoint(path, &mut journal, persist),
         None => Ok(()),
     };
     let files = pump::Files {
@@ -440,6 +444,31 @@ fn random_run_id() -> u32 {
         .unwrap_or_default();
     let h = std::collections::hash_map::RandomState::new().hash_one((std::process::id(), at));
     (h ^ (h >> 32)) as u32
+}
+
+/// Carries out one checkpoint output on the journal at `path`: a new journal replaces the
+/// file atomically and is kept open to append to; a tick's record is appended and fsynced
+/// (its data and the file's length: `sync_data`), so that a crash leaves the records before it
+/// whole and at most this one cut short, which the resumed world drops.
+fn persist_checkpoint(
+    path: &Path,
+    journal: &mut Option<File>,
+    persist: &Persist,
+) -> std::io::Result<()> {
+    match persist {
+        Persist::Replace(bytes) => {
+            write_atomically(path, bytes)?;
+            *journal = Some(std::fs::OpenOptions::new().append(true).open(path)?);
+            Ok(())
+        }
+        Persist::Append(bytes) => {
+            let f = journal.as_mut().ok_or_else(|| {
+                std::io::Error::other("a tick's record before the journal was started")
+            })?;
+            f.write_all(bytes)?;
+            f.sync_data()
+        }
+    }
 }
 
 /// Writes `bytes` to `path` so that a crash at any point leaves either the old file or the

@@ -147,10 +147,10 @@ pub enum Output {
     Stamp(Stamp),
     /// The world's report of an episode of the run that ended (one per episode).
     Report(Box<Report>),
-    /// The world's checkpoint (the bytes of a `checkpoint::Checkpoint` file), before the
-    /// state of the tick it holds goes out: the node writes it atomically (temp file, fsync,
-    /// rename) before it carries out anything after it.
-    Checkpoint(Vec<u8>),
+    /// The world's checkpoint, before the state of the tick it holds goes out: a new
+    /// journal or one tick's record (`checkpoint::Persist`), which the node writes and
+    /// fsyncs before it carries out anything after it.
+    Checkpoint(checkpoint::Persist),
     /// The sim time reached, for `/clock` (the world, with each new state: its tick × the
     /// sim step, counted over the whole run).
     Clock(Duration),

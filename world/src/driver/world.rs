@@ -8,7 +8,7 @@
 //! `RunPlan`) goes straight on to the next episode after each result, on the same nodes:
 //! its first state moves every agent to it.
 
-use super::checkpoint::{encode_book, plan_digest, Checkpoint, SavedReport};
+use super::checkpoint::{encode_book, plan_digest, Checkpoint, SavedReport, TickRecord};
 use super::{
     describe, reason, Admit, Announcement, Backoff, Driver, Ending, Endpoint, Episodes, Guard,
     Level, Outbox, Output, Peer, Report, Sender, Timeouts, REJECTION_LOG_PERIOD,
@@ -253,6 +253,8 @@ pub struct WorldDriver {
     reports: Vec<SavedReport>,
     /// Trace lines emitted over the run (the checkpoint tells the node where to cut).
     trace_lines: u64,
+    /// What the checkpoint journal holds already, so each tick appends only its change.
+    journal: Journal,
     /// Resumed from a checkpoint: the stamp the first state keeps, and whether its tick has
     /// yet to close (it waits as long as a join for the moves: the agents discover the new
     /// participant first).
@@ -261,6 +263,17 @@ pub struct WorldDriver {
     plan_digest: String,
     /// Organizer failover, when the scenario has it.
     failover: Option<Failover>,
+}
+
+/// What the world's checkpoint journal holds (see `checkpoint`): whether it has this episode's
+/// start (a world resumed or an episode begun writes a new journal), the first round its
+/// ledger has not given out, and the bindings and epochs as last written.
+#[derive(Default)]
+struct Journal {
+    started: bool,
+    rounds_from: u32,
+    bound: Vec<(String, String)>,
+    epochs: usize,
 }
 
 /// What the world keeps for organizer failover (docs/PROTOCOL.md, "Organizer failover").
@@ -322,6 +335,7 @@ impl WorldDriver {
         let cp = Checkpoint::decode(checkpoint)?;
         let machine = cp.replay(&plan)?;
         let bindings = cp.bindings()?;
+        let last_moved = cp.last_moved(plan.base().agents.pursuers);
         config.run_id = cp.run_id;
         let mut world = Self::build(plan, config, launched, now);
         world.scenario = world.episodes.start(cp.episode);
@@ -333,17 +347,48 @@ impl WorldDriver {
         for (peer, p) in bindings {
             world.guard.restore(peer, p);
         }
+        let organizer = world.guard.bound(Peer::Organizer);
+        if let Some(f) = &mut world.failover {
+            // The epoch goes on where it was, bound to whom it was announced for.
+            f.last_moved = last_moved;
+            if let (Some(&(epoch, pursuer, _)), Some(participant)) = (cp.epochs.last(), organizer) {
+                f.epoch = epoch;
+                let a = Announcement {
+                    epoch,
+                    pursuer,
+                    participant,
+                };
+                f.announced = Some(a.to_hello());
+            }
+            f.history = cp.epochs.clone();
+        }
+        if cp.torn {
+            world.out.log(
+                Level::Warn,
+                format!(
+                    "the checkpoint's last record was cut short (the world died writing it); \
+                     tick {} opens again",
+                    cp.tick
+                ),
+            );
+        }
         world.joined = Some(now);
         world.resumed_stamp = Some(cp.stamp);
         world.resumed_tick = true;
         world.out.log(
             Level::Info,
             format!(
-                "resumed from a checkpoint: run id {}, episode {} of {}, tick {}",
+                "resumed from a checkpoint: run id {}, episode {} of {}, tick {}{}",
                 cp.run_id,
                 cp.episode + 1,
                 world.episodes.plan().len(),
-                cp.tick
+                cp.tick,
+                match cp.epochs.last() {
+                    Some((epoch, pursuer, _)) => {
+                        format!(", organizer epoch {epoch} (pursuer_{pursuer})")
+                    }
+                    None => String::new(),
+                }
             ),
         );
         for r in &cp.reports {
@@ -412,6 +457,7 @@ impl WorldDriver {
             moves: Vec::new(),
             reports: Vec::new(),
             trace_lines: 0,
+            journal: Journal::default(),
             resumed_stamp: None,
             resumed_tick: false,
             plan_digest: plan_digest(&plan),
@@ -551,6 +597,7 @@ impl WorldDriver {
 
     /// Opens the current episode: its trace header and first line, then its first tick.
     fn start_episode(&mut self, now: Instant) {
+        self.journal.started = false;
         self.out.set_episode(self.episodes.current());
         self.episode_started = now;
         self.first_tick = None;
@@ -570,30 +617,57 @@ impl WorldDriver {
         self.out.push(Output::Trace(line));
     }
 
-    /// The checkpoint of the tick that opens with `state`, before `state` goes out.
+    /// The checkpoint of the tick that opens with `state`, before `state` goes out: a new
+    /// journal as an episode starts or a resumed world opens its first tick, else the tick's
+    /// record (the moves of the tick that closed, and what else changed).
     fn checkpoint(&mut self, state: &WorldState) {
         if !self.config.checkpoints {
             return;
         }
-        let cp = Checkpoint {
-            plan: self.plan_digest.clone(),
-            run_id: self.config.run_id,
-            episode: self.episodes.current(),
-            ticks_before: self.ticks_before,
-            tick: state.tick,
-            moves: self.moves.clone(),
-            rounds: self.rounds.clone(),
-            trajectory_hash: self.machine.outcome().trajectory_hash,
-            stamp: state.header.stamp,
-            bound: self
-                .guard
-                .bindings()
-                .map(|(peer, p)| (peer.to_string(), hex::encode(p)))
-                .collect(),
-            reports: self.reports.clone(),
-            trace_lines: self.trace_lines,
+        let bound: Vec<(String, String)> = self
+            .guard
+            .bindings()
+            .map(|(peer, p)| (peer.to_string(), hex::encode(p)))
+            .collect();
+        let epochs = self.epochs().to_vec();
+        let j = &mut self.journal;
+        let write = match self.moves.last() {
+            Some(moves) if j.started => TickRecord {
+                tick: state.tick,
+                moves: moves.clone(),
+                rounds: self.rounds.since(j.rounds_from),
+                trajectory_hash: self.machine.outcome().trajectory_hash,
+                stamp: state.header.stamp,
+                trace_lines: self.trace_lines,
+                bound: (bound != j.bound).then(|| bound.clone()),
+                epochs: (epochs.len() != j.epochs).then(|| epochs.clone()),
+            }
+            .append(),
+            _ => Checkpoint {
+                plan: self.plan_digest.clone(),
+                run_id: self.config.run_id,
+                episode: self.episodes.current(),
+                ticks_before: self.ticks_before,
+                tick: state.tick,
+                moves: self.moves.clone(),
+                rounds: self.rounds.clone(),
+                trajectory_hash: self.machine.outcome().trajectory_hash,
+                stamp: state.header.stamp,
+                bound: bound.clone(),
+                epochs: epochs.clone(),
+                reports: self.reports.clone(),
+                trace_lines: self.trace_lines,
+                torn: false,
+            }
+            .start(),
         };
-        self.out.push(Output::Checkpoint(cp.encode()));
+        *j = Journal {
+            started: true,
+            rounds_from: self.rounds.saved_to(),
+            bound,
+            epochs: epochs.len(),
+        };
+        self.out.push(Output::Checkpoint(write));
     }
 
     /// Publishes the machine's current state and starts waiting for its answers, or, when it
