@@ -1,7 +1,8 @@
 //! The world's checkpoint and resume over DDS (issue 11), in a network namespace: the world of
 //! a paced run killed with SIGKILL mid-episode and started again with `--resume` on its
 //! checkpoint ends the episode in the in-process trajectory, with the in-process trace (no
-//! tick missing, none twice); a damaged checkpoint is refused with one line and exit 2.
+//! tick missing, none twice), in a run of one episode and in the second of a run of two; a
+//! damaged checkpoint is refused with one line and exit 2.
 
 mod common;
 
@@ -36,15 +37,19 @@ fn wait_for_trace_lines(f: &mut Fleet, path: &std::path::Path, lines: usize) {
     }
 }
 
-#[test]
-fn a_world_killed_mid_episode_resumes_from_its_checkpoint() {
-    if !ros_tests_enabled("checkpoint::a_world_killed_mid_episode_resumes") {
-        return;
-    }
-    let episode = Episode::shipped("scenarios/small.toml", Case::SofmAgrmf, 3);
-    let (expected, expected_trace) = episode.in_process();
-    assert!(expected.result.iterations > 10, "a long enough episode");
-    let mut f = Fleet::new("checkpoint-kill");
+/// What a run killed and resumed left: its result file and trace, and the fleet (for the
+/// logs).
+struct Resumed {
+    fleet: Fleet,
+    result: serde_json::Value,
+    trace: Vec<serde_json::Value>,
+}
+
+/// A paced run of `episode` (with `common` flags for every node) whose world is killed with
+/// SIGKILL once the trace has `kill_at` lines, then started again with `--resume` on its
+/// checkpoint; every node must finish.
+fn killed_and_resumed(tag: &str, episode: &Episode, common: &[&str], kill_at: usize) -> Resumed {
+    let mut f = Fleet::new(tag);
     let result_file = f.path("result.json");
     let trace_file = f.path("trace.jsonl");
     let checkpoint = f.path("world.checkpoint");
@@ -65,18 +70,17 @@ fn a_world_killed_mid_episode_resumes_from_its_checkpoint() {
     };
     start_nodes(
         &mut f,
-        &episode,
-        &[],
+        episode,
+        common,
         &world_extra(false),
         &[],
         &no_ros_args,
     );
-    // Header and ticks 0..=5 traced: the world is at tick 6.
-    wait_for_trace_lines(&mut f, &trace_file, 7);
+    wait_for_trace_lines(&mut f, &trace_file, kill_at);
     f.kill9("world");
     let killed = f.wait("world", Duration::from_secs(10));
     assert_eq!(killed.code(), None, "the world was not killed: {killed}");
-    let mut args = episode.args(&[]);
+    let mut args = episode.args(common);
     args.extend(world_extra(true));
     f.node("world_resumed", "world", &args);
     let resumed = f.wait("world_resumed", Duration::from_secs(180));
@@ -91,16 +95,6 @@ fn a_world_killed_mid_episode_resumes_from_its_checkpoint() {
         }
     }
     assert_no_orphans(&f);
-    let result = read_json(&result_file);
-    assert_eq!(
-        result["trajectory_hash"],
-        expected.result.trajectory_hash.as_str(),
-        "the resumed run left the trajectory: {result}\n{}",
-        f.context()
-    );
-    assert_same_result(&result, &expected.result, &episode.scenario);
-    let trace = common::read_jsonl(&trace_file);
-    assert_eq!(trace, expected_trace, "the trace has a gap or a duplicate");
     let log = f.log("world_resumed");
     assert!(
         log.contains("resumed from a checkpoint"),
@@ -113,6 +107,90 @@ fn a_world_killed_mid_episode_resumes_from_its_checkpoint() {
             f.log(node)
         );
     }
+    Resumed {
+        result: read_json(&result_file),
+        trace: common::read_jsonl(&trace_file),
+        fleet: f,
+    }
+}
+
+#[test]
+fn a_world_killed_mid_episode_resumes_from_its_checkpoint() {
+    if !ros_tests_enabled("checkpoint::a_world_killed_mid_episode_resumes") {
+        return;
+    }
+    let episode = Episode::shipped("scenarios/small.toml", Case::SofmAgrmf, 3);
+    let (expected, expected_trace) = episode.in_process();
+    assert!(expected.result.iterations > 10, "a long enough episode");
+    // Header and ticks 0..=5 traced: the world is at tick 6.
+    let r = killed_and_resumed("checkpoint-kill", &episode, &[], 7);
+    assert_eq!(
+        r.result["trajectory_hash"],
+        expected.result.trajectory_hash.as_str(),
+        "the resumed run left the trajectory: {}\n{}",
+        r.result,
+        r.fleet.context()
+    );
+    assert_same_result(&r.result, &expected.result, &episode.scenario);
+    assert_eq!(
+        r.trace, expected_trace,
+        "the trace has a gap or a duplicate"
+    );
+}
+
+/// A run of two episodes (`--episodes 2`) whose world is killed in the second: the resumed
+/// world reports the first from its checkpoint and plays the second to its end; the result
+/// file is the in-process experiment's, episode for episode, and the trace both episodes',
+/// line for line.
+#[test]
+fn a_world_killed_in_the_second_episode_of_a_run_resumes() {
+    if !ros_tests_enabled("checkpoint::a_world_killed_in_the_second_episode") {
+        return;
+    }
+    let first = Episode::shipped("scenarios/small.toml", Case::SofmAgrmf, 3);
+    let plan = world::plan::RunPlan::new(first.scenario.clone(), vec![Case::SofmAgrmf], 2)
+        .expect("two episodes");
+    let want = experiments::paper::run_paper(&plan, &|| {}).expect("in-process experiment");
+    let mut expected_trace = Vec::new();
+    for k in 0..2 {
+        let e = Episode {
+            scenario: plan.scenario(k),
+            ..first.clone()
+        };
+        expected_trace.extend(e.in_process().1);
+    }
+    // The first episode's trace, the second's header and its ticks 0..=4: the world is at
+    // the second episode's tick 5.
+    let first_lines = expected_trace
+        .iter()
+        .skip(1)
+        .position(|l| l["type"] == "episode")
+        .expect("two headers")
+        + 1;
+    let r = killed_and_resumed(
+        "checkpoint-kill-episodes",
+        &first,
+        &["--episodes", "2"],
+        first_lines + 6,
+    );
+    let log = r.fleet.log("world_resumed");
+    assert!(
+        log.contains("resumed from a checkpoint: run id") && log.contains("episode 2 of 2"),
+        "not resumed in the second episode:\n{log}"
+    );
+    let cases = r.result["cases"].as_array().expect("a paper report");
+    assert_eq!(cases.len(), 1, "{}", r.result);
+    assert_eq!(
+        cases[0]["episodes_detail"],
+        serde_json::to_value(&want.cases[0].episodes_detail).unwrap(),
+        "{}",
+        r.fleet.context()
+    );
+    assert_eq!(r.result["timing"].as_array().map(Vec::len), Some(2));
+    assert_eq!(
+        r.trace, expected_trace,
+        "the trace has a gap or a duplicate"
+    );
 }
 
 /// A damaged checkpoint (a foreign one: experiments/tests/checkpoint.rs): one line naming the fault, exit 2,
@@ -125,7 +203,7 @@ fn a_damaged_checkpoint_is_refused() {
     let episode = Episode::shipped("scenarios/small.toml", Case::SofmAgrmf, 3);
     let mut f = Fleet::new("checkpoint-refused");
     let bad = f.path("bad.checkpoint");
-    std::fs::write(&bad, "pursuit-world-checkpoint 1 00\n{}\n").unwrap();
+    std::fs::write(&bad, "pursuit-world-checkpoint 2 00\n00 {}\n").unwrap();
     let mut args = episode.args(&[]);
     args.extend(["--resume".to_string(), bad.display().to_string()]);
     f.node("world", "world", &args);
