@@ -18,6 +18,7 @@
 //! window bit for bit.
 
 use pursuit_msgs::PayoffMap;
+use std::ops::Range;
 use world::{Cell, Grid};
 
 /// One evader's term of eq. 4.
@@ -110,9 +111,16 @@ pub fn payoff_map(
         for (row, g) in gy.iter_mut().enumerate() {
             *g = weight * gauss(oy + row as i32 - s.cell.y);
         }
-        for (row, line) in acc.chunks_exact_mut(wu.max(1)).enumerate().take(hu) {
+        // Only the span of rows and of columns whose factor is not ±0: a Gaussian
+        // underflows to exactly 0 in f64 some 38σ from its evader, so in a wide window most
+        // terms are ±0, and adding one leaves a sum as it was (see `reach`).
+        let Some((cols, rows)) = reach(&gx, &gy) else {
+            continue;
+        };
+        for row in rows {
             let fy = gy[row];
-            for (v, fx) in line.iter_mut().zip(&gx) {
+            let line = &mut acc[row * wu..(row + 1) * wu];
+            for (v, fx) in line[cols.clone()].iter_mut().zip(&gx[cols.clone()]) {
                 *v += fy * fx;
             }
         }
@@ -135,6 +143,24 @@ pub fn payoff_map(
         height: h,
         values: acc.into_iter().map(|v| v as f32).collect(),
     }
+}
+
+/// The columns and rows of a source's terms `gy[row] · gx[col]` that can change the map:
+/// from the first factor that is not ±0 to the last, on each axis; `None` when one axis has
+/// none. Skipping the others is exact: with finite factors each skipped term is ±0, and a sum
+/// that starts at +0 is never −0 (x + y is −0 only when both are), so adding ±0 leaves it
+/// as it was, bit for bit. A non-finite factor (an overflowing weight) makes its 0 × ∞ terms
+/// NaN, so then every term is added, as before.
+fn reach(gx: &[f64], gy: &[f64]) -> Option<(Range<usize>, Range<usize>)> {
+    if !gx.iter().chain(gy).all(|g| g.is_finite()) {
+        return Some((0..gx.len(), 0..gy.len()));
+    }
+    let span = |g: &[f64]| {
+        let first = g.iter().position(|v| *v != 0.0)?;
+        let last = g.iter().rposition(|v| *v != 0.0)?;
+        Some(first..last + 1)
+    };
+    Some((span(gx)?, span(gy)?))
 }
 
 /// The bytes a part's values may take, with its labels: under a DDS sample's 64 KiB with
