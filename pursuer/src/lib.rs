@@ -19,6 +19,7 @@ mod mapshare;
 pub mod memo;
 pub mod qcache;
 pub mod qlearning;
+mod share;
 pub mod steer;
 pub mod targets;
 /// The checks on the organizer's messages live in `world` (the world node checks the

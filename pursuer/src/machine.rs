@@ -581,69 +581,13 @@ fn share_of(
         .filter(|e| group.contains(&e.id))
         .map(|e| (e.id, Cell::from(e.cell)))
         .collect();
-    let own = cells.iter().find(|(id, _)| *id == target)?.1;
+    let own = cells.iter().position(|(id, _)| *id == target)?;
     if cells.len() < 2 {
         return None;
     }
-    crate::mapshare::share(memos, map, &cells, target, || Some(cut(map, &cells, own)))
-}
-
-/// The cells of `map` for which `own` is the nearest of `cells` (ties shared), cropped to
-/// those that pay.
-fn cut(map: &PayoffMap, cells: &[(u32, Cell)], own: Cell) -> PayoffMap {
-    let w = map.width as usize;
-    let mine = |i: usize| {
-        let c = Cell::new(map.origin_x + (i % w) as i32, map.origin_y + (i / w) as i32);
-        let d = c.manhattan(own);
-        !cells.iter().any(|(_, other)| c.manhattan(*other) < d)
-    };
-    // Cropped to the cells kept, so that the sweeps cover the share, not the whole group.
-    let (mut c0, mut r0, mut c1, mut r1) = (usize::MAX, usize::MAX, 0, 0);
-    // The value first: it is one load, and most cells of a wide group's window pay 0.
-    for i in (0..map.values.len()).filter(|&i| map.values[i] != 0.0 && mine(i)) {
-        c0 = c0.min(i % w);
-        c1 = c1.max(i % w);
-        r0 = r0.min(i / w);
-        r1 = r1.max(i / w);
-    }
-    if c0 > c1 || r0 > r1 {
-        return window_of(map, (map.origin_x, map.origin_y, 0, 0), Vec::new());
-    }
-    let mut values = Vec::with_capacity((c1 - c0 + 1) * (r1 - r0 + 1));
-    for r in r0..=r1 {
-        for c in c0..=c1 {
-            let i = r * w + c;
-            let v = map.values[i];
-            // A +0 pushes the same whoever's cell it is, and the Voronoi test is the cost.
-            values.push(if v.to_bits() != 0 && mine(i) { v } else { 0.0 });
-        }
-    }
-    let origin = (map.origin_x + c0 as i32, map.origin_y + r0 as i32);
-    let size = ((c1 - c0 + 1) as u32, (r1 - r0 + 1) as u32);
-    window_of(map, (origin.0, origin.1, size.0, size.1), values)
-}
-
-/// `map`'s labels on another window, a whole map of its own (without copying `map`'s values,
-/// which may be many).
-fn window_of(map: &PayoffMap, (x, y, w, h): (i32, i32, u32, u32), values: Vec<f32>) -> PayoffMap {
-    PayoffMap {
-        episode: map.episode,
-        run_id: map.run_id,
-        round: map.round,
-        group_id: map.group_id,
-        pursuer_ids: map.pursuer_ids.clone(),
-        map_origin_x: x,
-        map_origin_y: y,
-        map_width: w,
-        map_height: h,
-        part: 0,
-        parts: 1,
-        origin_x: x,
-        origin_y: y,
-        width: w,
-        height: h,
-        values,
-    }
+    crate::mapshare::share(memos, map, &cells, target, || {
+        Some(crate::mapshare::owners(memos, map, &cells).cut(map, own))
+    })
 }
 
 /// The group this pursuer belongs to in the assignment.

@@ -8,6 +8,7 @@
 //! not depend on whether the agents share a host.
 
 use crate::memo::{self, MemoStore};
+use crate::share::Owners;
 use pursuit_msgs::PayoffMap;
 use std::sync::Arc;
 use world::Cell;
@@ -18,6 +19,8 @@ const MAPS: usize = 16;
 const PARTS_KEPT: usize = 512;
 /// Shares kept per store: about one per evader of a round's groups.
 const SHARES: usize = 128;
+/// Owners of maps' cells kept per store: one per group of a round, a few rounds back.
+const OWNERS: usize = 16;
 
 /// Equal field for field, values compared bit for bit (so +0 and −0 differ, as they would
 /// for a solve's memo key).
@@ -99,5 +102,21 @@ pub fn share(
         |(m, c, t)| Arc::ptr_eq(m, map) && *t == target && c == cells,
         || (Arc::clone(map), cells.to_vec(), target),
         || cut().map(Arc::new),
+    )
+}
+
+/// The owners of this very map's cells among the group's evader cells
+/// ([`Owners::new`]), found once for all the shares cut from it.
+pub(crate) fn owners(
+    memos: &MemoStore,
+    map: &Arc<PayoffMap>,
+    cells: &[(u32, Cell)],
+) -> Arc<Owners> {
+    memo::get_or(
+        &memos.memos().owners,
+        OWNERS,
+        |(m, c)| Arc::ptr_eq(m, map) && c == cells,
+        || (Arc::clone(map), cells.to_vec()),
+        || Arc::new(Owners::new(map, cells)),
     )
 }

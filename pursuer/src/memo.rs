@@ -1,5 +1,5 @@
 //! The memos the pursuers of one host share (solved tables, splits, payoff maps' parts, the
-//! maps assembled from them and their shares): each a bounded list of (key, value), searched
+//! maps assembled from them, the owners of their cells and their shares): each a bounded list of (key, value), searched
 //! by exact equality of the key, the oldest dropped first. A hit is what a fresh computation
 //! gives, so results do not depend on whether agents share a host.
 //!
@@ -11,6 +11,7 @@
 
 use crate::qcache::SolveKey;
 use crate::qlearning::QTable;
+use crate::share::Owners;
 use crate::targets::SplitKey;
 use pursuit_msgs::PayoffMap;
 use std::cell::RefCell;
@@ -25,6 +26,9 @@ pub type Memo<K, V> = RefCell<VecDeque<(K, V)>>;
 /// evader cells it was cut by, and the target.
 pub(crate) type ShareKey = (Arc<PayoffMap>, Vec<(u32, Cell)>, u32);
 
+/// The owners' key: a share's without the target.
+pub(crate) type OwnersKey = (Arc<PayoffMap>, Vec<(u32, Cell)>);
+
 /// Every memo of the pursuers of one host.
 #[derive(Default)]
 pub struct Memos {
@@ -33,6 +37,7 @@ pub struct Memos {
     pub(crate) parts: Memo<Arc<PayoffMap>, Arc<PayoffMap>>,
     pub(crate) maps: Memo<Vec<Arc<PayoffMap>>, Arc<PayoffMap>>,
     pub(crate) cuts: Memo<ShareKey, Option<Arc<PayoffMap>>>,
+    pub(crate) owners: Memo<OwnersKey, Arc<Owners>>,
 }
 
 /// A handle on one host's [`Memos`]: cloning it shares the store.
