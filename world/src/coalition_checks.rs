@@ -18,10 +18,24 @@ pub struct Counts {
 /// values, known pursuers. How the parts fit together is `payoff_parts::Assembler`'s check.
 pub fn payoff_map(grid: &Grid, counts: Counts, m: &PayoffMap) -> Result<(), String> {
     payoff_window(grid, m)?;
-    if let Some(v) = m.values.iter().find(|v| !v.is_finite()) {
+    if !all_finite(&m.values) {
+        let v = m
+            .values
+            .iter()
+            .find(|v| !v.is_finite())
+            .expect("one is not");
         return Err(format!("payoff map of group {} holds {v}", m.group_id));
     }
     ids(&m.pursuer_ids, counts.pursuers, "pursuer")
+}
+
+/// Whether every value is finite: in blocks without an early exit inside, so the test
+/// vectorises (every member checks every part of its group's map, up to a window of the
+/// whole grid).
+fn all_finite(values: &[f32]) -> bool {
+    values
+        .chunks(64)
+        .all(|block| block.iter().fold(true, |ok, v| ok & v.is_finite()))
 }
 
 fn payoff_window(grid: &Grid, m: &PayoffMap) -> Result<(), String> {
@@ -122,6 +136,10 @@ fn ids(ids: &[u32], limit: u32, what: &str) -> Result<(), String> {
     if let Some(id) = ids.iter().find(|&&id| id >= limit) {
         return Err(format!("unknown {what} id {id}"));
     }
+    // The organizer lists ids ascending: then none is there twice, without a sorted copy.
+    if ids.windows(2).all(|w| w[0] < w[1]) {
+        return Ok(());
+    }
     let mut sorted = ids.to_vec();
     sorted.sort_unstable();
     if let Some(w) = sorted.windows(2).find(|w| w[0] == w[1]) {
@@ -213,6 +231,53 @@ mod tests {
             ..good_map()
         };
         assert!(payoff_map(&g, COUNTS, &empty).is_ok());
+    }
+
+    /// The block-wise finite test and the ascending fast path of the id check decide as the
+    /// plain scans do: a non-finite value anywhere (first, last, across a block's end, after
+    /// a short last block), and ids in any order, with or without a repeat.
+    #[test]
+    fn the_fast_checks_decide_as_the_plain_ones() {
+        for len in [0, 1, 63, 64, 65, 130] {
+            assert!(all_finite(&vec![0.25; len]));
+            for at in [0, 1, 62, 63, 64, 65, 129].into_iter().filter(|&i| i < len) {
+                for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+                    let mut v = vec![-0.0f32; len];
+                    v[at] = bad;
+                    assert!(!all_finite(&v), "{bad} at {at} of {len}");
+                    assert_eq!(all_finite(&v), v.iter().all(|x| x.is_finite()));
+                }
+            }
+        }
+        let g = Grid::new(5, 5);
+        let mut m = good_map();
+        m.values[5] = f32::INFINITY;
+        assert_eq!(
+            payoff_map(&g, COUNTS, &m),
+            Err("payoff map of group 0 holds inf".into())
+        );
+        let plain = |list: &[u32]| {
+            let mut sorted = list.to_vec();
+            sorted.sort_unstable();
+            list.iter().all(|&id| id < 4) && sorted.windows(2).all(|w| w[0] != w[1])
+        };
+        let lists: [&[u32]; 8] = [
+            &[],
+            &[3],
+            &[0, 1, 2, 3],
+            &[2, 0, 3],
+            &[0, 1, 1],
+            &[1, 0, 1],
+            &[0, 4],
+            &[3, 3],
+        ];
+        for list in lists {
+            assert_eq!(ids(list, 4, "pursuer").is_ok(), plain(list), "{list:?}");
+        }
+        assert_eq!(
+            ids(&[1, 0, 1], 4, "pursuer"),
+            Err("pursuer 1 listed twice".into())
+        );
     }
 
     #[test]

@@ -145,7 +145,52 @@ impl MoveBook {
         p.chain(e).collect()
     }
 
+    /// Whether no live agent's move is [`missing`](Self::missing) (asked on every move
+    /// received, so without building the list).
     pub fn is_complete(&self) -> bool {
-        self.missing().is_empty()
+        self.pursuers.iter().all(Option::is_some)
+            && self
+                .evaders
+                .iter()
+                .zip(&self.live_evaders)
+                .all(|(a, live)| a.is_some() || !live)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn mv(role: u8, id: u32) -> Move {
+        Move {
+            tick: 3,
+            role,
+            agent_id: id,
+            action: Action::Up.code(),
+            ..Move::default()
+        }
+    }
+
+    /// `is_complete` says what an empty `missing` says, move by move, with captured evaders
+    /// (never awaited) and with none alive.
+    #[test]
+    fn complete_exactly_when_nothing_is_missing() {
+        for live in [vec![true, false, true], vec![false, false], vec![]] {
+            let mut book = MoveBook::new(3, 2, live.clone(), false, false);
+            let mut order: Vec<Move> = (0..2).map(|i| mv(Move::ROLE_PURSUER, i)).collect();
+            order.extend(
+                (0..live.len() as u32)
+                    .filter(|&i| live[i as usize])
+                    .map(|i| mv(Move::ROLE_EVADER, i)),
+            );
+            order.reverse();
+            assert_eq!(book.is_complete(), book.missing().is_empty());
+            for m in &order {
+                assert!(!book.is_complete());
+                book.accept(m).unwrap();
+                assert_eq!(book.is_complete(), book.missing().is_empty(), "{live:?}");
+            }
+            assert!(book.is_complete());
+        }
     }
 }

@@ -94,12 +94,13 @@ impl StateView {
                 captured: e.captured,
             });
         }
-        // Stable, so of a cell's entries the last pushed (a live evader over a pursuer) is
-        // kept, as a dense array written in this order would hold.
-        occupancy.sort_by_key(|&(i, _)| i);
-        occupancy.reverse();
+        // Of a cell's entries the one a dense array written in this order would hold is the
+        // last pushed: a live evader (2) over a pursuer (1), the highest code. So sorted by
+        // cell, then code downwards, each cell's first entry is kept (entries of one cell
+        // and code are equal, so their order does not matter and the sort need not be
+        // stable).
+        occupancy.sort_unstable_by_key(|&(i, code)| (i, std::cmp::Reverse(code)));
         occupancy.dedup_by_key(|&mut (i, _)| i);
-        occupancy.reverse();
         Ok(Self {
             tick: s.tick,
             grid: grid.clone(),
@@ -174,5 +175,61 @@ mod tests {
         assert!(v.is_occupied(Cell::new(6, 5)) && !v.is_pursuer(Cell::new(6, 5)));
         assert!(v.is_pursuer(Cell::new(7, 5)));
         assert!(!v.is_occupied(Cell::new(8, 5)) && !v.is_occupied(Cell::new(-1, 5)));
+    }
+
+    /// On a crowded grid (many agents per cell, some evaders captured) every cell reads as a
+    /// dense array written in push order (pursuers, then live evaders) holds it.
+    #[test]
+    fn the_sparse_occupancy_is_the_dense_array() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let (w, h) = (6u32, 4u32);
+        let mut s = Scenario::paper();
+        s.world.width = w;
+        s.world.height = h;
+        s.agents.pursuers = 30;
+        s.agents.evaders = 20;
+        let grid = Grid::new(w, h);
+        for _ in 0..50 {
+            let mut cell =
+                || GridCell::new(rng.random_range(0..w as i32), rng.random_range(0..h as i32));
+            let pursuers: Vec<AgentPose> =
+                (0..30).map(|id| AgentPose { id, cell: cell() }).collect();
+            let evaders: Vec<(GridCell, bool)> = (0..20).map(|_| (cell(), false)).collect();
+            let evaders: Vec<EvaderStatus> = evaders
+                .into_iter()
+                .enumerate()
+                .map(|(id, (cell, _))| EvaderStatus {
+                    id: id as u32,
+                    cell,
+                    difficulty: 2,
+                    captured: rng.random_bool(0.3),
+                    captured_tick: 0,
+                })
+                .collect();
+            let mut dense = vec![0u8; (w * h) as usize];
+            let at = |c: GridCell| (c.y as u32 * w + c.x as u32) as usize;
+            for p in &pursuers {
+                dense[at(p.cell)] = 1;
+            }
+            for e in evaders.iter().filter(|e| !e.captured) {
+                dense[at(e.cell)] = 2;
+            }
+            let state = WorldState {
+                width: w,
+                height: h,
+                pursuers,
+                evaders,
+                ..WorldState::default()
+            };
+            let v = StateView::new(&s, &grid, &state).expect("valid");
+            for y in 0..h as i32 {
+                for x in 0..w as i32 {
+                    let c = Cell::new(x, y);
+                    let want = dense[(y as u32 * w + x as u32) as usize];
+                    assert_eq!(v.occupant(c), (want > 0).then_some(want), "{c:?}");
+                }
+            }
+        }
     }
 }
