@@ -67,7 +67,8 @@ const EARLY_MAPS: usize = 8;
 /// The latest state, checked and indexed.
 struct Seen {
     state: WorldState,
-    view: StateView,
+    /// Shared with the host's other pursuers ([`view_of`]).
+    view: Arc<StateView>,
 }
 
 /// A solved table and what it was solved from.
@@ -145,7 +146,7 @@ impl PursuerMachine {
         &mut self,
         state: &WorldState,
     ) -> Result<Vec<PursuerOutput>, PursuerRejection> {
-        let view = StateView::new(&self.scenario, &self.grid, state)
+        let view = view_of(&self.memos, &self.scenario, &self.grid, state)
             .map_err(|e| PursuerRejection::Malformed(e.to_string()))?;
         if view.pursuers.get(self.id as usize).is_none() {
             return Err(PursuerRejection::Malformed(format!(
@@ -562,6 +563,28 @@ fn covers(map: &PayoffMap, cell: Cell) -> bool {
         i64::from(cell.y) - i64::from(map.origin_y),
     );
     dx >= 0 && dy >= 0 && dx < i64::from(map.width) && dy < i64::from(map.height)
+}
+
+/// Views kept per store: the state of a tick, and a repeat or two.
+const VIEWS: usize = 4;
+
+/// The view of `state` (checked against `scenario`, indexed on `grid`, the scenario's): the
+/// one already built for an equal state of an equal scenario by a pursuer of this host, else
+/// a new one. Every pursuer of a host receives every state, and indexing it (a sort of all
+/// the agents' cells) once per pursuer was a fifth of a large episode's time.
+fn view_of(
+    memos: &MemoStore,
+    scenario: &Scenario,
+    grid: &Grid,
+    state: &WorldState,
+) -> Result<Arc<StateView>, world::StateMismatch> {
+    crate::memo::get_or(
+        &memos.memos().views,
+        VIEWS,
+        |(sc, st)| st == state && sc == scenario,
+        || (scenario.clone(), state.clone()),
+        || StateView::new(scenario, grid, state).map(Arc::new),
+    )
 }
 
 /// The part of a group's map that belongs to `target`: the cells for which it was the

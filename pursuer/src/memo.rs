@@ -1,5 +1,6 @@
 //! The memos the pursuers of one host share (solved tables, splits, payoff maps' parts, the
-//! maps assembled from them, the owners of their cells and their shares): each a bounded list of (key, value), searched
+//! maps assembled from them, the owners of their cells and their shares, the views of the
+//! world's states): each a bounded list of (key, value), searched
 //! by exact equality of the key, the oldest dropped first. A hit is what a fresh computation
 //! gives, so results do not depend on whether agents share a host.
 //!
@@ -13,12 +14,12 @@ use crate::qcache::SolveKey;
 use crate::qlearning::QTable;
 use crate::share::Owners;
 use crate::targets::SplitKey;
-use pursuit_msgs::PayoffMap;
+use pursuit_msgs::{PayoffMap, WorldState};
 use std::cell::RefCell;
 use std::collections::VecDeque;
 use std::rc::Rc;
 use std::sync::Arc;
-use world::Cell;
+use world::{Cell, Scenario, StateMismatch, StateView};
 
 pub type Memo<K, V> = RefCell<VecDeque<(K, V)>>;
 
@@ -29,6 +30,10 @@ pub(crate) type ShareKey = (Arc<PayoffMap>, Vec<(u32, Cell)>, u32);
 /// The owners' key: a share's without the target.
 pub(crate) type OwnersKey = (Arc<PayoffMap>, Vec<(u32, Cell)>);
 
+/// A view's key: the scenario it is checked against (which also makes the grid) and the
+/// state.
+pub(crate) type ViewKey = (Scenario, WorldState);
+
 /// Every memo of the pursuers of one host.
 #[derive(Default)]
 pub struct Memos {
@@ -38,6 +43,7 @@ pub struct Memos {
     pub(crate) maps: Memo<Vec<Arc<PayoffMap>>, Arc<PayoffMap>>,
     pub(crate) cuts: Memo<ShareKey, Option<Arc<PayoffMap>>>,
     pub(crate) owners: Memo<OwnersKey, Arc<Owners>>,
+    pub(crate) views: Memo<ViewKey, Result<Arc<StateView>, StateMismatch>>,
 }
 
 /// A handle on one host's [`Memos`]: cloning it shares the store.

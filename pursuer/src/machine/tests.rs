@@ -635,3 +635,35 @@ fn parts_that_do_not_fit_are_rejected_and_a_lost_part_still_completes_the_map() 
     // The missing part, when it comes (re-sent), completes the map.
     assert_eq!(moves(&p.on_payoff_map(&b).unwrap()).len(), 1);
 }
+
+/// The pursuers of one store index an equal state of an equal scenario once and share the
+/// view; another state, another scenario or another store gets its own, and a state that
+/// does not fit is refused through the memo as without it.
+#[test]
+fn pursuers_of_one_host_share_a_state_s_view() {
+    let memos = MemoStore::new();
+    let mut a = PursuerMachine::new(&scenario(), 0, memos.clone());
+    let mut b = PursuerMachine::new(&scenario(), 1, memos.clone());
+    let mut c = PursuerMachine::new(&scenario(), 2, MemoStore::new());
+    let mut other = scenario();
+    other.organizer.life = 6;
+    let mut d = PursuerMachine::new(&other, 2, memos.clone());
+    for p in [&mut a, &mut b, &mut c, &mut d] {
+        p.on_world_state(&state(0)).unwrap();
+    }
+    let view = |p: &PursuerMachine| Arc::clone(&p.latest.as_ref().expect("a state").view);
+    assert!(Arc::ptr_eq(&view(&a), &view(&b)));
+    assert!(!Arc::ptr_eq(&view(&a), &view(&c)));
+    assert!(!Arc::ptr_eq(&view(&a), &view(&d)));
+    a.on_world_state(&state(1)).unwrap();
+    assert!(!Arc::ptr_eq(&view(&a), &view(&b)));
+    assert_eq!(view(&a).tick, 1);
+    let mut bad = state(2);
+    bad.width += 1;
+    for p in [&mut a, &mut b] {
+        assert!(matches!(
+            p.on_world_state(&bad),
+            Err(PursuerRejection::Malformed(_))
+        ));
+    }
+}
