@@ -158,6 +158,32 @@ fn nearest_centre(v: &[f64], centres: &[f64], dim: usize) -> (usize, f64) {
     best
 }
 
+/// [`nearest_centre`] with the search's bound started at the distance to centre `hint` (the
+/// point's label in the previous iteration, mostly still its nearest, so that every other
+/// centre is given up after a few terms): the same centre and distance bit for bit. The
+/// result is the lowest (distance, index) of all centres whatever order they are looked at
+/// in, so a centre before the best so far wins a tie with it: its bound is the next float
+/// above the best distance (given up only on a partial sum strictly above it). Without a
+/// finite distance to the hint (no such centre; overflow, NaN) it is the plain search.
+fn nearest_centre_from(v: &[f64], centres: &[f64], dim: usize, hint: usize) -> (usize, f64) {
+    let rows = || centres.chunks_exact(dim.max(1));
+    let Some(at_hint) = rows().nth(hint).map(|h| squared_distance(v, h)) else {
+        return nearest_centre(v, centres, dim);
+    };
+    if !at_hint.is_finite() {
+        return nearest_centre(v, centres, dim);
+    }
+    let mut best = (hint, at_hint);
+    for (c, centre) in rows().enumerate().filter(|&(c, _)| c != hint) {
+        let bound = if c < best.0 { best.1.next_up() } else { best.1 };
+        let d = squared_distance_below(v, centre, bound);
+        if d < bound {
+            best = (c, d);
+        }
+    }
+    best
+}
+
 /// One run: k-means++ seeding, then assignment and mean updates until no label changes or
 /// `max_iterations` is reached. An emptied cluster keeps its previous centre.
 pub fn lloyd<R: Rng + ?Sized>(points: Points, k: usize, max_iterations: u32, rng: &mut R) -> Fit {
@@ -184,7 +210,7 @@ pub fn lloyd<R: Rng + ?Sized>(points: Points, k: usize, max_iterations: u32, rng
         let mut changed = false;
         inertia = 0.0;
         for (i, label) in labels.iter_mut().enumerate() {
-            let (c, d) = nearest_centre(points.row(i), &centres, dim);
+            let (c, d) = nearest_centre_from(points.row(i), &centres, dim, *label);
             inertia += d;
             if *label != c {
                 *label = c;
@@ -312,6 +338,37 @@ mod tests {
                     } else {
                         assert!(d >= bound, "len {len}: {d} < {bound}");
                     }
+                }
+            }
+        }
+    }
+
+    /// Started from any hint, the nearest-centre search finds the plain search's centre and
+    /// distance bit for bit: on coarse lattices (many ties, also with the hint), with
+    /// duplicate centres, a hint past the centres, and NaN or overflowing coordinates.
+    #[test]
+    fn a_hinted_search_is_the_plain_one() {
+        use rand::Rng;
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        for dim in [1, 2, 3, 17, 40] {
+            for _ in 0..200 {
+                let k = rng.random_range(1..9);
+                let mut coord = || f64::from(rng.random_range(0..3)) * 0.5;
+                let centres: Vec<f64> = (0..k * dim).map(|_| coord()).collect();
+                let mut v: Vec<f64> = (0..dim).map(|_| coord()).collect();
+                match rng.random_range(0..20) {
+                    0 => v[0] = f64::NAN,
+                    1 => v[0] = f64::MAX,
+                    _ => {}
+                }
+                let plain = nearest_centre(&v, &centres, dim);
+                for hint in (0..k).chain([k, usize::MAX]) {
+                    let hinted = nearest_centre_from(&v, &centres, dim, hint);
+                    assert_eq!(
+                        (hinted.0, hinted.1.to_bits()),
+                        (plain.0, plain.1.to_bits()),
+                        "{v:?} {centres:?} hint {hint}"
+                    );
                 }
             }
         }
