@@ -40,4 +40,7 @@ fi
 iptables --version
 
 step "tests"
+# A node whose start stalls prints every thread's backtrace (gdb, when the machine has it)
+# before it ends and is started again (ros_node::startup): the diagnosis of a rare stall.
+export PURSUIT_STALL_BACKTRACES=1
 cargo test --release --workspace -- --test-threads=1

@@ -9,7 +9,7 @@ use crate::node::{NodeError, NodeSpec, RosNode};
 use crate::params::{Overrides, ParamTable};
 use crate::ros_args::{NodeArgs, RosArgs};
 use crate::security::{self, SecurityEnv};
-use crate::startup::{self, Stage, StartupWatch, PER_NODE, STARTUP_DEADLINE};
+use crate::startup::{Stage, StartupWatch, PER_NODE, STARTUP_DEADLINE};
 use futures::StreamExt;
 use ros2_client::ParameterValue;
 use ros_std_msgs::rosgraph_msgs::Clock as SimClock;
@@ -95,7 +95,6 @@ impl Launch {
     /// being made).
     fn participant(&self) -> Result<ros2_client::Context, Exit> {
         self.startup.stage(Stage::Participant);
-        startup::injected_stall(&self.node_args.node_name);
         let context = crate::node::participant(&self.dds).map_err(node_exit)?;
         self.startup.stage(Stage::Nodes);
         Ok(context)
@@ -178,8 +177,15 @@ impl Launch {
             // One clock for the process, as its log is one.
             self.follow_clock(first)?;
         }
-        self.startup.up();
+        // Up once the pump has made the nodes' endpoints too (`pump::serve`).
+        self.startup.stage(Stage::Endpoints);
         Ok(out)
+    }
+
+    /// The watch on this process's start (see [`crate::startup`]), for the pump to end once
+    /// it has made the endpoints of the nodes [`Self::start_nodes`] made.
+    pub fn startup(&self) -> &StartupWatch {
+        &self.startup
     }
 
     /// Creates a node on `context` and starts its services; `spinner` starts ros2-client's

@@ -10,6 +10,7 @@
 use crate::cli::Exit;
 use crate::links::{links_limit, settle, Links};
 use crate::node::{NodeError, RosNode};
+use crate::startup::StartupWatch;
 use crate::stats::{unix_ns, Stamps};
 use futures::stream::{BoxStream, SelectAll, StreamExt};
 use pursuit_msgs::topics::{self, Topic};
@@ -190,6 +191,9 @@ pub struct Sinks<'a, 'w> {
     pub linger: Duration,
     /// A driver held until a file appears (see [`Hold`]).
     pub hold: Option<Hold<'a>>,
+    /// The process's start-up watch, ended once every endpoint is made (a stall in making
+    /// them is one of RustDDS's, docs/UPSTREAM.md, and the watch turns it into an exit).
+    pub startup: &'a StartupWatch,
 }
 
 /// Holds one hosted driver (the world's, which starts the episode) until `file` exists, at
@@ -231,19 +235,21 @@ pub fn host(
                 node,
             })
             .collect();
-        serve(hosted, common, files, hold, linger).await
+        serve(hosted, common, files, hold, linger, launch.startup()).await
     })
 }
 
 /// Runs `hosted` with the stamps and links of `common` (see [`run`]), writes the stamps, and
 /// takes the nodes out of the ROS graph. `linger` is left for reliable delivery of the last
-/// samples (the world's result) before the nodes go.
+/// samples (the world's result) before the nodes go. `startup` is the process's start-up
+/// watch, ended once the endpoints are made.
 pub async fn serve(
     mut hosted: Vec<Hosted>,
     common: &crate::Common,
     files: Files<'_>,
     hold: Option<Hold<'_>>,
     linger: Duration,
+    startup: &StartupWatch,
 ) -> Result<Pumped, Exit> {
     let mut stamps = Stamps::new(common.stats.clone());
     let terminated = crate::terminated();
@@ -254,6 +260,7 @@ pub async fn serve(
         join_timeout: common.join_timeout,
         linger,
         hold,
+        startup,
     };
     let pumped = run(&mut hosted, sinks, terminated.as_mut()).await;
     if let Err(e) = stamps.write() {
@@ -320,6 +327,7 @@ pub async fn run<F: Future<Output = u8>>(
             ending: None,
         });
     }
+    sinks.startup.up();
     // The links of the hosted node, matched before its driver starts (bounded: the protocol's
     // re-sends cover a link that is late). A process hosting several nodes on one participant
     // does not wait: ros2-client counts no matches for the endpoints of such nodes (they stay

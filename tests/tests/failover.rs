@@ -38,7 +38,6 @@ fn tick_of(line: &str) -> Option<u64> {
 }
 
 #[test]
-#[ignore = "a pursuer process hosting its standby organizer sometimes stalls at the start (docs/RELIABILITY.md, organizer failover, open)"]
 fn a_killed_organizer_is_replaced_and_a_restarted_one_stands_by() {
     if !ros_tests_enabled("failover::a_killed_organizer_is_replaced") {
         return;

@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 use system_tests::{release_bin, repo_root, ros_env, venv_python, Guarded, Netns, Scratch};
+use world::cli::EXIT_STALLED;
 use world::{Case, Scenario};
 
 /// One episode's selection, as every node must be given it.
@@ -102,7 +103,14 @@ struct Proc {
     name: String,
     child: Guarded,
     status: Option<ExitStatus>,
+    /// A node binary's program and arguments, to start it again when its start stalls.
+    node: Option<(PathBuf, Vec<String>)>,
+    /// How often it was started again.
+    restarts: u32,
 }
+
+/// How often a node whose start stalled is started again, as `run_scenario.sh` does.
+const STALL_RESTARTS: u32 = 2;
 
 /// Processes of one test inside one namespace. Dropping it kills what still runs, deletes
 /// the namespace (and whatever was left in it) and removes the logs, in that order (fields
@@ -131,11 +139,15 @@ impl Fleet {
     }
 
     /// Starts a node binary (`world`, `organizer`, `pursuer`, `evader`) as `name`: stderr in
-    /// `<name>.log`, stdout in `<name>.out`.
+    /// `<name>.log`, stdout in `<name>.out`. A node whose start stalls ends with
+    /// [`EXIT_STALLED`] (ros_node::startup: a RustDDS deadlock, docs/UPSTREAM.md) and is
+    /// started again, twice at most, as the launch scripts do; its log says so.
     pub fn node(&mut self, name: &str, bin: &str, args: &[String]) {
-        let mut cmd = self.ns.command(release_bin(bin));
+        let program = release_bin(bin);
+        let mut cmd = self.ns.command(&program);
         cmd.args(args);
         self.spawn(name, cmd);
+        self.proc(name).node = Some((program, args.to_vec()));
     }
 
     /// Starts `tests/ros/<script>` with the virtualenv's interpreter and environment.
@@ -155,21 +167,35 @@ impl Fleet {
         self.spawn(name, cmd);
     }
 
-    fn spawn(&mut self, name: &str, mut cmd: Command) {
-        cmd.envs(self.env.iter().map(|(k, v)| (k, v)));
+    fn spawn(&mut self, name: &str, cmd: Command) {
         assert!(
             self.procs.iter().all(|p| p.name != name),
             "two processes named {name}"
         );
-        let out = std::fs::File::create(self.path(&format!("{name}.out"))).expect("create log");
-        let err = std::fs::File::create(self.path(&format!("{name}.log"))).expect("create log");
-        cmd.stdin(Stdio::null()).stdout(out).stderr(err);
-        let child = Guarded::spawn(&mut cmd);
+        let child = self.start(name, cmd);
         self.procs.push(Proc {
             name: name.to_string(),
             child,
             status: None,
+            node: None,
+            restarts: 0,
         });
+    }
+
+    /// Starts `cmd` with its output appended to `name`'s logs.
+    fn start(&self, name: &str, mut cmd: Command) -> Guarded {
+        cmd.envs(self.env.iter().map(|(k, v)| (k, v)));
+        let log = |file: String| {
+            std::fs::OpenOptions::new()
+                .create(true)
+                .append(true)
+                .open(self.path(&file))
+                .expect("open log")
+        };
+        cmd.stdin(Stdio::null())
+            .stdout(log(format!("{name}.out")))
+            .stderr(log(format!("{name}.log")));
+        Guarded::spawn(&mut cmd)
     }
 
     fn proc(&mut self, name: &str) -> &mut Proc {
@@ -179,13 +205,58 @@ impl Fleet {
             .unwrap_or_else(|| panic!("no process named {name}"))
     }
 
-    /// The exit status if `name` has ended.
+    /// The exit status if `name` has ended (a node whose start stalled is started again
+    /// instead, see [`Self::node`]).
     pub fn status(&mut self, name: &str) -> Option<ExitStatus> {
-        let p = self.proc(name);
-        if p.status.is_none() {
-            p.status = p.child.try_status();
+        self.supervise();
+        self.proc(name).status
+    }
+
+    /// Notes every process that has ended, and starts again each node whose start stalled
+    /// (while the others wait on it, whichever process a test is waiting for).
+    fn supervise(&mut self) {
+        for i in 0..self.procs.len() {
+            let p = &mut self.procs[i];
+            if p.status.is_none() {
+                p.status = p.child.try_status();
+            }
+            let stalled = p.status.and_then(|s| s.code()) == Some(EXIT_STALLED);
+            let Some((program, args)) = (stalled && p.restarts < STALL_RESTARTS)
+                .then(|| p.node.clone())
+                .flatten()
+            else {
+                continue;
+            };
+            let name = p.name.clone();
+            let mut cmd = self.ns.command(&program);
+            cmd.args(&args);
+            // What the stalled start left (with PURSUIT_STALL_BACKTRACES, every thread's
+            // backtrace) goes to the test's output: the logs go with the fleet.
+            eprintln!(
+                "fleet: {name} stalled at start-up; starting it again. Its log:\n{}",
+                self.log(&name)
+            );
+            self.note(&name, "stalled at start-up; starting it again");
+            let child = self.start(&name, cmd);
+            let p = &mut self.procs[i];
+            p.child = child;
+            p.status = None;
+            p.restarts += 1;
         }
-        p.status
+    }
+
+    /// Appends a line of the fleet's own to `name`'s stderr log.
+    fn note(&self, name: &str, text: &str) {
+        use std::io::Write;
+        let log = self.path(&format!("{name}.log"));
+        if let Ok(mut f) = std::fs::OpenOptions::new().append(true).open(log) {
+            let _ = writeln!(f, "fleet: {name} {text}");
+        }
+    }
+
+    /// How often `name` was started again after a stalled start.
+    pub fn restarts(&mut self, name: &str) -> u32 {
+        self.proc(name).restarts
     }
 
     /// Waits for `name` to end; panics with every log's tail when `limit` passes.
