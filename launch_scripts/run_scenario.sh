@@ -35,10 +35,16 @@
 #                        process under a limit of 20 000 (docs/BENCHMARKS.md, "Scale")
 #   --log-dir DIR        one log file per process (default: a new directory under /tmp)
 #   --record DIR         record every topic and /rosout (with --viz the visualizer's topics
-#                        too) into the rosbag2 bag DIR (a new directory): the recorder starts
-#                        first, then the nodes, and the world holds the episode until the
-#                        recorder has matched every node's writers; it stops a second after
-#                        the result (docs/BAGS.md)
+#                        too) into the rosbag2 bag DIR (a new directory) with a recorder hosted
+#                        in the world's process (`world --record`, a node on the world's DDS
+#                        participant): the world holds the episode until the recorder has
+#                        matched every node's writers and heard every hello; it stops a second
+#                        after the result (docs/BAGS.md). With --secure the recorder runs as a
+#                        process of its own (the world's enclave may not read every topic)
+#   --record-standalone DIR
+#                        the same with the recorder as a process of its own (the `recorder`
+#                        binary, its own participant), started first; the world holds the
+#                        episode until the recorder's matched file appears (`--hold-until`)
 #   --viz                also start the visualizer node, which publishes the episode for RViz2
 #                        and Foxglove (/pursuit/markers, /pursuit/map, /pursuit/payoff/group_<k>,
 #                        /tf_static; rviz/pursuit.rviz, docs/RUNNING.md)
@@ -78,10 +84,10 @@ die() {
 }
 
 SCENARIO="" CASE="" SEED="" EPISODES="" CASES="" TICK_PERIOD="" LINGER=2 RESULT="" TRACE="" CHECKPOINT="" DEADLINE="" JOIN="" LOG_DIR="" NETNS=0 PROFILE=release
-LAYOUT=process VIZ=0 VIZ_LINGER="" RECORD="" HOSTS=1 LINK_LOSS="" ROS_TAIL=() SECURE=0 KEYSTORE="" PER_PROCESS=
+LAYOUT=process VIZ=0 VIZ_LINGER="" RECORD="" STANDALONE=0 HOSTS=1 LINK_LOSS="" ROS_TAIL=() SECURE=0 KEYSTORE="" PER_PROCESS=
 while (($#)); do
   case "$1" in
-  --scenario | --case | --seed | --episodes | --cases | --tick-period-ms | --linger-s | --result | --trace | --checkpoint | --deadline-ms | --join-timeout-s | --log-dir | --layout | --viz-linger | --record | --hosts | --link-loss | --keystore | --per-process)
+  --scenario | --case | --seed | --episodes | --cases | --tick-period-ms | --linger-s | --result | --trace | --checkpoint | --deadline-ms | --join-timeout-s | --log-dir | --layout | --viz-linger | --record | --record-standalone | --hosts | --link-loss | --keystore | --per-process)
     (($# >= 2)) || die "$1 needs a value"
     case "$1" in
     --scenario) SCENARIO="$2" ;;
@@ -101,6 +107,7 @@ while (($#)); do
     --keystore) KEYSTORE="$2" ;;
     --viz-linger) VIZ=1 && VIZ_LINGER="$2" ;;
     --record) RECORD="$2" ;;
+    --record-standalone) RECORD="$2" && STANDALONE=1 ;;
     --hosts) HOSTS="$2" && NETNS=1 ;;
     --link-loss) LINK_LOSS="$2" ;;
     --per-process) PER_PROCESS="$2" ;;
@@ -135,7 +142,9 @@ fi
 if [[ -n "$RECORD" ]]; then
   [[ -e "$RECORD" && -n "$(ls -A "$RECORD" 2>/dev/null)" ]] &&
     die "--record $RECORD exists and is not empty; a bag is written into a new directory"
-  BINS+=(recorder)
+  # A secured world may read only its own topics; a recorder of its own has its enclave.
+  ((SECURE)) && STANDALONE=1
+  ((STANDALONE)) && BINS+=(recorder)
 fi
 [[ -z "$KEYSTORE" ]] || ((SECURE)) || die "--keystore needs --secure"
 if ((NETNS)) && [[ "$(id -u)" != 0 ]]; then
@@ -215,12 +224,16 @@ WORLD_ARGS=(--result "$RESULT" --layout "$LAYOUT" --linger-s "$LINGER")
 [[ -n "$PER_PROCESS" ]] && WORLD_ARGS+=(--per-process "$PER_PROCESS")
 [[ -n "$TRACE" ]] && WORLD_ARGS+=(--trace "$TRACE")
 [[ -n "$CHECKPOINT" ]] && WORLD_ARGS+=(--checkpoint "$CHECKPOINT")
-if [[ -n "$RECORD" ]]; then
+if [[ -n "$RECORD" ]] && ((STANDALONE)); then
   # The world holds the episode (its nodes and endpoints up, nothing sent) until the recorder
   # has matched the writers of every node, whichever process hosts them: with all-in-one the
   # world's own process hosts them all, so it cannot simply start after the match.
   rm -f "$LOG_DIR/recorder.ready" "$LOG_DIR/recorder.matched"
   WORLD_ARGS+=(--hold-until "$LOG_DIR/recorder.matched")
+elif [[ -n "$RECORD" ]]; then
+  # The world's process hosts the recorder and holds the episode for its matches itself.
+  WORLD_ARGS+=(--record "$RECORD")
+  ((VIZ)) && WORLD_ARGS+=(--record-viz)
 fi
 
 # --- children and cleanup ----------------------------------------------------------------
@@ -322,7 +335,8 @@ start_composed() {
 
 printf 'run_scenario.sh: %s pursuers, %s evaders; logs in %s\n' "$PURSUERS" "$EVADERS" "$LOG_DIR" >&2
 RECORDER_PID=""
-if [[ -n "$RECORD" ]]; then
+[[ -n "$RECORD" ]] && ! ((STANDALONE)) && printf 'run_scenario.sh: recording into %s (in the world'"'"'s process)\n' "$RECORD" >&2
+if [[ -n "$RECORD" ]] && ((STANDALONE)); then
   # The recorder is given the episode's scenario, case and seed and listens before any node
   # starts (a participant that discovers the others late would miss what they sent before).
   REC_ARGS=(--output "$RECORD" --ready-file "$LOG_DIR/recorder.ready" --matched-file "$LOG_DIR/recorder.matched")
@@ -387,6 +401,9 @@ if [[ -n "$RECORDER_PID" ]]; then
   else
     printf 'run_scenario.sh: %s\n' "$(grep -o 'stopped by .*' "$LOG_DIR/recorder.log" | tail -n1)" >&2
   fi
+fi
+if [[ -n "$RECORD" ]] && ! ((STANDALONE)); then
+  printf 'run_scenario.sh: %s\n' "$(grep -o 'stopped by .*' "$LOG_DIR/world.log" | tail -n1)" >&2
 fi
 if ((STATUS == 0)); then
   # The agents exit on the final state; give them a moment before the cleanup stops them.

@@ -72,6 +72,30 @@ pub fn by_kind(threads: &[ThreadCpu]) -> Vec<(String, Duration)> {
     kinds
 }
 
+/// The process's CPU time so far, over every thread.
+pub fn total() -> Duration {
+    threads().iter().map(|t| t.cpu).sum()
+}
+
+/// Logs one `cpu:` line of `key=value` figures (launch_scripts/bench_record.sh reads it): the
+/// process's CPU time (`total_ms`), then `figures`, then each kind of thread's share. CPU
+/// time, unlike ticks per second, does not depend on how busy the machine is.
+pub fn log_line(figures: &str) {
+    let threads = threads();
+    let total: Duration = threads.iter().map(|t| t.cpu).sum();
+    let ms = |d: Duration| d.as_secs_f64() * 1e3;
+    let kinds: Vec<String> = by_kind(&threads)
+        .iter()
+        .map(|(k, d)| format!("{}:{:.1}", k.replace(' ', "_"), ms(*d)))
+        .collect();
+    let sep = if figures.is_empty() { "" } else { " " };
+    tracing::info!(
+        "cpu: total_ms={:.1}{sep}{figures} threads={}",
+        ms(total),
+        kinds.join(",")
+    );
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,9 +1,11 @@
 //! What the node binaries share beyond `ros_node`: each role's parameters, hosting one
-//! agent or several of a role in a process, and what the bag recorder and player share.
+//! agent or several of a role in a process, the bag recorder (hosted by its own binary or by
+//! the world's process), and what the recorder and the player share.
 
 pub mod bag;
 pub mod cpu;
 pub mod params;
+pub mod recorder;
 
 use ros_node::pump;
 use ros_node::{Common, Exit, Launch, ParamTable, RosNode};

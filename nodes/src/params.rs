@@ -184,6 +184,15 @@ pub const WORLD: &[(&str, &str)] = &[
          file), or empty.",
     ),
     (
+        "record",
+        "Bag directory a recorder hosted in the world's process records the run into, or \
+         empty.",
+    ),
+    (
+        "record_viz",
+        "Whether the hosted recorder records the visualizer's topics too.",
+    ),
+    (
         "checkpoint",
         "File the world's checkpoint is written to at every tick (temp file, fsync, rename), \
          or empty.",

@@ -156,6 +156,19 @@ impl Launch {
     /// twenty endpoints (its parameter services, /rosout, /parameter_events and the
     /// protocol's); 33 made at once overflowed the channel.
     pub async fn start_nodes(&self, nodes: &[(String, ParamTable)]) -> Result<Vec<RosNode>, Exit> {
+        self.start_nodes_spinning(nodes, 0).await
+    }
+
+    /// As [`Self::start_nodes`], with ros2-client's spinner on node `spinner` instead of the
+    /// first. The spinner's node is the one whose match counts are kept, for the endpoints of
+    /// every node of the participant (ros2-client's counts follow the participant's status
+    /// events, which one spinner takes): a process that counts the matches of another node's
+    /// endpoints (the world's, hosting the recorder) passes that node for counting.
+    pub async fn start_nodes_spinning(
+        &self,
+        nodes: &[(String, ParamTable)],
+        spinner: usize,
+    ) -> Result<Vec<RosNode>, Exit> {
         if let Some((_, params)) = nodes.first() {
             self.report_unused(&self.declared(params));
         }
@@ -170,7 +183,7 @@ impl Launch {
             }
             let args = self.ros.for_node(name);
             // One spinner per participant (see `start_on`).
-            out.push(self.start_on(&context, &args, &self.declared(params), i == 0)?);
+            out.push(self.start_on(&context, &args, &self.declared(params), i == spinner)?);
         }
         if let Some(first) = out.first_mut() {
             self.rosout

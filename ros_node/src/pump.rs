@@ -22,7 +22,6 @@ use ros_std_msgs::builtin_interfaces::Time;
 use ros_std_msgs::rosgraph_msgs::Clock as SimClock;
 use std::future::Future;
 use std::io::Write;
-use std::path::Path;
 use std::pin::Pin;
 use std::time::{Duration, Instant};
 use tokio::time::sleep_until;
@@ -190,18 +189,26 @@ pub struct Sinks<'a, 'w> {
     pub linger: Duration,
     /// A driver held until a file appears (see [`Hold`]).
     pub hold: Option<Hold<'a>>,
+    /// The node whose spinner counts the participant's DDS matches, when it is not the hosted
+    /// one (see `Launch::start_nodes_spinning`): the recorder's, in a world process that hosts
+    /// it.
+    pub counter: Option<&'a Node>,
 }
 
-/// Holds one hosted driver (the world's, which starts the episode) until `file` exists, at
-/// most the links' limit: it gets no samples and no timeouts meanwhile, and what arrives for
-/// it waits, in order, for the release. The other hosted drivers run, so the agents of an
-/// all-in-one process say their hellos. A recorder started beside the run writes the file once
-/// it listens to every writer and has heard every hello (run_scenario.sh --record), so the
-/// bag misses nothing of the episode, whichever process hosts which node. After the limit the
-/// driver starts anyway, with a warning.
-#[derive(Debug, Clone, Copy)]
+/// Holds one hosted driver (the world's, which starts the episode) until `released` says so,
+/// at most the links' limit: it gets no samples and no timeouts meanwhile, and what arrives
+/// for it waits, in order, for the release. The other hosted drivers run, so the agents of an
+/// all-in-one process say their hellos. A recorder says so once it listens to every writer
+/// and has heard every hello — a recorder of its own writes a file (run_scenario.sh
+/// --record-standalone, `world --hold-until`), one hosted in the world's process sets a flag
+/// (`world --record`) — so the bag misses nothing of the episode, whichever process hosts
+/// which node. After the limit the driver starts anyway, with a warning.
+#[derive(Clone, Copy)]
 pub struct Hold<'a> {
-    pub file: &'a Path,
+    /// Whether the driver may start.
+    pub released: &'a dyn Fn() -> bool,
+    /// What it waits for, for the log (`/tmp/x to appear`, `the recorder's matches`).
+    pub what: &'a str,
     /// Its index among the hosted drivers.
     pub driver: usize,
 }
@@ -231,19 +238,21 @@ pub fn host(
                 node,
             })
             .collect();
-        serve(hosted, common, files, hold, linger).await
+        serve(hosted, common, files, hold, linger, None).await
     })
 }
 
 /// Runs `hosted` with the stamps and links of `common` (see [`run`]), writes the stamps, and
 /// takes the nodes out of the ROS graph. `linger` is left for reliable delivery of the last
-/// samples (the world's result) before the nodes go.
+/// samples (the world's result) before the nodes go. `counter` is the node whose spinner
+/// counts the participant's matches, when it is none of the hosted ones.
 pub async fn serve(
     mut hosted: Vec<Hosted>,
     common: &crate::Common,
     files: Files<'_>,
     hold: Option<Hold<'_>>,
     linger: Duration,
+    counter: Option<&Node>,
 ) -> Result<Pumped, Exit> {
     let mut stamps = Stamps::new(common.stats.clone());
     let terminated = crate::terminated();
@@ -254,6 +263,7 @@ pub async fn serve(
         join_timeout: common.join_timeout,
         linger,
         hold,
+        counter,
     };
     let pumped = run(&mut hosted, sinks, terminated.as_mut()).await;
     if let Err(e) = stamps.write() {
@@ -343,7 +353,7 @@ pub async fn run<F: Future<Output = u8>>(
         };
         let mut links = Links::new();
         for (i, h) in hosted.iter().enumerate() {
-            let node = h.node.node();
+            let node = sinks.counter.unwrap_or(h.node.node());
             for (topic, peers, r) in &readers[i] {
                 let remote = peers.saturating_sub(local(i, topic, Direction::Write));
                 if remote > 0 {
@@ -515,20 +525,18 @@ struct Held<'a> {
 }
 
 impl Held<'_> {
-    /// Whether the hold ends now (its file is there, or its time is up); says so in the log.
+    /// Whether the hold ends now (it is released, or its time is up); says so in the log.
     fn released(&self, now: Instant, who: &str) -> bool {
-        let file = self.hold.file;
-        if file.exists() {
+        let what = self.hold.what;
+        if (self.hold.released)() {
             tracing::info!(
-                "{who}: held {:.0} ms until {} appeared",
+                "{who}: held {:.0} ms waiting for {what}",
                 (now - self.since).as_secs_f64() * 1e3,
-                file.display()
             );
             true
         } else if now >= self.until {
             tracing::warn!(
-                "{who}: {} did not appear within {:.0} s; starting anyway",
-                file.display(),
+                "{who}: waited {:.0} s for {what}; starting anyway",
                 (self.until - self.since).as_secs_f64()
             );
             true

@@ -6,9 +6,12 @@ use clap::Parser;
 use evader::EvaderDriver;
 use organizer::{OrganizerConfig, OrganizerDriver};
 use pursuer::PursuerDriver;
+use pursuit_bag::BagCompression;
 use pursuit_nodes::params;
+use pursuit_nodes::recorder::{Options, Recorder, Stop};
 use ros_node::pump;
 use ros_node::{CommonArgs, Exit, Launch, ParamTable, RosNode};
+use std::cell::Cell;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -78,8 +81,18 @@ struct Args {
     /// then the episode starts anyway).
     /// run_scenario.sh --record passes the recorder's matched file, so the bag holds the
     /// episode from its first message in every layout. Parameter `hold_until`.
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", conflicts_with = "record")]
     hold_until: Option<PathBuf>,
+    /// Record the run into this bag directory (new, or empty) with a recorder hosted in this
+    /// process: a node `recorder` on the world's DDS participant, so the run's writers send it
+    /// nothing more than they send the world (docs/BAGS.md). The episode is held until its
+    /// readers have matched every node's writers and it has heard every hello; it stops a
+    /// second after the run's last result. Parameter `record`.
+    #[arg(long, value_name = "DIR")]
+    record: Option<PathBuf>,
+    /// With --record: record the visualizer's topics too (and wait for its writers).
+    #[arg(long, requires = "record")]
+    record_viz: bool,
     /// Write the world's checkpoint here at every tick, before its state goes out (atomically:
     /// a temp file beside it, fsync, rename), so that a world killed mid-run can be started
     /// again with --resume. Parameter `checkpoint`.
@@ -164,6 +177,8 @@ struct Settings {
     run_id: u32,
     checkpoint: Option<PathBuf>,
     resume: Option<PathBuf>,
+    record: Option<PathBuf>,
+    record_viz: bool,
 }
 
 /// The world node's result JSON: the result both runners report, then the node's own
@@ -198,6 +213,15 @@ fn run() -> Result<(), Exit> {
         return Ok(());
     }
     let checkpoint_file = settings.checkpoint.clone().or(settings.resume.clone());
+    if let Some(dir) = &settings.record {
+        pursuit_nodes::recorder::check_output(dir)?;
+        if settings.hold_until.is_some() {
+            return Err(Exit::usage(
+                "--record holds the episode for its own recorder; --hold-until is for a \
+                 recorder of its own process",
+            ));
+        }
+    }
     for path in [
         &settings.result,
         &settings.trace,
@@ -301,19 +325,64 @@ fn run() -> Result<(), Exit> {
         trace: trace.as_mut().map(|t| t as &mut dyn Write),
         checkpoint: Some(&mut write_checkpoint),
     };
-    let pumped = pump::host(
-        &launch,
-        common,
-        &nodes,
-        &driver_of,
-        files,
-        // The world's driver (node 0) starts the episode; hosted agents say their hellos.
-        settings
-            .hold_until
-            .as_deref()
-            .map(|file| pump::Hold { file, driver: 0 }),
-        settings.linger,
-    )?;
+    let pumped = match &settings.record {
+        Some(dir) => {
+            let options = Options {
+                output: dir.clone(),
+                compression: BagCompression::None,
+                grace: RECORD_GRACE,
+                stop_on_result: true,
+                viz: settings.record_viz,
+            };
+            let mut recorder_params = ParamTable::new();
+            params::shared(&mut recorder_params, common, &scenario);
+            recorder_params
+                .string("output", &dir.display().to_string())
+                .int("grace_ms", RECORD_GRACE.as_millis() as i64)
+                .boolean("viz", settings.record_viz);
+            params::describe(&mut recorder_params, params::RECORDER);
+            let recording = Recording {
+                options: &options,
+                params: recorder_params,
+                scenario: &scenario,
+                results: plan.len(),
+            };
+            host_recording(
+                &launch,
+                common,
+                &nodes,
+                &driver_of,
+                files,
+                settings.linger,
+                recording,
+            )?
+        }
+        None => {
+            let file = settings.hold_until.clone();
+            let appeared = || file.as_deref().is_some_and(Path::exists);
+            let what = file
+                .as_deref()
+                .map(|f| format!("{} to appear", f.display()))
+                .unwrap_or_default();
+            let pumped = pump::host(
+                &launch,
+                common,
+                &nodes,
+                &driver_of,
+                files,
+                // The world's driver (node 0) starts the episode; hosted agents say their
+                // hellos.
+                file.as_ref().map(|_| pump::Hold {
+                    released: &appeared,
+                    what: &what,
+                    driver: 0,
+                }),
+                settings.linger,
+            )?;
+            pursuit_nodes::cpu::log_line("");
+            pumped
+        }
+    };
     if let Some(w) = trace.as_mut() {
         w.flush()
             .map_err(|e| Exit::failure(format!("writing the trace: {e}")))?;
@@ -328,6 +397,91 @@ fn run() -> Result<(), Exit> {
     }
     // A hosted agent that gave up fails the run as its own process would.
     failure.map_or(Ok(()), Err)
+}
+
+/// How long the hosted recorder goes on after the run's last result (the recorder binary's
+/// default `--grace-ms`), for the final states and log lines still on their way.
+const RECORD_GRACE: Duration = Duration::from_secs(1);
+
+/// The recorder this process hosts (`--record`).
+struct Recording<'a> {
+    options: &'a Options,
+    /// Its node's parameters.
+    params: ParamTable,
+    scenario: &'a Scenario,
+    /// The run's results (one per episode): the last ends the recording.
+    results: u32,
+}
+
+/// `pump::host` with a recorder beside the drivers: its node `recorder` on the same
+/// participant, made last and running ros2-client's spinner, so its match counts (which the
+/// participant's one spinner keeps for every node) count the world's links and its own. Its
+/// readers exist before the drivers' endpoints; the world's driver (node 0) is held until
+/// they have matched every node's writers and it has heard every hello. The recording ends a
+/// grace period after the run's last result, or when the drivers are done without one.
+fn host_recording(
+    launch: &Launch,
+    common: &ros_node::Common,
+    nodes: &[(String, ParamTable)],
+    driver_of: &dyn Fn(usize, &RosNode) -> Box<dyn Driver>,
+    files: pump::Files<'_>,
+    linger: Duration,
+    recording: Recording<'_>,
+) -> Result<pump::Pumped, Exit> {
+    let rt = ros_node::runtime()?;
+    rt.block_on(async {
+        let mut all = nodes.to_vec();
+        all.push(("recorder".to_string(), recording.params));
+        let mut started = launch.start_nodes_spinning(&all, nodes.len()).await?;
+        let mut node = started.pop().expect("the recorder's node was made");
+        let recorder = Recorder::open(
+            &mut node,
+            recording.options,
+            recording.scenario,
+            recording.results,
+        )?;
+        let hosted = started
+            .into_iter()
+            .enumerate()
+            .map(|(i, node)| pump::Hosted {
+                driver: driver_of(i, &node),
+                node,
+            })
+            .collect();
+        let matched = Cell::new(false);
+        let host_done = Cell::new(false);
+        let released = || matched.get();
+        let hold = pump::Hold {
+            released: &released,
+            what: "the recorder's matches",
+            driver: 0,
+        };
+        let mut on_matched = |_ms: u128| {
+            matched.set(true);
+            Ok(())
+        };
+        let counter = node.node();
+        let pump = async {
+            let pumped =
+                pump::serve(hosted, common, files, Some(hold), linger, Some(counter)).await;
+            host_done.set(true);
+            pumped
+        };
+        let record = recorder.run(
+            counter,
+            Some(&mut on_matched),
+            Stop {
+                host_done: Some(&host_done),
+            },
+        );
+        let (pumped, recorded) = futures::join!(pump, record);
+        node.shutdown().await;
+        let recorded = recorded?;
+        // The process's CPU with the recorder's own figures: against a run without --record,
+        // what recording cost this process (docs/BENCHMARKS.md, "Recording").
+        pursuit_nodes::cpu::log_line(&recorded.figures());
+        pumped
+    })
 }
 
 /// One episode's result file (the result and the run's timing), or for a run of several the
@@ -428,6 +582,8 @@ fn settings(args: &Args, launch: &Launch) -> Result<Settings, Exit> {
         run_id,
         checkpoint: path(&args.checkpoint, "checkpoint")?,
         resume: path(&args.resume, "resume")?,
+        record: path(&args.record, "record")?,
+        record_viz: args.record_viz,
     })
 }
 
@@ -546,6 +702,8 @@ fn params(s: &Settings, scenario: &Scenario) -> ParamTable {
         .string("hold_until", &shown(&s.hold_until))
         .string("checkpoint", &shown(&s.checkpoint))
         .string("resume", &shown(&s.resume))
+        .string("record", &shown(&s.record))
+        .boolean("record_viz", s.record_viz)
         .int("world.width", i64::from(scenario.world.width))
         .int("world.height", i64::from(scenario.world.height))
         .unsigned("world.max_iterations", scenario.world.max_iterations)
