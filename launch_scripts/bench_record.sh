@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # What recording costs: runs the same episode over DDS (launch_scripts/run_scenario.sh
-# --netns, a fresh namespace per run) alternately without and with --record (the recorder
-# hosted in the world's process; with --standalone also with --record-standalone, the
-# recorder as a process of its own), and prints each run's iterations per second after the
+# --netns, a fresh namespace per run) alternately without and with --record-hosted (the
+# recorder hosted in the world's process; with --standalone also with --record, the recorder
+# as a process of its own), and prints each run's iterations per second after the
 # first tick (the world's timing.ticks_per_s), its join time, the bag's messages and size, and
 # CPU times, which the machine's load does not change: the whole run's (every process of it,
 # from the kernel's accounting of the script's children) in total and per tick, the world's
@@ -57,8 +57,8 @@ for ((r = 1; r <= RUNS; r++)); do
     out="$WORK/$kind-$r"
     mkdir -p "$out"
     extra=()
-    [[ "$kind" == recorded ]] && extra=(--record "$out/bag")
-    [[ "$kind" == standalone ]] && extra=(--record-standalone "$out/bag")
+    [[ "$kind" == recorded ]] && extra=(--record-hosted "$out/bag")
+    [[ "$kind" == standalone ]] && extra=(--record "$out/bag")
     if ! run_ms="$(timed "$out/stderr" bash "$REPO/launch_scripts/run_scenario.sh" --netns "${PASS[@]}" \
       --result "$out/result.json" --log-dir "$out/logs" "${extra[@]}")"; then
       echo "bench_record.sh: run $r ($kind) failed: $(tail -n1 "$out/stderr")" >&2

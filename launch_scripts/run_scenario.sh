@@ -35,16 +35,15 @@
 #                        process under a limit of 20 000 (docs/BENCHMARKS.md, "Scale")
 #   --log-dir DIR        one log file per process (default: a new directory under /tmp)
 #   --record DIR         record every topic and /rosout (with --viz the visualizer's topics
-#                        too) into the rosbag2 bag DIR (a new directory) with a recorder hosted
-#                        in the world's process (`world --record`, a node on the world's DDS
-#                        participant): the world holds the episode until the recorder has
-#                        matched every node's writers and heard every hello; it stops a second
-#                        after the result (docs/BAGS.md). With --secure the recorder runs as a
-#                        process of its own (the world's enclave may not read every topic)
-#   --record-standalone DIR
-#                        the same with the recorder as a process of its own (the `recorder`
-#                        binary, its own participant), started first; the world holds the
-#                        episode until the recorder's matched file appears (`--hold-until`)
+#                        too) into the rosbag2 bag DIR (a new directory): the recorder (a
+#                        process of its own) starts first, then the nodes, and the world holds
+#                        the episode until the recorder has matched every node's writers and
+#                        heard every hello; it stops a second after the result (docs/BAGS.md)
+#   --record-hosted DIR  the same with the recorder hosted in the world's process (`world
+#                        --record`, a node on the world's DDS participant), which costs the run
+#                        less; RustDDS 0.15.1 can hang that process as it makes the recorder's
+#                        readers (docs/UPSTREAM.md), so it is not the default. Not with --secure
+#                        (the world's enclave may read only the world's topics)
 #   --viz                also start the visualizer node, which publishes the episode for RViz2
 #                        and Foxglove (/pursuit/markers, /pursuit/map, /pursuit/payoff/group_<k>,
 #                        /tf_static; rviz/pursuit.rviz, docs/RUNNING.md)
@@ -84,10 +83,10 @@ die() {
 }
 
 SCENARIO="" CASE="" SEED="" EPISODES="" CASES="" TICK_PERIOD="" LINGER=2 RESULT="" TRACE="" CHECKPOINT="" DEADLINE="" JOIN="" LOG_DIR="" NETNS=0 PROFILE=release
-LAYOUT=process VIZ=0 VIZ_LINGER="" RECORD="" STANDALONE=0 HOSTS=1 LINK_LOSS="" ROS_TAIL=() SECURE=0 KEYSTORE="" PER_PROCESS=
+LAYOUT=process VIZ=0 VIZ_LINGER="" RECORD="" HOSTED=0 HOSTS=1 LINK_LOSS="" ROS_TAIL=() SECURE=0 KEYSTORE="" PER_PROCESS=
 while (($#)); do
   case "$1" in
-  --scenario | --case | --seed | --episodes | --cases | --tick-period-ms | --linger-s | --result | --trace | --checkpoint | --deadline-ms | --join-timeout-s | --log-dir | --layout | --viz-linger | --record | --record-standalone | --hosts | --link-loss | --keystore | --per-process)
+  --scenario | --case | --seed | --episodes | --cases | --tick-period-ms | --linger-s | --result | --trace | --checkpoint | --deadline-ms | --join-timeout-s | --log-dir | --layout | --viz-linger | --record | --record-hosted | --hosts | --link-loss | --keystore | --per-process)
     (($# >= 2)) || die "$1 needs a value"
     case "$1" in
     --scenario) SCENARIO="$2" ;;
@@ -107,7 +106,7 @@ while (($#)); do
     --keystore) KEYSTORE="$2" ;;
     --viz-linger) VIZ=1 && VIZ_LINGER="$2" ;;
     --record) RECORD="$2" ;;
-    --record-standalone) RECORD="$2" && STANDALONE=1 ;;
+    --record-hosted) RECORD="$2" && HOSTED=1 ;;
     --hosts) HOSTS="$2" && NETNS=1 ;;
     --link-loss) LINK_LOSS="$2" ;;
     --per-process) PER_PROCESS="$2" ;;
@@ -143,8 +142,8 @@ if [[ -n "$RECORD" ]]; then
   [[ -e "$RECORD" && -n "$(ls -A "$RECORD" 2>/dev/null)" ]] &&
     die "--record $RECORD exists and is not empty; a bag is written into a new directory"
   # A secured world may read only its own topics; a recorder of its own has its enclave.
-  ((SECURE)) && STANDALONE=1
-  ((STANDALONE)) && BINS+=(recorder)
+  ((SECURE && HOSTED)) && die "--record-hosted cannot be --secure (the world's enclave may read only its topics); use --record"
+  ((HOSTED)) || BINS+=(recorder)
 fi
 [[ -z "$KEYSTORE" ]] || ((SECURE)) || die "--keystore needs --secure"
 if ((NETNS)) && [[ "$(id -u)" != 0 ]]; then
@@ -224,7 +223,7 @@ WORLD_ARGS=(--result "$RESULT" --layout "$LAYOUT" --linger-s "$LINGER")
 [[ -n "$PER_PROCESS" ]] && WORLD_ARGS+=(--per-process "$PER_PROCESS")
 [[ -n "$TRACE" ]] && WORLD_ARGS+=(--trace "$TRACE")
 [[ -n "$CHECKPOINT" ]] && WORLD_ARGS+=(--checkpoint "$CHECKPOINT")
-if [[ -n "$RECORD" ]] && ((STANDALONE)); then
+if [[ -n "$RECORD" ]] && ! ((HOSTED)); then
   # The world holds the episode (its nodes and endpoints up, nothing sent) until the recorder
   # has matched the writers of every node, whichever process hosts them: with all-in-one the
   # world's own process hosts them all, so it cannot simply start after the match.
@@ -335,8 +334,8 @@ start_composed() {
 
 printf 'run_scenario.sh: %s pursuers, %s evaders; logs in %s\n' "$PURSUERS" "$EVADERS" "$LOG_DIR" >&2
 RECORDER_PID=""
-[[ -n "$RECORD" ]] && ! ((STANDALONE)) && printf 'run_scenario.sh: recording into %s (in the world'"'"'s process)\n' "$RECORD" >&2
-if [[ -n "$RECORD" ]] && ((STANDALONE)); then
+[[ -n "$RECORD" ]] && ((HOSTED)) && printf 'run_scenario.sh: recording into %s (in the world'"'"'s process)\n' "$RECORD" >&2
+if [[ -n "$RECORD" ]] && ! ((HOSTED)); then
   # The recorder is given the episode's scenario, case and seed and listens before any node
   # starts (a participant that discovers the others late would miss what they sent before).
   REC_ARGS=(--output "$RECORD" --ready-file "$LOG_DIR/recorder.ready" --matched-file "$LOG_DIR/recorder.matched")
@@ -402,7 +401,7 @@ if [[ -n "$RECORDER_PID" ]]; then
     printf 'run_scenario.sh: %s\n' "$(grep -o 'stopped by .*' "$LOG_DIR/recorder.log" | tail -n1)" >&2
   fi
 fi
-if [[ -n "$RECORD" ]] && ! ((STANDALONE)); then
+if [[ -n "$RECORD" ]] && ((HOSTED)); then
   printf 'run_scenario.sh: %s\n' "$(grep -o 'stopped by .*' "$LOG_DIR/world.log" | tail -n1)" >&2
 fi
 if ((STATUS == 0)); then

@@ -72,17 +72,24 @@ pub fn by_kind(threads: &[ThreadCpu]) -> Vec<(String, Duration)> {
     kinds
 }
 
-/// The process's CPU time so far, over every thread.
+/// The process's CPU time so far (user and system), threads that have ended included (the
+/// DDS participant's, once its nodes are shut down): `/proc/self/stat`'s utime and stime, in
+/// clock ticks of 10 ms; without it, the live threads' sum.
 pub fn total() -> Duration {
-    threads().iter().map(|t| t.cpu).sum()
+    std::fs::read_to_string("/proc/self/stat")
+        .ok()
+        .and_then(|s| stat_ticks(&s))
+        .map(|t| Duration::from_millis(t * 10))
+        .unwrap_or_else(|| threads().iter().map(|t| t.cpu).sum())
 }
 
 /// Logs one `cpu:` line of `key=value` figures (launch_scripts/bench_record.sh reads it): the
-/// process's CPU time (`total_ms`), then `figures`, then each kind of thread's share. CPU
-/// time, unlike ticks per second, does not depend on how busy the machine is.
+/// process's CPU time (`total_ms`, [`total`]), then `figures`, then each kind of live
+/// thread's share. CPU time, unlike ticks per second, does not depend on how busy the machine
+/// is.
 pub fn log_line(figures: &str) {
     let threads = threads();
-    let total: Duration = threads.iter().map(|t| t.cpu).sum();
+    let total = total();
     let ms = |d: Duration| d.as_secs_f64() * 1e3;
     let kinds: Vec<String> = by_kind(&threads)
         .iter()

@@ -200,7 +200,7 @@ pub struct Sinks<'a, 'w> {
 /// for it waits, in order, for the release. The other hosted drivers run, so the agents of an
 /// all-in-one process say their hellos. A recorder says so once it listens to every writer
 /// and has heard every hello — a recorder of its own writes a file (run_scenario.sh
-/// --record-standalone, `world --hold-until`), one hosted in the world's process sets a flag
+/// --record, `world --hold-until`), one hosted in the world's process sets a flag
 /// (`world --record`) — so the bag misses nothing of the episode, whichever process hosts
 /// which node. After the limit the driver starts anyway, with a warning.
 #[derive(Clone, Copy)]

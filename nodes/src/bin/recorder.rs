@@ -2,7 +2,7 @@
 //! recorded from another terminal. Start it first: once its readers exist it writes
 //! `--ready-file`, once they have matched the writers of every node of the episode and it has
 //! heard every hello `--matched-file`; `world --hold-until` that file holds the episode until
-//! then (run_scenario.sh --record-standalone). run_scenario.sh --record hosts the recorder in
+//! then (run_scenario.sh --record). run_scenario.sh --record-hosted hosts the recorder in
 //! the world's process instead (`world --record`), which costs the run less.
 //!
 //! It stops by itself a grace period after the run's last result (a run of several episodes has
@@ -104,7 +104,7 @@ async fn record(
         stop_on_result: !args.no_stop_on_result,
         viz: args.viz,
     };
-    let recorder = Recorder::open(node, &options, scenario, results)?;
+    let recorder = Recorder::open(node, &options, scenario, results).await?;
     if let Some(f) = &args.ready_file {
         write_ready(f, &serde_json::json!({ "topics": recorder.topics() }))?;
     }

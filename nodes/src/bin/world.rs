@@ -439,7 +439,8 @@ fn host_recording(
             recording.options,
             recording.scenario,
             recording.results,
-        )?;
+        )
+        .await?;
         let hosted = started
             .into_iter()
             .enumerate()
