@@ -176,15 +176,14 @@ impl Recorder {
     /// Creates the bag at `options.output` (with the scenario's record) and one deep reader
     /// per recorded topic on `node`, for a run of `results` episodes of `scenario`.
     ///
-    /// Each reader is followed by a pause of `NODE_PACING`. RustDDS 0.15.1's discovery thread, adding a
-    /// local reader, sends one notification per writer already known on its topic into a
-    /// channel of 32 while it holds the discovery database; with the participant's event loop
-    /// waiting behind a write lock of the database that this thread asks for as it makes the
-    /// next reader, the three stop for good (seen once: a world hosting the recorder, started
-    /// while the agents' writers were being discovered, hung making its readers;
-    /// docs/UPSTREAM.md). A recorder that starts before the other nodes, as the process of its
-    /// own does, knows no writers yet; one hosted by the world may know dozens (/rosout,
-    /// the hellos, the moves).
+    /// Each reader is followed by a pause of `NODE_PACING`. RustDDS 0.15.1's discovery
+    /// thread, adding a local reader, sends one notification per writer already known on its
+    /// topic into a channel of 32 while it holds the discovery database; with the
+    /// participant's event loop waiting behind a write lock of the database that this thread
+    /// asks for as it makes the next endpoint, the three stop for good (docs/UPSTREAM.md). A
+    /// recorder that starts before the other nodes, as the process of its own does, knows no
+    /// writers yet; one hosted by the world may know dozens, and the pause makes the hang less
+    /// likely without preventing it (3 hangs in 16 hosted runs).
     pub async fn open(
         node: &mut RosNode,
         options: &Options,
