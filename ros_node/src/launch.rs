@@ -131,7 +131,8 @@ impl Launch {
     }
 
     /// Creates the node with `params` declared, attaches /rosout and starts the spinner. Must
-    /// run inside the tokio runtime.
+    /// run inside the tokio runtime. The caller ends the start-up watch (`self.startup().up()`)
+    /// once it has made the node's readers and writers.
     pub fn start_node(&self, params: &ParamTable) -> Result<RosNode, Exit> {
         let params = self.declared(params);
         self.report_unused(&params);
@@ -139,7 +140,8 @@ impl Launch {
         let mut node = self.start_on(&context, &self.node_args, &params, true)?;
         self.rosout.attach(node.rosout_writer(), node.logger_name());
         self.follow_clock(&mut node)?;
-        self.startup.up();
+        // Up once the caller has made its endpoints too (`StartupWatch::up`).
+        self.startup.stage(Stage::Endpoints);
         Ok(node)
     }
 

@@ -172,6 +172,7 @@ fn child_talker() {
         let mut node = launch.start_node(&params).expect("node");
         assert_eq!(node.topic_name(&topics::HELLO).unwrap(), "/smoke/chatter");
         let publisher = node.publisher::<Hello>(&topics::HELLO).expect("publisher");
+        launch.startup().up();
         let hello = Hello {
             role: Hello::ROLE_PURSUER,
             id: 3,
@@ -205,6 +206,7 @@ fn child_listener() {
         let mut node = launch.start_node(&ParamTable::new()).expect("node");
         {
             let sub = node.subscription::<Hello>(&topics::HELLO).expect("sub");
+            launch.startup().up();
             let stream = sub.async_stream();
             tokio::pin!(stream);
             for _ in 0..HELLOS {

@@ -81,7 +81,7 @@ fn run() -> Result<(), Exit> {
     let rt = ros_node::runtime()?;
     rt.block_on(async {
         let mut node = launch.start_node(&params)?;
-        let result = play(&mut node, &args, &names, &plan).await;
+        let result = play(&mut node, &args, &names, &plan, launch.startup()).await;
         node.shutdown().await;
         result
     })
@@ -182,11 +182,13 @@ async fn play(
     args: &Args,
     names: &[(String, String)],
     plan: &[Scheduled],
+    startup: &ros_node::startup::StartupWatch,
 ) -> Result<(), Exit> {
     let writers: Vec<Box<dyn Outlet>> = names
         .iter()
         .map(|(name, ty)| outlet(node, name, ty))
         .collect::<Result<_, _>>()?;
+    startup.up();
     let terminated = ros_node::terminated();
     tokio::pin!(terminated);
     if args.wait_for_subscribers {

@@ -85,7 +85,7 @@ fn run() -> Result<(), Exit> {
     let rt = ros_node::runtime()?;
     rt.block_on(async {
         let mut node = launch.start_node(&params)?;
-        let result = record(&mut node, &args, &scenario, results).await;
+        let result = record(&mut node, &args, &scenario, results, launch.startup()).await;
         node.shutdown().await;
         result
     })
@@ -96,6 +96,7 @@ async fn record(
     args: &Args,
     scenario: &Scenario,
     results: u32,
+    startup: &ros_node::startup::StartupWatch,
 ) -> Result<(), Exit> {
     let options = Options {
         output: args.output.clone(),
@@ -105,6 +106,7 @@ async fn record(
         viz: args.viz,
     };
     let recorder = Recorder::open(node, &options, scenario, results).await?;
+    startup.up();
     if let Some(f) = &args.ready_file {
         write_ready(f, &serde_json::json!({ "topics": recorder.topics() }))?;
     }

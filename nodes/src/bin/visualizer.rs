@@ -69,7 +69,14 @@ fn run() -> Result<(), Exit> {
     let rt = ros_node::runtime()?;
     rt.block_on(async {
         let mut node = launch.start_node(&params)?;
-        let result = serve(&mut node, Episodes::new(plan), &common, linger).await;
+        let result = serve(
+            &mut node,
+            Episodes::new(plan),
+            &common,
+            linger,
+            launch.startup(),
+        )
+        .await;
         node.shutdown().await;
         result
     })
@@ -128,6 +135,7 @@ async fn serve(
     mut episodes: Episodes,
     common: &Common,
     linger: f64,
+    startup: &ros_node::startup::StartupWatch,
 ) -> Result<(), Exit> {
     let mut scene = Scene::new(&episodes.scenario());
     let fail = |e: ros_node::NodeError| Exit::failure(e.to_string());
@@ -166,6 +174,7 @@ async fn serve(
             .publisher::<TFMessage>(&topics::TF_STATIC)
             .map_err(fail)?,
     };
+    startup.up();
     // What does not change: sent once, kept by the transient-local writers for late viewers.
     if let Err(e) = out.tf_static.publish(Scene::static_transforms(now())) {
         tracing::warn!("static transform not published: {e}");
