@@ -16,6 +16,9 @@
 #   --checkpoint FILE    the world writes its checkpoint there at every tick (world --checkpoint;
 #                        docs/PROTOCOL.md "A world that restarts")
 #   --deadline-ms MS     per-tick deadline of the world (default: the binaries' 2000)
+#   --failover-after-ms MS  organizer failover, given to every node: a pursuer takes the
+#                        organizer's role after MS ms of its silence (default: the scenario's
+#                        organizer.failover_after_ms, 0 = none; docs/RELIABILITY.md)
 #   --tick-period-ms MS  pace the run: MS of wall time per tick, so a person can watch it; the
 #                        sim time on /clock advances MS per tick (default: the scenario's, 0 =
 #                        as fast as the lockstep allows)
@@ -82,11 +85,11 @@ die() {
   exit 2
 }
 
-SCENARIO="" CASE="" SEED="" EPISODES="" CASES="" TICK_PERIOD="" LINGER=2 RESULT="" TRACE="" CHECKPOINT="" DEADLINE="" JOIN="" LOG_DIR="" NETNS=0 PROFILE=release
+SCENARIO="" CASE="" SEED="" EPISODES="" CASES="" TICK_PERIOD="" LINGER=2 RESULT="" TRACE="" CHECKPOINT="" DEADLINE="" FAILOVER="" JOIN="" LOG_DIR="" NETNS=0 PROFILE=release
 LAYOUT=process VIZ=0 VIZ_LINGER="" RECORD="" HOSTED=0 HOSTS=1 LINK_LOSS="" ROS_TAIL=() SECURE=0 KEYSTORE="" PER_PROCESS=
 while (($#)); do
   case "$1" in
-  --scenario | --case | --seed | --episodes | --cases | --tick-period-ms | --linger-s | --result | --trace | --checkpoint | --deadline-ms | --join-timeout-s | --log-dir | --layout | --viz-linger | --record | --record-hosted | --hosts | --link-loss | --keystore | --per-process)
+  --scenario | --case | --seed | --episodes | --cases | --tick-period-ms | --linger-s | --result | --trace | --checkpoint | --deadline-ms | --failover-after-ms | --join-timeout-s | --log-dir | --layout | --viz-linger | --record | --record-hosted | --hosts | --link-loss | --keystore | --per-process)
     (($# >= 2)) || die "$1 needs a value"
     case "$1" in
     --scenario) SCENARIO="$2" ;;
@@ -100,6 +103,7 @@ while (($#)); do
     --trace) TRACE="$2" ;;
     --checkpoint) CHECKPOINT="$2" ;;
     --deadline-ms) DEADLINE="$2" ;;
+    --failover-after-ms) FAILOVER="$2" ;;
     --join-timeout-s) JOIN="$2" ;;
     --log-dir) LOG_DIR="$2" ;;
     --layout) LAYOUT="$2" ;;
@@ -181,6 +185,7 @@ COMMON=()
 [[ -n "$EPISODES" ]] && COMMON+=(--episodes "$EPISODES")
 [[ -n "$CASES" ]] && COMMON+=(--cases "$CASES")
 [[ -n "$DEADLINE" ]] && COMMON+=(--deadline-ms "$DEADLINE")
+[[ -n "$FAILOVER" ]] && COMMON+=(--failover-after-ms "$FAILOVER")
 [[ -n "$JOIN" ]] && COMMON+=(--join-timeout-s "$JOIN")
 
 COUNTS="$("$BIN_DIR/world" "${COMMON[@]}" --print-agents)" || exit 2

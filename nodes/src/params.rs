@@ -44,6 +44,11 @@ pub const SHARED: &[(&str, &str)] = &[
          state.",
     ),
     (
+        "failover_after_ms",
+        "Organizer failover: a pursuer takes the organizer's role after this many ms of its \
+         silence while a round is due; 0 for none. Every node of the run is given the same.",
+    ),
+    (
         "stats",
         "File for the node's protocol event timestamps (JSON lines), or empty for none.",
     ),
@@ -252,6 +257,7 @@ pub fn shared(t: &mut ParamTable, common: &Common, s: &Scenario) {
         .string("cases", common.cases.as_deref().unwrap_or(""))
         .int("deadline_ms", common.deadline.as_millis() as i64)
         .double("join_timeout_s", common.join_timeout.as_secs_f64())
+        .unsigned("failover_after_ms", s.organizer.failover_after_ms)
         .string("stats", &common.stats_param());
     t.describe_from(SHARED);
 }

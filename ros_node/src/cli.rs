@@ -138,6 +138,12 @@ pub struct CommonArgs {
     /// Parameter `join_timeout_s`.
     #[arg(long, value_name = "S")]
     pub join_timeout_s: Option<f64>,
+    /// Overrides the scenario's `organizer.failover_after_ms`: with MS > 0 an organizer stands
+    /// by beside each pursuer, and a pursuer takes the organizer's role after the organizer has
+    /// been silent MS ms while a round is due; 0 turns failover off. Every node of the run must
+    /// be given the same (docs/RELIABILITY.md). Parameter `failover_after_ms`.
+    #[arg(long, value_name = "MS")]
+    pub failover_after_ms: Option<u64>,
     /// Write timestamps of this node's protocol events here (JSON lines) when it ends, for the
     /// node-system benchmark. Parameter `stats`.
     #[arg(long, value_name = "FILE")]
@@ -156,6 +162,8 @@ pub struct Common {
     pub cases: Option<String>,
     pub deadline: Duration,
     pub join_timeout: Duration,
+    /// The organizer failover deadline over the scenario's, as given.
+    pub failover_after_ms: Option<u64>,
     pub stats: Option<PathBuf>,
 }
 
@@ -212,6 +220,10 @@ impl CommonArgs {
                 "--join-timeout-s must be in (0, 86400] (got {join})"
             )));
         }
+        let failover_after_ms = match self.failover_after_ms {
+            Some(ms) => Some(ms),
+            None => params.unsigned("failover_after_ms").map_err(p)?,
+        };
         let stats = match &self.stats {
             Some(s) => Some(s.clone()),
             None => params
@@ -228,6 +240,7 @@ impl CommonArgs {
             cases,
             deadline: Duration::from_millis(deadline_ms),
             join_timeout: Duration::from_secs_f64(join),
+            failover_after_ms,
             stats,
         })
     }
@@ -240,8 +253,15 @@ impl Common {
     /// The scenario the flags and parameters name (the paper's when none), a bad one as a
     /// one-line usage error.
     pub fn load_scenario(&self) -> Result<world::Scenario, Exit> {
-        world::Scenario::resolve(self.scenario.as_deref(), self.case.as_deref(), self.seed)
-            .map_err(Exit::usage)
+        let mut s =
+            world::Scenario::resolve(self.scenario.as_deref(), self.case.as_deref(), self.seed)
+                .map_err(Exit::usage)?;
+        if let Some(ms) = self.failover_after_ms {
+            s.organizer.failover_after_ms = ms;
+            s.validate()
+                .map_err(|e| Exit::usage(format!("--failover-after-ms: {e}")))?;
+        }
+        Ok(s)
     }
 
     /// The run's episodes: the scenario's, or `--episodes` seeds of each of `--cases` in turn.
@@ -520,5 +540,44 @@ mod tests {
             ..Default::default()
         };
         assert!(bad.resolve(&Overrides::default()).is_err());
+    }
+
+    /// `--failover-after-ms`, else the parameter, over the scenario's key; a value the
+    /// scenario refuses is a one-line usage error naming the flag.
+    #[test]
+    fn the_failover_deadline_comes_from_the_flag_or_the_parameter() {
+        let scenario = |args: CommonArgs, o: &Overrides| {
+            args.resolve(o)
+                .unwrap()
+                .load_scenario()
+                .map(|s| s.organizer.failover_after_ms)
+        };
+        assert_eq!(
+            scenario(CommonArgs::default(), &Overrides::default()),
+            Ok(0)
+        );
+        let mut o = Overrides::default();
+        o.insert(
+            "failover_after_ms",
+            ros2_client::ParameterValue::Integer(700),
+        );
+        assert_eq!(scenario(CommonArgs::default(), &o), Ok(700));
+        let flag = CommonArgs {
+            failover_after_ms: Some(900),
+            ..Default::default()
+        };
+        assert_eq!(scenario(flag, &o), Ok(900));
+        let too_long = CommonArgs {
+            failover_after_ms: Some(u64::MAX),
+            ..Default::default()
+        };
+        let e = scenario(too_long, &Overrides::default()).unwrap_err();
+        assert_eq!(e.code, EXIT_USAGE);
+        assert!(
+            e.message.starts_with("--failover-after-ms: "),
+            "{}",
+            e.message
+        );
+        assert!(!e.message.contains('\n'), "{}", e.message);
     }
 }

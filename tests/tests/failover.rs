@@ -1,5 +1,6 @@
 //! Organizer failover over DDS (issue 11; docs/RELIABILITY.md, "Organizer failover"), inside
-//! a network namespace: a paced run of the small scenario with `organizer.failover_after_ms`,
+//! a network namespace: a paced run of the small scenario with `--failover-after-ms` (the
+//! scenario key `organizer.failover_after_ms`, given to every node as a flag),
 //! the organizer process killed with SIGKILL mid-episode. The world names pursuer 0 the
 //! organizer of epoch 1, the organizer standing by in pursuer 0's process takes the role, and
 //! every evader is captured. The organizer process is then started again: it joins as a
@@ -10,7 +11,7 @@ mod common;
 
 use common::{assert_no_orphans, start_nodes, Episode, Fleet};
 use std::time::{Duration, Instant};
-use system_tests::{netns_exists, read_json, repo_root, ros_tests_enabled};
+use system_tests::{netns_exists, read_json, ros_tests_enabled};
 use world::driver::reason;
 use world::Case;
 
@@ -43,23 +44,23 @@ fn a_killed_organizer_is_replaced_and_a_restarted_one_stands_by() {
         return;
     }
     let mut f = Fleet::new("failover");
-    let text = std::fs::read_to_string(repo_root().join("scenarios/small.toml"))
-        .expect("read scenarios/small.toml");
-    let text = text.replace(
-        "[organizer]\n",
-        &format!("[organizer]\nfailover_after_ms = {FAILOVER_MS}\n"),
-    );
-    assert!(text.contains("failover_after_ms"));
-    let scenario = f.path("small_failover.toml");
-    std::fs::write(&scenario, text).expect("write the scenario");
-    let episode = Episode::new(&scenario, Case::SofmAgrmf, 3);
+    // The shipped scenario, failover turned on by the flag every node is given.
+    let episode = Episode::shipped("scenarios/small.toml", Case::SofmAgrmf, 3);
+    let failover = FAILOVER_MS.to_string();
     let result_file = f.path("result.json");
     let deadline = DEADLINE_MS.to_string();
     let tick = TICK_MS.to_string();
     start_nodes(
         &mut f,
         &episode,
-        &["--deadline-ms", &deadline, "--join-timeout-s", "60"],
+        &[
+            "--deadline-ms",
+            &deadline,
+            "--join-timeout-s",
+            "60",
+            "--failover-after-ms",
+            &failover,
+        ],
         &[
             "--result".to_string(),
             result_file.display().to_string(),
@@ -99,7 +100,7 @@ fn a_killed_organizer_is_replaced_and_a_restarted_one_stands_by() {
     f.node(
         "organizer_again",
         "organizer",
-        &episode.args(&["--deadline-ms", &deadline]),
+        &episode.args(&["--deadline-ms", &deadline, "--failover-after-ms", &failover]),
     );
 
     let world = f.wait("world", Duration::from_secs(240));
