@@ -390,18 +390,18 @@ RESTARTED="$(grep -l 'stalled at start-up; starting it again' "$LOG_DIR"/*.log 2
 ((HOSTS > 1)) && printf 'run_scenario.sh: datagrams received on each host'"'"'s link: %s\n' "$(pursuit_hosts_rx)" >&2
 if [[ -n "$RECORDER_PID" ]]; then
   # It stops by itself a moment after the result; a failed run has none, so it is told to
-  # stop (SIGINT finishes the bag too). One that still runs 10 s after that is stuck (a
-  # RustDDS deadlock can block its event loop, docs/UPSTREAM.md) and is killed.
+  # stop (SIGINT finishes the bag too). The signal goes to its process group (set -m): the
+  # PID is the job's shell, which would not pass it on. One that still runs 10 s after that
+  # is stuck and is killed.
   for ((i = 0; i < 150; i++)); do
     kill -0 "$RECORDER_PID" 2>/dev/null || break
-    ((STATUS != 0 && i == 0)) && kill -INT "$RECORDER_PID" 2>/dev/null
-    ((i == 50)) && kill -INT "$RECORDER_PID" 2>/dev/null
+    ((STATUS != 0 && i == 0)) && kill -INT -- "-$RECORDER_PID" 2>/dev/null
+    ((i == 50)) && kill -INT -- "-$RECORDER_PID" 2>/dev/null
     sleep 0.1
   done
   if kill -0 "$RECORDER_PID" 2>/dev/null; then
     printf 'run_scenario.sh: the recorder did not stop within 10 s of SIGINT; killing it\n' >&2
-    pkill -KILL -P "$RECORDER_PID" 2>/dev/null
-    kill -KILL "$RECORDER_PID" 2>/dev/null
+    kill -KILL -- "-$RECORDER_PID" 2>/dev/null
   fi
   wait "$RECORDER_PID"
   REC_STATUS=$?

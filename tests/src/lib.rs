@@ -238,7 +238,9 @@ impl Guarded {
         self.0.try_wait().ok().flatten()
     }
 
-    /// Waits up to `limit`; kills the process and panics when it is exceeded.
+    /// Waits up to `limit`; stops the process and panics when it is exceeded: SIGTERM first,
+    /// so that a launcher's cleanup runs (run_scenario.sh stops its nodes and deletes its
+    /// namespace on the way out), then SIGKILL after 10 s.
     pub fn wait_for(&mut self, limit: Duration, what: &str) -> ExitStatus {
         let start = Instant::now();
         loop {
@@ -246,11 +248,27 @@ impl Guarded {
                 return status;
             }
             if start.elapsed() > limit {
-                let _ = self.0.kill();
+                self.stop();
                 panic!("{what} did not finish within {limit:?}");
             }
             std::thread::sleep(Duration::from_millis(50));
         }
+    }
+
+    /// SIGTERM, and SIGKILL if the process is still there 10 s later.
+    pub fn stop(&mut self) {
+        let _ = Command::new("kill")
+            .args(["-TERM", &self.pid().to_string()])
+            .status();
+        let start = Instant::now();
+        while start.elapsed() < Duration::from_secs(10) {
+            if let Ok(Some(_)) = self.0.try_wait() {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        let _ = self.0.kill();
+        let _ = self.0.wait();
     }
 }
 

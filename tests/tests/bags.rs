@@ -721,3 +721,72 @@ fn recorder_and_player_refuse_bad_input_in_one_line() {
         assert!(err.contains(needle), "{bin} {args:?}: {err}");
     }
 }
+
+/// A recorded run whose world dies mid-episode (SIGKILL): no result comes, so run_scenario.sh
+/// tells the recorder to stop (SIGINT to its process group) and the recorder finishes its bag,
+/// which both readers open; the launcher ends with the world's status instead of waiting for
+/// the recorder. (Before, the signal went to the job's shell and never reached the recorder,
+/// and the launcher waited for it for ever.)
+#[test]
+fn a_recording_whose_world_dies_is_finished_by_a_signal() {
+    if !ros_tests_enabled("a_recording_whose_world_dies_is_finished_by_a_signal") {
+        return;
+    }
+    let dir = Scratch::new("bag-world-dies");
+    let bag = dir.path("bag");
+    let logs = dir.path("logs");
+    let result = dir.path("world-dies-result.json");
+    let mut cmd = Command::new("bash");
+    cmd.arg(system_tests::repo_root().join("launch_scripts/run_scenario.sh"))
+        .args([
+            "--netns",
+            "--scenario",
+            "scenarios/small.toml",
+            "--tick-period-ms",
+            "300",
+        ])
+        .arg("--record")
+        .arg(&bag)
+        .arg("--log-dir")
+        .arg(&logs)
+        .arg("--result")
+        .arg(&result)
+        .current_dir(system_tests::repo_root())
+        .stdin(std::process::Stdio::null())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::fs::File::create(dir.path("stderr")).unwrap());
+    let mut launcher = system_tests::Guarded::spawn(&mut cmd);
+    let start = std::time::Instant::now();
+    while !logs.join("recorder.matched").exists() {
+        assert!(
+            launcher.try_status().is_none() && start.elapsed() < Duration::from_secs(120),
+            "the recorder never matched: {}",
+            std::fs::read_to_string(dir.path("stderr")).unwrap_or_default()
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    // A few paced ticks in, the world dies (its command line is the only one naming `result`).
+    std::thread::sleep(Duration::from_secs(2));
+    let killed = Command::new("pkill")
+        .args([
+            "-KILL",
+            "-f",
+            &format!("release/world .*{}", result.display()),
+        ])
+        .status()
+        .expect("run pkill");
+    assert!(killed.success(), "no world to kill");
+    let status = launcher.wait_for(Duration::from_secs(60), "run_scenario.sh");
+    let stderr = std::fs::read_to_string(dir.path("stderr")).unwrap_or_default();
+    assert_eq!(status.code(), Some(137), "{stderr}");
+    assert!(
+        stderr.contains("the world exited with status 137"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("stopped by a signal"), "{stderr}");
+    let report = check_bag(&bag);
+    assert!(
+        report["ticks"].as_array().is_some_and(|t| !t.is_empty()),
+        "{report}"
+    );
+}
