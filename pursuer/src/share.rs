@@ -65,19 +65,13 @@ impl Owners {
     pub(crate) fn cut(&self, map: &PayoffMap, k: usize) -> PayoffMap {
         let w = (map.width as usize).max(1);
         let mine = self.owned.get(k).map_or(&[][..], Vec::as_slice);
-        let (mut c0, mut r0, mut c1, mut r1) = (usize::MAX, usize::MAX, 0, 0);
-        for &i in mine {
-            let i = i as usize;
-            if map.values[i] != 0.0 {
-                c0 = c0.min(i % w);
-                c1 = c1.max(i % w);
-                r0 = r0.min(i / w);
-                r1 = r1.max(i / w);
-            }
-        }
-        if c0 > c1 || r0 > r1 {
+        let paying = mine
+            .iter()
+            .map(|&i| i as usize)
+            .filter(|&i| map.values[i] != 0.0);
+        let Some((c0, r0, c1, r1)) = crop(paying, w) else {
             return window_of(map, (map.origin_x, map.origin_y, 0, 0), Vec::new());
-        }
+        };
         let (cw, ch) = (c1 - c0 + 1, r1 - r0 + 1);
         let mut values = vec![0.0f32; cw * ch];
         for &i in mine {
@@ -89,6 +83,18 @@ impl Owners {
         let origin = (map.origin_x + c0 as i32, map.origin_y + r0 as i32);
         window_of(map, (origin.0, origin.1, cw as u32, ch as u32), values)
     }
+}
+
+/// The smallest window (first column, first row, last column, last row) holding every one of
+/// `cells`, row-major indices in a map `w` wide; `None` for no cell.
+fn crop(cells: impl Iterator<Item = usize>, w: usize) -> Option<(usize, usize, usize, usize)> {
+    cells.fold(None, |acc, i| {
+        let (c, r) = (i % w, i / w);
+        Some(match acc {
+            None => (c, r, c, r),
+            Some((c0, r0, c1, r1)) => (c0.min(c), r0.min(r), c1.max(c), r1.max(r)),
+        })
+    })
 }
 
 /// `map`'s labels on another window, a whole map of its own (without copying `map`'s values,
@@ -127,16 +133,10 @@ mod tests {
             let d = c.manhattan(own);
             !cells.iter().any(|(_, other)| c.manhattan(*other) < d)
         };
-        let (mut c0, mut r0, mut c1, mut r1) = (usize::MAX, usize::MAX, 0, 0);
-        for i in (0..map.values.len()).filter(|&i| map.values[i] != 0.0 && mine(i)) {
-            c0 = c0.min(i % w);
-            c1 = c1.max(i % w);
-            r0 = r0.min(i / w);
-            r1 = r1.max(i / w);
-        }
-        if c0 > c1 || r0 > r1 {
+        let paying = (0..map.values.len()).filter(|&i| map.values[i] != 0.0 && mine(i));
+        let Some((c0, r0, c1, r1)) = crop(paying, w) else {
             return window_of(map, (map.origin_x, map.origin_y, 0, 0), Vec::new());
-        }
+        };
         let mut values = Vec::with_capacity((c1 - c0 + 1) * (r1 - r0 + 1));
         for r in r0..=r1 {
             for c in c0..=c1 {
